@@ -1,0 +1,2 @@
+//! forcelattice: discrete force-transfer lattice models of granular matter.
+#![deny(missing_docs)]
