@@ -1,2 +1,8 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
+
+pub mod lattice;
+pub mod propagation;
+pub mod report;
+pub mod rules;
+pub mod scenario;

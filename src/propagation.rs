@@ -1,0 +1,1041 @@
+//! The propagation engine: layer by layer, grain by grain, forces travel down to the support.
+//!
+//! The state is double-buffered (the forces arriving on layer `n` are read while those arriving on
+//! layer `n + 1` are written), stored as struct-of-arrays (`fx`, `fz`) per part, and only the rows
+//! being updated are held in memory: a base-only run needs O(width) memory whatever the depth.
+//! The engine is generic over the rule's [`Kernel`], so each rule is compiled into its own loop; the
+//! bulk of each row runs without bounds logic, only the few grains at a row's ends go through the
+//! boundary code (walls, centreline, periodic wrap).
+//!
+//! When grains are weightless and there is no overload (a point-load response), only sites that
+//! carry force are visited: the work stays inside the light cone of the loads.
+
+use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
+use crate::rules::{
+    Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
+};
+use crate::scenario::{
+    Construction, LatticeSpec, RuleSpec, Scenario, ScenarioError, Sides, Symmetry,
+};
+use serde::Serialize;
+use thiserror::Error;
+
+/// Errors raised while propagating forces.
+#[derive(Debug, Error)]
+pub enum PropagationError {
+    /// The scenario failed validation.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A bond pointed out of a pile through its free surface (a geometry the validator should stop).
+    #[error("layer {layer}: a force left the pile through its free surface at x = {x:.6}; make lattice.surface_slope larger than the bonds' reach")]
+    LeftPile {
+        /// Layer of the grain that pushed.
+        layer: usize,
+        /// Where the bond would have ended.
+        x: f64,
+    },
+    /// A point load does not fall on the lattice.
+    #[error("load.point_loads[{index}]: x = {x} is outside layer {layer}, whose grains span [{min:.6}, {max:.6}]")]
+    LoadOutside {
+        /// Index in the scenario's list.
+        index: usize,
+        /// Requested position.
+        x: f64,
+        /// Requested layer.
+        layer: usize,
+        /// Leftmost grain.
+        min: f64,
+        /// Rightmost grain.
+        max: f64,
+    },
+}
+
+/// Neumaier-compensated sum (accurate totals over millions of grains).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Accumulator {
+    sum: f64,
+    comp: f64,
+}
+
+impl Accumulator {
+    /// Add one value.
+    #[inline]
+    pub fn add(&mut self, v: f64) {
+        let t = self.sum + v;
+        if self.sum.abs() >= v.abs() {
+            self.comp += (self.sum - t) + v;
+        } else {
+            self.comp += (v - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    /// The sum.
+    pub fn value(&self) -> f64 {
+        self.sum + self.comp
+    }
+}
+
+/// A compensated force-vector sum.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ForceSum {
+    x: Accumulator,
+    z: Accumulator,
+}
+
+impl ForceSum {
+    /// Add a force.
+    #[inline]
+    pub fn add(&mut self, f: Force) {
+        self.x.add(f[0]);
+        self.z.add(f[1]);
+    }
+    /// The total `[fx, fz]`.
+    pub fn value(&self) -> Force {
+        [self.x.value(), self.z.value()]
+    }
+}
+
+/// Forces crossing one horizontal cut, per grain and per unit length.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Profile {
+    /// Profile `n` holds the forces pushed onto layer `n` by layer `n − 1`; `n = layers` is the base.
+    pub layer: usize,
+    /// Depth of the cut, `layer × layer_spacing`.
+    pub z: f64,
+    /// Positions of the receiving sites, ascending.
+    pub x: Vec<f64>,
+    /// Vertical force per unit horizontal length (σzz on the cut).
+    pub sigma_zz: Vec<f64>,
+    /// Horizontal force per unit horizontal length (σxz on the cut).
+    pub sigma_xz: Vec<f64>,
+    /// Vertical force received by each site.
+    pub force_z: Vec<f64>,
+    /// Horizontal force received by each site.
+    pub force_x: Vec<f64>,
+}
+
+impl Profile {
+    /// Total force crossing the cut (compensated sum).
+    pub fn total(&self) -> Force {
+        let mut s = ForceSum::default();
+        for (fx, fz) in self.force_x.iter().zip(&self.force_z) {
+            s.add([*fx, *fz]);
+        }
+        s.value()
+    }
+}
+
+/// Forces taken by the side walls of a slab.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Walls {
+    /// Total force on the left wall `{fx, fz}`.
+    pub left: ForceXZ,
+    /// Total force on the right wall.
+    pub right: ForceXZ,
+}
+
+/// A force with named components, as written to result.json.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Default)]
+pub struct ForceXZ {
+    /// Horizontal component (toward +x).
+    pub fx: f64,
+    /// Vertical component (downward).
+    pub fz: f64,
+}
+
+impl From<Force> for ForceXZ {
+    fn from(f: Force) -> Self {
+        ForceXZ { fx: f[0], fz: f[1] }
+    }
+}
+
+/// Trollope-specific bookkeeping: rows whose horizontal forces could not balance.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Default)]
+pub struct RowBalance {
+    /// Rows where the two row forces meeting at the centreline differed (beyond rounding).
+    pub unbalanced_rows: u64,
+    /// Largest mismatch of the meeting row forces.
+    pub max_mismatch: f64,
+    /// First layer with a mismatch, if any.
+    pub first_layer: Option<usize>,
+}
+
+/// Everything one propagation produces.
+#[derive(Clone, Debug, Serialize)]
+pub struct Outcome {
+    /// Horizontal distance between neighbouring grains of a layer.
+    pub column_spacing: f64,
+    /// Vertical distance between layers.
+    pub layer_spacing: f64,
+    /// Number of grain layers.
+    pub layers: usize,
+    /// Number of grains in the (full) domain.
+    pub grains: f64,
+    /// Sum of every load applied: weights, point loads, overload.
+    pub total_load: ForceXZ,
+    /// The base profile (the forces arriving on the support).
+    pub base: Profile,
+    /// Requested profiles, in the order asked.
+    pub profiles: Vec<Profile>,
+    /// Side-wall forces, for walled slabs.
+    pub walls: Option<Walls>,
+    /// Horizontal row-force balance (Trollope's rule only).
+    pub row_balance: Option<RowBalance>,
+    /// Grain updates performed (grains visited by the kernel).
+    pub grain_updates: u64,
+}
+
+/// A domain: its parts and how they connect.
+#[derive(Clone, Debug)]
+pub struct Domain {
+    /// One part (slab) or two (wedge: right, then mirrored left), or one aliased part (half).
+    pub parts: Vec<Part>,
+    /// Partner of each part across the centreline.
+    pub partner: Vec<usize>,
+    /// Half domain: part 0 is its own mirror image.
+    pub aliased: bool,
+    /// Number of grain layers.
+    pub layers: usize,
+}
+
+fn shape_of(rule: &RuleSpec) -> crate::rules::LatticeShape {
+    match rule {
+        RuleSpec::Symmetric { theta_deg } => {
+            TwoNeighbour::new(theta_deg.to_radians(), theta_deg.to_radians()).shape()
+        }
+        RuleSpec::Asymmetric {
+            theta_left_deg,
+            theta_right_deg,
+        } => TwoNeighbour::new(theta_left_deg.to_radians(), theta_right_deg.to_radians()).shape(),
+        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
+            ThreeNeighbour::new(theta_deg.to_radians(), *alpha).shape()
+        }
+        RuleSpec::Trollope { theta_deg, k } => Trollope::new(theta_deg.to_radians(), *k).shape(),
+        RuleSpec::QModel { .. } => {
+            QModel::new(&rule.q_fractions().unwrap_or_else(|| vec![0.5, 0.5])).shape()
+        }
+    }
+}
+
+fn mirrored_shape(s: crate::rules::LatticeShape) -> crate::rules::LatticeShape {
+    // Bonds end at dx_b = drift + offset_b * spacing. Reflecting them (dx -> -dx) and re-sorting
+    // gives drift' = spacing - drift for offsets {-1, 0} and drift' = -drift for {-1, 0, 1}.
+    let two_bonds = s.bond_dx[2] == 0.0 && s.bond_dx[1] > s.bond_dx[0];
+    if two_bonds {
+        crate::rules::LatticeShape {
+            spacing: s.spacing,
+            drift: s.spacing - s.drift,
+            bond_dx: [-s.bond_dx[1], -s.bond_dx[0], 0.0],
+        }
+    } else {
+        crate::rules::LatticeShape {
+            spacing: s.spacing,
+            drift: -s.drift,
+            bond_dx: [-s.bond_dx[2], -s.bond_dx[1], -s.bond_dx[0]],
+        }
+    }
+}
+
+impl Domain {
+    /// Lay out the domain a (validated) scenario asks for.
+    pub fn new(sc: &Scenario) -> Domain {
+        let shape = shape_of(&sc.rule);
+        let half = sc.lattice.symmetry() == Symmetry::Half;
+        match &sc.lattice {
+            LatticeSpec::Slab {
+                width,
+                layers,
+                sides,
+                ..
+            } => {
+                let s = shape.spacing;
+                let x_off = -0.5 * (*width as f64 - 1.0) * s;
+                let l = *width as f64 * s;
+                match sides {
+                    Sides::Periodic => Domain {
+                        parts: vec![Part {
+                            shape,
+                            x_off,
+                            mirrored: false,
+                            extent: Extent::Periodic { width: *width },
+                            low: LowEnd::Wall,
+                            high: HighEnd::Wall,
+                        }],
+                        partner: vec![0],
+                        aliased: false,
+                        layers: *layers,
+                    },
+                    Sides::Walls => Domain {
+                        parts: vec![Part {
+                            shape,
+                            x_off,
+                            mirrored: false,
+                            extent: Extent::Box {
+                                xmin: -0.5 * l,
+                                xmax: 0.5 * l,
+                                from_centre: half,
+                            },
+                            low: if half { LowEnd::Centre } else { LowEnd::Wall },
+                            high: HighEnd::Wall,
+                        }],
+                        partner: vec![0],
+                        aliased: half,
+                        layers: *layers,
+                    },
+                }
+            }
+            LatticeSpec::Wedge {
+                layers,
+                surface_slope,
+                construction,
+                ..
+            } => {
+                let right = Part {
+                    shape,
+                    x_off: 0.0,
+                    mirrored: false,
+                    extent: Extent::Wedge {
+                        chi: *surface_slope,
+                    },
+                    low: LowEnd::Centre,
+                    high: HighEnd::FreeSurface,
+                };
+                if half {
+                    return Domain {
+                        parts: vec![right],
+                        partner: vec![0],
+                        aliased: true,
+                        layers: *layers,
+                    };
+                }
+                let left_shape = match construction {
+                    Construction::Poured => shape,
+                    Construction::Sieved => mirrored_shape(shape),
+                };
+                let left = Part {
+                    shape: left_shape,
+                    mirrored: true,
+                    ..right
+                };
+                Domain {
+                    parts: vec![right, left],
+                    partner: vec![1, 0],
+                    aliased: false,
+                    layers: *layers,
+                }
+            }
+        }
+    }
+
+    /// Number of grains in the full domain (centre grains counted once).
+    pub fn grains(&self) -> f64 {
+        let mut g = 0.0;
+        for n in 0..self.layers {
+            g += self.layer_grains(n);
+        }
+        g
+    }
+
+    /// Grains of one layer in the full domain.
+    fn layer_grains(&self, n: usize) -> f64 {
+        let mut g = 0.0;
+        for p in &self.parts {
+            let r = p.row(n);
+            g += r.len() as f64 - if r.centre { 0.5 } else { 0.0 };
+        }
+        if self.aliased {
+            2.0 * g
+        } else {
+            g
+        }
+    }
+}
+
+/// Run a validated scenario's deterministic propagation.
+pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
+    sc.validate()?;
+    let domain = Domain::new(sc);
+    let sieved = matches!(
+        sc.lattice,
+        LatticeSpec::Wedge {
+            construction: Construction::Sieved,
+            ..
+        }
+    );
+    match &sc.rule {
+        RuleSpec::Symmetric { theta_deg } => {
+            let t = theta_deg.to_radians();
+            let k = TwoNeighbour::new(t, t);
+            Engine::new(&domain, sc, [k, k])?.run()
+        }
+        RuleSpec::Asymmetric {
+            theta_left_deg,
+            theta_right_deg,
+        } => {
+            let k = TwoNeighbour::new(theta_left_deg.to_radians(), theta_right_deg.to_radians());
+            let left = if sieved { k.mirrored() } else { k };
+            Engine::new(&domain, sc, [k, left])?.run()
+        }
+        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
+            let k = ThreeNeighbour::new(theta_deg.to_radians(), *alpha);
+            Engine::new(&domain, sc, [k, k])?.run()
+        }
+        RuleSpec::Trollope { theta_deg, k } => {
+            let k = Trollope::new(theta_deg.to_radians(), *k);
+            Engine::new(&domain, sc, [k, k])?.run()
+        }
+        RuleSpec::QModel { neighbours, .. } => {
+            let q = QModel::new(&sc.rule.q_fractions().expect("validated"));
+            let left = if sieved { q.mirrored() } else { q };
+            if *neighbours == 2 {
+                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.run()
+            } else {
+                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.run()
+            }
+        }
+    }
+}
+
+/// One buffer of incident forces for a part's row.
+#[derive(Clone, Debug, Default)]
+struct Buf {
+    fx: Vec<f64>,
+    fz: Vec<f64>,
+    /// Local index range that may hold non-zero values.
+    dirty: (usize, usize),
+}
+
+impl Buf {
+    fn new(cap: usize) -> Buf {
+        Buf {
+            fx: vec![0.0; cap],
+            fz: vec![0.0; cap],
+            dirty: (0, 0),
+        }
+    }
+    fn clear(&mut self) {
+        let (a, b) = self.dirty;
+        if a < b {
+            self.fx[a..b].fill(0.0);
+            self.fz[a..b].fill(0.0);
+        }
+        self.dirty = (0, 0);
+    }
+    #[inline]
+    fn mark(&mut self, a: usize, b: usize) {
+        if a >= b {
+            return;
+        }
+        if self.dirty.0 >= self.dirty.1 {
+            self.dirty = (a, b);
+        } else {
+            self.dirty = (self.dirty.0.min(a), self.dirty.1.max(b));
+        }
+    }
+    #[inline]
+    fn add(&mut self, i: usize, f: Force) {
+        self.fx[i] += f[0];
+        self.fz[i] += f[1];
+        self.mark(i, i + 1);
+    }
+}
+
+/// A load on one grain copy: layer, part, lattice index, force in own coordinates.
+#[derive(Clone, Copy, Debug)]
+struct PlacedLoad {
+    layer: usize,
+    part: usize,
+    site: i64,
+    force: Force,
+}
+
+struct Engine<'a, K: Kernel> {
+    d: &'a Domain,
+    kernels: [K; 2],
+    weight: f64,
+    light_cone: bool,
+    loads: Vec<PlacedLoad>,
+    profile_layers: Vec<usize>,
+    cur: Vec<Buf>,
+    next: Vec<Buf>,
+    walls: Vec<[ForceSum; 2]>,
+    total: ForceSum,
+    row_balance: RowBalance,
+    updates: u64,
+}
+
+/// Where the sites of a layer end up when deposits land on them.
+struct Sink<'a> {
+    d: &'a Domain,
+    rows: &'a [Row],
+    layer: usize,
+    next: &'a mut [Buf],
+    walls: &'a mut [[ForceSum; 2]],
+}
+
+impl Sink<'_> {
+    /// Deposit force `v` (own coordinates of part `p`) on lattice site `t` of the layer.
+    fn deposit(&mut self, p: usize, t: i64, v: Force) -> Result<(), PropagationError> {
+        let part = &self.d.parts[p];
+        let row = self.rows[p];
+        if let Extent::Periodic { width } = part.extent {
+            let i = t.rem_euclid(width as i64) as usize;
+            self.next[p].add(i, v);
+            return Ok(());
+        }
+        if t >= row.lo && t < row.hi {
+            self.next[p].add((t - row.lo) as usize, v);
+            return Ok(());
+        }
+        if t >= row.hi {
+            return match part.high {
+                HighEnd::Wall => {
+                    self.walls[p][1].add(part.to_real(v));
+                    Ok(())
+                }
+                HighEnd::FreeSurface => Err(PropagationError::LeftPile {
+                    layer: self.layer - 1,
+                    x: part.x_real(self.layer, t),
+                }),
+            };
+        }
+        match part.low {
+            LowEnd::Wall => {
+                self.walls[p][0].add(part.to_real(v));
+                Ok(())
+            }
+            LowEnd::Centre => self.cross(p, t, v),
+        }
+    }
+
+    /// A bond of part `p` ends beyond the centreline, at own position x < 0.
+    fn cross(&mut self, p: usize, t: i64, v: Force) -> Result<(), PropagationError> {
+        let n = self.layer;
+        let part = self.d.parts[p];
+        let q = self.d.partner[p];
+        let qpart = self.d.parts[q];
+        let qrow = self.rows[q];
+        let y = -part.x_own(n, t); // landing point in the partner's own coordinates (> 0)
+        let vq = mirror(v);
+        let sq = qpart.shape.spacing;
+        let yq0 = qpart.x_own(n, qrow.lo);
+        if y >= yq0 - SITE_EPS * sq {
+            let u = (y - yq0) / sq;
+            let j = (u + SITE_EPS).floor();
+            let frac = u - j;
+            let j = j as i64 + qrow.lo;
+            if frac <= SITE_EPS {
+                return self.deposit(q, j, vq);
+            }
+            self.deposit(q, j, [(1.0 - frac) * vq[0], (1.0 - frac) * vq[1]])?;
+            return self.deposit(q, j + 1, [frac * vq[0], frac * vq[1]]);
+        }
+        // Between our own first site (at −x_own(lo) ≤ 0 in partner coordinates) and the partner's.
+        let row = self.rows[p];
+        let y_own = -part.x_own(n, row.lo);
+        let frac = (y - y_own) / (yq0 - y_own);
+        self.deposit(p, row.lo, [(1.0 - frac) * v[0], (1.0 - frac) * v[1]])?;
+        self.deposit(q, qrow.lo, [frac * vq[0], frac * vq[1]])
+    }
+}
+
+impl<'a, K: Kernel> Engine<'a, K> {
+    fn new(d: &'a Domain, sc: &Scenario, kernels: [K; 2]) -> Result<Self, PropagationError> {
+        let l = d.layers;
+        let cap = d
+            .parts
+            .iter()
+            .map(|p| {
+                [0, 1, l.saturating_sub(1), l]
+                    .iter()
+                    .map(|&n| p.row(n).len())
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0)
+            + 2;
+        let np = d.parts.len();
+        let mut loads = Vec::new();
+        for (index, pl) in sc.load.point_loads.iter().enumerate() {
+            place_load(d, index, pl.layer, pl.x, [pl.fx, pl.fz], &mut loads)?;
+        }
+        let overload = sc.load.overload;
+        if overload != 0.0 {
+            for n in 0..l {
+                for (p, part) in d.parts.iter().enumerate() {
+                    let row = part.row(n);
+                    if row.is_empty() {
+                        continue;
+                    }
+                    let is_slab = !matches!(part.extent, Extent::Wedge { .. });
+                    if is_slab && n > 0 {
+                        break;
+                    }
+                    let sites: Vec<i64> = if is_slab {
+                        (row.lo..row.hi).collect()
+                    } else {
+                        vec![row.hi - 1]
+                    };
+                    for a in sites {
+                        let half = row.centre && a == row.lo;
+                        let f = if half { 0.5 * overload } else { overload };
+                        loads.push(PlacedLoad {
+                            layer: n,
+                            part: p,
+                            site: a,
+                            force: [0.0, f],
+                        });
+                    }
+                }
+            }
+        }
+        loads.sort_by_key(|x| (x.layer, x.part, x.site));
+        let mut profile_layers = sc.output.profiles.clone();
+        profile_layers.sort_unstable();
+        profile_layers.dedup();
+        Ok(Engine {
+            d,
+            kernels,
+            weight: sc.load.grain_weight,
+            light_cone: sc.load.grain_weight == 0.0 && overload == 0.0,
+            loads,
+            profile_layers,
+            cur: (0..np).map(|_| Buf::new(cap)).collect(),
+            next: (0..np).map(|_| Buf::new(cap)).collect(),
+            walls: vec![[ForceSum::default(); 2]; np],
+            total: ForceSum::default(),
+            row_balance: RowBalance::default(),
+            updates: 0,
+        })
+    }
+
+    fn run(mut self) -> Result<Outcome, PropagationError> {
+        let d = self.d;
+        let np = d.parts.len();
+        let mut profiles = Vec::new();
+        let mut load_cursor = 0;
+        let first_load_layer = self.loads.first().map(|l| l.layer).unwrap_or(d.layers);
+        // Layers above the first load carry nothing when grains are weightless.
+        let start = if self.light_cone { first_load_layer } else { 0 };
+        let mut rows: Vec<Row> = d.parts.iter().map(|p| p.row(start)).collect();
+        for n in start..d.layers {
+            let rows_next: Vec<Row> = d.parts.iter().map(|p| p.row(n + 1)).collect();
+            for b in &mut self.next {
+                b.clear();
+            }
+            // uniform weights
+            if self.weight != 0.0 {
+                let g = d.layer_grains(n);
+                self.total.add([0.0, self.weight * g]);
+            }
+            let load_end = self.loads[load_cursor..]
+                .iter()
+                .position(|l| l.layer != n)
+                .map(|k| load_cursor + k)
+                .unwrap_or(self.loads.len());
+            let loads: Vec<PlacedLoad> = self.loads[load_cursor..load_end].to_vec();
+            load_cursor = load_end;
+            let mut row_push = vec![Accumulator::default(); np];
+            for p in 0..np {
+                self.step_part(p, n, rows[p], &rows_next, &loads, &mut row_push[p])?;
+            }
+            if K::ROW {
+                self.finish_rows(n, &rows, &rows_next, &row_push)?;
+            }
+            self.balance_centre(&rows_next);
+            std::mem::swap(&mut self.cur, &mut self.next);
+            rows = rows_next;
+            if self.profile_layers.binary_search(&(n + 1)).is_ok() {
+                profiles.push(self.profile(n + 1, &rows));
+            }
+        }
+        let base = if self.profile_layers.last() == Some(&d.layers) {
+            profiles.last().cloned().expect("recorded")
+        } else {
+            self.profile(d.layers, &rows)
+        };
+        let walls = self.walls_out();
+        let row_balance = K::ROW.then_some(self.row_balance);
+        Ok(Outcome {
+            column_spacing: d.parts[0].shape.spacing,
+            layer_spacing: 1.0,
+            layers: d.layers,
+            grains: d.grains(),
+            total_load: self.total.value().into(),
+            base,
+            profiles,
+            walls,
+            row_balance,
+            grain_updates: self.updates,
+        })
+    }
+
+    fn walls_out(&self) -> Option<Walls> {
+        let d = self.d;
+        let part = &d.parts[0];
+        match (part.extent, d.aliased) {
+            (Extent::Box { .. }, false) => Some(Walls {
+                left: self.walls[0][0].value().into(),
+                right: self.walls[0][1].value().into(),
+            }),
+            (Extent::Box { .. }, true) => {
+                let r = self.walls[0][1].value();
+                Some(Walls {
+                    left: mirror(r).into(),
+                    right: r.into(),
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// Propagate part `p` from layer `n` to layer `n + 1`.
+    fn step_part(
+        &mut self,
+        p: usize,
+        n: usize,
+        row: Row,
+        rows_next: &[Row],
+        loads: &[PlacedLoad],
+        row_push: &mut Accumulator,
+    ) -> Result<(), PropagationError> {
+        let d = self.d;
+        let part = d.parts[p];
+        let k = self.kernels[p.min(1)];
+        let len = row.len();
+        let rn = rows_next[p];
+        // Source window.
+        let (mut w0, mut w1) = if self.light_cone {
+            self.cur[p].dirty
+        } else {
+            (0, len)
+        };
+        for l in loads.iter().filter(|l| l.part == p) {
+            let i = (l.site - row.lo) as usize;
+            if w0 >= w1 {
+                (w0, w1) = (i, i + 1);
+            } else {
+                (w0, w1) = (w0.min(i), w1.max(i + 1));
+            }
+        }
+        w1 = w1.min(len);
+        if w0 >= w1 {
+            return Ok(());
+        }
+        self.updates += (w1 - w0) as u64;
+        // Bulk: every target inside the next row, no centre grain.
+        let offs = &K::OFFSETS[..K::BONDS];
+        let min_off = *offs.iter().min().expect("bonds");
+        let max_off = *offs.iter().max().expect("bonds");
+        let shift = row.lo - rn.lo;
+        let b0 = (-(shift + min_off)).max(0) as usize;
+        let b0 = b0.max(usize::from(row.centre));
+        let b1 = (rn.len() as i64 - shift - max_off).max(0) as usize;
+        let (b0, b1) = (b0.max(w0), b1.min(w1));
+        let own = [0.0, self.weight];
+        let centre_own = [0.0, 0.5 * self.weight];
+        if b0 < b1 {
+            let cur = &self.cur[p];
+            let next = &mut self.next[p];
+            let (cfx, cfz) = (&cur.fx[..len], &cur.fz[..len]);
+            let (nfx, nfz) = (&mut next.fx[..], &mut next.fz[..]);
+            for i in b0..b1 {
+                let out = k.split([cfx[i], cfz[i]], own);
+                for b in 0..K::BONDS {
+                    let t = (i as i64 + shift + K::OFFSETS[b]) as usize;
+                    nfx[t] += out[b][0];
+                    nfz[t] += out[b][1];
+                }
+            }
+            next.mark(
+                (b0 as i64 + shift + min_off) as usize,
+                (b1 as i64 + shift + max_off) as usize,
+            );
+            if K::ROW {
+                // every bulk grain adds the same push to its row
+                row_push.add(k.row_push(own) * (b1 - b0) as f64);
+            }
+        }
+        // Edges: the grains of the window outside the bulk.
+        let (e0, e1) = if b0 < b1 { (b0, b1) } else { (w1, w1) };
+        let mut sink = Sink {
+            d,
+            rows: rows_next,
+            layer: n + 1,
+            next: &mut self.next,
+            walls: &mut self.walls,
+        };
+        for i in (w0..e0).chain(e1..w1) {
+            let a = row.lo + i as i64;
+            let o = if row.centre && i == 0 {
+                centre_own
+            } else {
+                own
+            };
+            let cur = &self.cur[p];
+            let out = k.split([cur.fx[i], cur.fz[i]], o);
+            for b in 0..K::BONDS {
+                sink.deposit(p, a + K::OFFSETS[b], out[b])?;
+            }
+            if K::ROW {
+                row_push.add(k.row_push(o));
+            }
+        }
+        // Extra loads on single grains, by linearity.
+        for l in loads.iter().filter(|l| l.part == p) {
+            let out = k.split([0.0, 0.0], l.force);
+            for b in 0..K::BONDS {
+                sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
+            }
+            if K::ROW {
+                row_push.add(k.row_push(l.force));
+            }
+            let real = part.to_real(l.force);
+            self.total.add(real);
+            if d.aliased {
+                self.total.add(mirror(real));
+            }
+        }
+        Ok(())
+    }
+
+    /// End Trollope's row forces of layer `n`: on a wall, or where the two halves meet.
+    fn finish_rows(
+        &mut self,
+        n: usize,
+        rows: &[Row],
+        rows_next: &[Row],
+        push: &[Accumulator],
+    ) -> Result<(), PropagationError> {
+        let d = self.d;
+        let np = d.parts.len();
+        let r: Vec<f64> = push.iter().map(|a| a.value()).collect();
+        let mut sink = Sink {
+            d,
+            rows: rows_next,
+            layer: n + 1,
+            next: &mut self.next,
+            walls: &mut self.walls,
+        };
+        let mut mismatch: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for p in 0..np {
+            let part = d.parts[p];
+            if rows[p].is_empty() || matches!(part.extent, Extent::Periodic { .. }) {
+                continue;
+            }
+            match part.low {
+                LowEnd::Wall => sink.walls[p][0].add(part.to_real([-r[p], 0.0])),
+                LowEnd::Centre => {
+                    let q = d.partner[p];
+                    let c = 0.5 * (r[p] + r[q]);
+                    let hx = c - r[p];
+                    mismatch = mismatch.max((r[p] - r[q]).abs());
+                    scale = scale.max(r[p].abs()).max(r[q].abs());
+                    if hx != 0.0 {
+                        let out = self.kernels[p.min(1)].horizontal_correction(hx);
+                        for b in 0..K::BONDS {
+                            sink.deposit(p, rows[p].lo + K::OFFSETS[b], out[b])?;
+                        }
+                    }
+                }
+            }
+        }
+        if mismatch > 1e-12 * scale.max(f64::MIN_POSITIVE) && mismatch > 0.0 {
+            let rb = &mut self.row_balance;
+            rb.unbalanced_rows += 1;
+            rb.max_mismatch = rb.max_mismatch.max(mismatch);
+            rb.first_layer.get_or_insert(n);
+        }
+        Ok(())
+    }
+
+    /// Share the force on a shared centre grain equally between its two halves.
+    fn balance_centre(&mut self, rows: &[Row]) {
+        let d = self.d;
+        if !rows[0].centre {
+            return;
+        }
+        let q = d.partner[0];
+        if q == 0 && !d.aliased {
+            return;
+        }
+        let a = [self.next[0].fx[0], self.next[0].fz[0]];
+        let b = [self.next[q].fx[0], self.next[q].fz[0]];
+        let total = [a[0] - b[0], a[1] + b[1]]; // real: part 0 is unmirrored, partner mirrored
+        let half = [0.5 * total[0], 0.5 * total[1]];
+        if d.aliased {
+            // The symmetry wall takes the horizontal component.
+            self.next[0].fx[0] = 0.0;
+            self.next[0].fz[0] = half[1];
+        } else {
+            self.next[0].fx[0] = half[0];
+            self.next[0].fz[0] = half[1];
+            self.next[q].fx[0] = -half[0];
+            self.next[q].fz[0] = half[1];
+            self.next[q].mark(0, 1);
+        }
+        self.next[0].mark(0, 1);
+    }
+
+    /// Real-space profile of the forces arriving on layer `n` (in `self.cur`).
+    fn profile(&self, n: usize, rows: &[Row]) -> Profile {
+        let d = self.d;
+        let mut xs = Vec::new();
+        let mut fs: Vec<Force> = Vec::new();
+        let get = |p: usize, i: usize| [self.cur[p].fx[i], self.cur[p].fz[i]];
+        let spacing = d.parts[0].shape.spacing;
+        if d.parts.len() == 2 || d.aliased {
+            let (p0, p1) = (0, d.partner[0]);
+            let r0 = rows[p0];
+            let r1 = rows[p1];
+            let part1 = d.parts[p1];
+            let skip1 = usize::from(r1.centre);
+            for i in (skip1..r1.len()).rev() {
+                xs.push(-part1.x_own(n, r1.lo + i as i64));
+                let f = get(p1, i);
+                fs.push(mirror(f));
+            }
+            for i in 0..r0.len() {
+                xs.push(d.parts[p0].x_own(n, r0.lo + i as i64));
+                let mut f = get(p0, i);
+                if i == 0 && r0.centre {
+                    let g = mirror(get(p1, 0));
+                    f = [f[0] + g[0], f[1] + g[1]];
+                }
+                fs.push(f);
+            }
+        } else {
+            let part = d.parts[0];
+            let row = rows[0];
+            let mut v: Vec<(f64, Force)> = (0..row.len())
+                .map(|i| (part.x_real(n, row.lo + i as i64), get(0, i)))
+                .collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (x, f) in v {
+                xs.push(x);
+                fs.push(f);
+            }
+        }
+        let m = xs.len();
+        let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
+        let cell = |j: usize| -> f64 {
+            if periodic || m < 3 || j == 0 || j + 1 == m {
+                spacing
+            } else {
+                0.5 * (xs[j + 1] - xs[j - 1])
+            }
+        };
+        let sigma_zz = (0..m).map(|j| fs[j][1] / cell(j)).collect();
+        let sigma_xz = (0..m).map(|j| fs[j][0] / cell(j)).collect();
+        Profile {
+            layer: n,
+            z: n as f64,
+            force_x: fs.iter().map(|f| f[0]).collect(),
+            force_z: fs.iter().map(|f| f[1]).collect(),
+            x: xs,
+            sigma_zz,
+            sigma_xz,
+        }
+    }
+}
+
+/// Put a point load on the grain nearest `x` in its layer.
+///
+/// A load equidistant from two grains (within rounding) is shared equally between them, so a load
+/// on the centreline of a symmetric lattice stays symmetric. A shared centre grain gets half of the
+/// load in each of its two halves. In a half domain the mirror image of each site is a candidate too.
+fn place_load(
+    d: &Domain,
+    index: usize,
+    layer: usize,
+    x: f64,
+    f: Force,
+    out: &mut Vec<PlacedLoad>,
+) -> Result<(), PropagationError> {
+    let spacing = d.parts[0].shape.spacing;
+    let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
+    // (distance, part, site, mirrored image)
+    let mut cands: Vec<(f64, usize, i64, bool)> = Vec::new();
+    let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (p, part) in d.parts.iter().enumerate() {
+        let row = part.row(layer);
+        for a in row.lo..row.hi {
+            let xr = part.x_real(layer, a);
+            let images: &[bool] = if d.aliased { &[false, true] } else { &[false] };
+            for &m in images {
+                let xi = if m { -xr } else { xr };
+                min = min.min(xi);
+                max = max.max(xi);
+                let mut dist = (xi - x).abs();
+                if periodic {
+                    let l = row.len() as f64 * spacing;
+                    dist = dist.min(l - dist);
+                }
+                cands.push((dist, p, a, m));
+            }
+        }
+    }
+    let outside = PropagationError::LoadOutside {
+        index,
+        x,
+        layer,
+        min,
+        max,
+    };
+    if cands.is_empty() || (!periodic && (x < min - 0.5 * spacing || x > max + 0.5 * spacing)) {
+        return Err(outside);
+    }
+    let best = cands.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+    let tol = SITE_EPS * spacing;
+    let mut chosen: Vec<(usize, i64, bool)> = cands
+        .iter()
+        .filter(|c| c.0 <= best + tol)
+        .map(|c| (c.1, c.2, c.3))
+        .collect();
+    // A centre grain appears in both parts (and as its own mirror image): keep one entry per grain.
+    chosen.sort_by_key(|c| (c.0, c.1, c.2));
+    chosen.dedup_by(|a, b| {
+        let ca = d.parts[a.0].row(layer);
+        let cb = d.parts[b.0].row(layer);
+        (ca.centre && a.1 == ca.lo) && (cb.centre && b.1 == cb.lo)
+    });
+    let share = 1.0 / chosen.len() as f64;
+    for (p, a, m) in chosen {
+        if m {
+            // the mirror image of a half-domain site: its share is carried by the implicit twin
+            continue;
+        }
+        let g = [share * f[0], share * f[1]];
+        let part = d.parts[p];
+        let row = part.row(layer);
+        if row.centre && a == row.lo {
+            let half = [0.5 * g[0], 0.5 * g[1]];
+            out.push(PlacedLoad {
+                layer,
+                part: p,
+                site: a,
+                force: part.to_real(half),
+            });
+            if !d.aliased {
+                let q = d.partner[p];
+                let qrow = d.parts[q].row(layer);
+                out.push(PlacedLoad {
+                    layer,
+                    part: q,
+                    site: qrow.lo,
+                    force: d.parts[q].to_real(half),
+                });
+            }
+        } else {
+            out.push(PlacedLoad {
+                layer,
+                part: p,
+                site: a,
+                force: part.to_real(g),
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,63 @@
+//! Force-transfer rules: how one grain splits the force it receives among its lower neighbours.
+//!
+//! Every rule is a small `Copy` struct implementing [`Kernel`]. The propagation engine is generic
+//! over the kernel, so each rule is monomorphised: the rule is chosen once per run, never per grain.
+//!
+//! All kernels work in a part's *own space*: the right half of a wedge uses real coordinates, the
+//! left half of a poured wedge works in mirrored coordinates (x → −x), so one kernel serves both.
+//! A kernel sees the *incident* force on a grain (vector sum of the contact forces pushed onto it by
+//! the grains above) and the grain's *own load* (its weight plus any external load on it), and returns
+//! the force vectors it pushes onto each lower neighbour.
+
+mod q_model;
+mod three_neighbour;
+mod trollope;
+mod two_neighbour;
+
+pub use q_model::{QModel, QModel2, QModel3};
+pub use three_neighbour::ThreeNeighbour;
+pub use trollope::Trollope;
+pub use two_neighbour::TwoNeighbour;
+
+/// A force vector `[fx, fz]` (z down, compression positive).
+pub type Force = [f64; 2];
+
+/// A monomorphised force-transfer rule.
+pub trait Kernel: Copy + Send + Sync + 'static {
+    /// Number of lower neighbours a grain pushes on (2 or 3).
+    const BONDS: usize;
+    /// Lattice-index offsets, in the next layer, of the lower neighbours (first `BONDS` used).
+    /// Site `a` of layer `n` pushes on sites `a + OFFSETS[b]` of layer `n + 1`.
+    const OFFSETS: [i64; 3];
+    /// Whether the rule also passes a horizontal force along its row (Trollope).
+    const ROW: bool = false;
+
+    /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
+    /// Entries past `BONDS` are zero.
+    fn split(&self, inc: Force, own: Force) -> [Force; 3];
+
+    /// Horizontal force this grain adds to the row force it passes toward own −x (Trollope only).
+    #[inline(always)]
+    fn row_push(&self, _own: Force) -> f64 {
+        0.0
+    }
+
+    /// Forces sent down the grain's bonds that give it a net horizontal force `hx` (own space)
+    /// and no vertical force: used to balance a grain whose row force is cut short (Trollope).
+    #[inline(always)]
+    fn horizontal_correction(&self, _hx: f64) -> [Force; 3] {
+        [[0.0; 2]; 3]
+    }
+}
+
+/// Geometry a rule imposes on its lattice, in the part's own space (layer spacing h = 1):
+/// site `a` of layer `n` sits at `x = x_off + n * drift + a * spacing`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatticeShape {
+    /// Horizontal distance between neighbouring grains of one layer.
+    pub spacing: f64,
+    /// Horizontal shift of the lattice from one layer to the next.
+    pub drift: f64,
+    /// Bond displacement `dx` per layer for each bond (first `BONDS` used).
+    pub bond_dx: [f64; 3],
+}

@@ -1,0 +1,98 @@
+//! Scalar q-model (Liu et al. 1995; Coppersmith et al. 1996): the parabolic limit.
+
+use super::{Force, Kernel, LatticeShape};
+
+/// Scalar q-model: a grain passes fractions `q_j` (summing to 1) of its vertical load plus weight
+/// to its `N` lower neighbours. Only vertical forces are carried (`fx ≡ 0`).
+///
+/// `N = 2` uses a staggered lattice (neighbours at `x ± 1/2` one layer down, spacing 1);
+/// `N = 3` a square lattice (neighbours at `x − 1, x, x + 1`).
+///
+/// ```
+/// use forcelattice::rules::{Kernel, QModel, QModel2};
+/// let r = QModel2(QModel::new(&[0.25, 0.75]));
+/// let out = r.split([0.0, 2.0], [0.0, 1.0]);
+/// assert_eq!(out[0][1], 0.75);
+/// assert_eq!(out[1][1], 2.25);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QModel {
+    q: [f64; 3],
+    n: usize,
+}
+
+impl QModel {
+    /// Model with the given fractions, listed from the leftmost lower neighbour (2 or 3 entries).
+    pub fn new(q: &[f64]) -> Self {
+        let mut a = [0.0; 3];
+        a[..q.len()].copy_from_slice(q);
+        QModel { q: a, n: q.len() }
+    }
+
+    /// Number of lower neighbours.
+    pub fn neighbours(&self) -> usize {
+        self.n
+    }
+
+    /// The fractions, leftmost first.
+    pub fn fractions(&self) -> &[f64] {
+        &self.q[..self.n]
+    }
+
+    /// Mirror image: the fractions in reverse order.
+    pub fn mirrored(&self) -> Self {
+        let mut q = self.q;
+        q[..self.n].reverse();
+        QModel { q, n: self.n }
+    }
+
+    /// Staggered (N = 2) or square (N = 3) lattice of unit spacing.
+    pub fn shape(&self) -> LatticeShape {
+        if self.n == 2 {
+            LatticeShape {
+                spacing: 1.0,
+                drift: 0.5,
+                bond_dx: [-0.5, 0.5, 0.0],
+            }
+        } else {
+            LatticeShape {
+                spacing: 1.0,
+                drift: 0.0,
+                bond_dx: [-1.0, 0.0, 1.0],
+            }
+        }
+    }
+}
+
+/// Two-neighbour q-model kernel (monomorphised separately from the three-neighbour one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QModel2(pub QModel);
+/// Three-neighbour q-model kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QModel3(pub QModel);
+
+impl Kernel for QModel2 {
+    const BONDS: usize = 2;
+    const OFFSETS: [i64; 3] = [-1, 0, 0];
+
+    #[inline(always)]
+    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+        let fz = inc[1] + own[1];
+        [[0.0, self.0.q[0] * fz], [0.0, self.0.q[1] * fz], [0.0, 0.0]]
+    }
+}
+
+impl Kernel for QModel3 {
+    const BONDS: usize = 3;
+    const OFFSETS: [i64; 3] = [-1, 0, 1];
+
+    #[inline(always)]
+    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+        let fz = inc[1] + own[1];
+        [
+            [0.0, self.0.q[0] * fz],
+            [0.0, self.0.q[1] * fz],
+            [0.0, self.0.q[2] * fz],
+        ]
+    }
+}

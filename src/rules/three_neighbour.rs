@@ -1,0 +1,78 @@
+//! Three-neighbour rule (Claudin et al. 1998): bonds below-left, directly below, below-right.
+
+use super::{Force, Kernel, LatticeShape};
+
+/// Three-neighbour rule: diagonal bonds at `±θ` and a vertical bond carrying `f2 = α (f1 + f3)`.
+///
+/// Force balance gives `f1 + f3 = Fz/(cos θ + α)` and `f3 − f1 = Fx / sin θ`.
+///
+/// ```
+/// use forcelattice::rules::{Kernel, ThreeNeighbour};
+/// let r = ThreeNeighbour::new(45f64.to_radians(), 0.5);
+/// let out = r.split([0.0, 0.0], [0.0, 1.0]);
+/// let fz: f64 = out.iter().map(|f| f[1]).sum();
+/// assert!((fz - 1.0).abs() < 1e-15);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThreeNeighbour {
+    theta: f64,
+    alpha: f64,
+    inv_sum: f64,
+    inv_sin: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl ThreeNeighbour {
+    /// Rule with diagonal angle `theta` (radians, in (0, π/2)) and vertical share `alpha ≥ 0`.
+    pub fn new(theta: f64, alpha: f64) -> Self {
+        ThreeNeighbour {
+            theta,
+            alpha,
+            inv_sum: 1.0 / (theta.cos() + alpha),
+            inv_sin: 1.0 / theta.sin(),
+            sin: theta.sin(),
+            cos: theta.cos(),
+        }
+    }
+
+    /// The rule is mirror-symmetric.
+    pub fn mirrored(&self) -> Self {
+        *self
+    }
+
+    /// Square lattice of spacing `tan θ`, no drift.
+    pub fn shape(&self) -> LatticeShape {
+        let t = self.theta.tan();
+        LatticeShape {
+            spacing: t,
+            drift: 0.0,
+            bond_dx: [-t, 0.0, t],
+        }
+    }
+
+    /// The vertical share `α`.
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+}
+
+impl Kernel for ThreeNeighbour {
+    const BONDS: usize = 3;
+    const OFFSETS: [i64; 3] = [-1, 0, 1];
+
+    #[inline(always)]
+    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+        let fx = inc[0] + own[0];
+        let fz = inc[1] + own[1];
+        let sum = fz * self.inv_sum;
+        let diff = fx * self.inv_sin;
+        let f1 = 0.5 * (sum - diff);
+        let f3 = 0.5 * (sum + diff);
+        [
+            [-f1 * self.sin, f1 * self.cos],
+            [0.0, self.alpha * sum],
+            [f3 * self.sin, f3 * self.cos],
+        ]
+    }
+}

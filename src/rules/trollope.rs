@@ -1,0 +1,119 @@
+//! Trollope's rule (1968), "clastic discontinua".
+
+use super::{Force, Kernel, LatticeShape};
+
+/// Trollope's rule with diagonal angle `θ` and share `0 < k ≤ 1`.
+///
+/// Each grain has two diagonal contact forces from above, `p` (arriving from the upper-left, pointing
+/// down-right) and `q` (from the upper-right, pointing down-left), each carried straight on along its
+/// own line, and a horizontal contact force `r` passed along its row toward own −x. With `c = cos θ`,
+/// `t = tan θ` and the grain's own vertical load `w`:
+/// `p' − p = w/[c(1+k)]`, `q' − q = wk/[c(1+k)]`, `r' = r + (1−k) w t/(1+k)`.
+/// `p` is the diagonal pointing away from the direction `r` is passed (the outward one in a wedge's
+/// right half, where `r` flows from the free surface toward the centreline). A horizontal own load
+/// `wx` (toward +x) enters the row: `r' = r + (1−k) w t/(1+k) − wx`.
+///
+/// Because all contact forces from above arrive along the two lattice diagonals, `p` and `q` are
+/// recovered exactly from the incident vector: `p = (Fz/c + Fx/s)/2`, `q = (Fz/c − Fx/s)/2`.
+///
+/// ```
+/// use forcelattice::rules::{Kernel, Trollope};
+/// let r = Trollope::new(30f64.to_radians(), 0.5);
+/// let out = r.split([0.0, 0.0], [0.0, 1.0]);
+/// let c = 30f64.to_radians().cos();
+/// // down-right (outward) diagonal carries w/[c(1+k)], down-left carries wk/[c(1+k)]
+/// assert!((out[1][1] / c - 1.0 / (c * 1.5)).abs() < 1e-15);
+/// assert!((out[0][1] / c - 0.5 / (c * 1.5)).abs() < 1e-15);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trollope {
+    theta: f64,
+    k: f64,
+    sin: f64,
+    cos: f64,
+    inv_sin: f64,
+    inv_cos: f64,
+    p_share: f64,
+    q_share: f64,
+    r_share: f64,
+}
+
+impl Trollope {
+    /// Rule with diagonal angle `theta` (radians, in (0, π/2)) and `k` in (0, 1].
+    pub fn new(theta: f64, k: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        Trollope {
+            theta,
+            k,
+            sin: s,
+            cos: c,
+            inv_sin: 1.0 / s,
+            inv_cos: 1.0 / c,
+            p_share: 1.0 / (c * (1.0 + k)),
+            q_share: k / (c * (1.0 + k)),
+            r_share: (1.0 - k) * theta.tan() / (1.0 + k),
+        }
+    }
+
+    /// The share `k`.
+    pub fn k(&self) -> f64 {
+        self.k
+    }
+
+    /// In its own space the rule of a mirrored part is the same rule.
+    pub fn mirrored(&self) -> Self {
+        *self
+    }
+
+    /// Staggered lattice: spacing `2 tan θ`, drift `tan θ`.
+    pub fn shape(&self) -> LatticeShape {
+        let t = self.theta.tan();
+        LatticeShape {
+            spacing: 2.0 * t,
+            drift: t,
+            bond_dx: [-t, t, 0.0],
+        }
+    }
+
+    /// Diagonal magnitudes `(p, q)` carried by an incident force that arrived along the diagonals.
+    #[inline(always)]
+    pub fn diagonals(&self, inc: Force) -> (f64, f64) {
+        let a = inc[1] * self.inv_cos;
+        let b = inc[0] * self.inv_sin;
+        (0.5 * (a + b), 0.5 * (a - b))
+    }
+}
+
+impl Kernel for Trollope {
+    const BONDS: usize = 2;
+    const OFFSETS: [i64; 3] = [-1, 0, 0];
+    const ROW: bool = true;
+
+    #[inline(always)]
+    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+        let (p, q) = self.diagonals(inc);
+        let p2 = p + own[1] * self.p_share;
+        let q2 = q + own[1] * self.q_share;
+        [
+            [-q2 * self.sin, q2 * self.cos],
+            [p2 * self.sin, p2 * self.cos],
+            [0.0, 0.0],
+        ]
+    }
+
+    #[inline(always)]
+    fn row_push(&self, own: Force) -> f64 {
+        own[1] * self.r_share - own[0]
+    }
+
+    #[inline(always)]
+    fn horizontal_correction(&self, hx: f64) -> [Force; 3] {
+        // δp = hx/(2s) along (s, c), δq = −δp along (−s, c): net (hx, 0).
+        let dp = 0.5 * hx * self.inv_sin;
+        [
+            [dp * self.sin, -dp * self.cos],
+            [dp * self.sin, dp * self.cos],
+            [0.0, 0.0],
+        ]
+    }
+}

@@ -1,0 +1,88 @@
+//! Two-neighbour rules: symmetric (Hong 1993; Bouchaud, Cates & Claudin 1995) and asymmetric.
+
+use super::{Force, Kernel, LatticeShape};
+
+/// Two-neighbour rule with the left bond at `θL` and the right bond at `θR` from the vertical.
+///
+/// The incident force plus the own load `F` is decomposed uniquely along the two bond directions
+/// `eL = (−sin θL, cos θL)` and `eR = (sin θR, cos θR)`:
+/// `fL = (Fz sin θR − Fx cos θR)/sin(θL+θR)`, `fR = (Fz sin θL + Fx cos θL)/sin(θL+θR)`.
+/// With `θL = θR = θ` this is the symmetric rule, `(f2 − f1) sin θ = Fx`, `(f1 + f2) cos θ = Fz`.
+///
+/// ```
+/// use forcelattice::rules::{Kernel, TwoNeighbour};
+/// let r = TwoNeighbour::new(30f64.to_radians(), 30f64.to_radians());
+/// let out = r.split([0.0, 0.0], [0.0, 1.0]);
+/// // each bond carries w / (2 cos θ) along its direction: vertical parts add up to the weight
+/// assert!((out[0][1] + out[1][1] - 1.0).abs() < 1e-15);
+/// assert!((out[0][0] + out[1][0]).abs() < 1e-15);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoNeighbour {
+    theta_l: f64,
+    theta_r: f64,
+    // fL = lz*Fz - lx*Fx ; fR = rz*Fz + rx*Fx
+    lz: f64,
+    lx: f64,
+    rz: f64,
+    rx: f64,
+    el: Force,
+    er: Force,
+}
+
+impl TwoNeighbour {
+    /// Rule with bond angles (radians from the vertical); both must lie in (0, π/2).
+    pub fn new(theta_l: f64, theta_r: f64) -> Self {
+        let s = (theta_l + theta_r).sin();
+        TwoNeighbour {
+            theta_l,
+            theta_r,
+            lz: theta_r.sin() / s,
+            lx: theta_r.cos() / s,
+            rz: theta_l.sin() / s,
+            rx: theta_l.cos() / s,
+            el: [-theta_l.sin(), theta_l.cos()],
+            er: [theta_r.sin(), theta_r.cos()],
+        }
+    }
+
+    /// The same rule seen in a mirror (x → −x): the two angles swap.
+    pub fn mirrored(&self) -> Self {
+        TwoNeighbour::new(self.theta_r, self.theta_l)
+    }
+
+    /// Bond magnitudes `(fL, fR)` for a total force `F` on the grain.
+    #[inline(always)]
+    pub fn magnitudes(&self, f: Force) -> (f64, f64) {
+        (
+            self.lz * f[1] - self.lx * f[0],
+            self.rz * f[1] + self.rx * f[0],
+        )
+    }
+
+    /// Lattice on which both bonds end on grains: spacing `tan θL + tan θR`, drift `tan θR`.
+    pub fn shape(&self) -> LatticeShape {
+        let (tl, tr) = (self.theta_l.tan(), self.theta_r.tan());
+        LatticeShape {
+            spacing: tl + tr,
+            drift: tr,
+            bond_dx: [-tl, tr, 0.0],
+        }
+    }
+}
+
+impl Kernel for TwoNeighbour {
+    const BONDS: usize = 2;
+    const OFFSETS: [i64; 3] = [-1, 0, 0];
+
+    #[inline(always)]
+    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+        let f = [inc[0] + own[0], inc[1] + own[1]];
+        let (fl, fr) = self.magnitudes(f);
+        [
+            [fl * self.el[0], fl * self.el[1]],
+            [fr * self.er[0], fr * self.er[1]],
+            [0.0, 0.0],
+        ]
+    }
+}

@@ -1,0 +1,656 @@
+//! Scenario files: what to simulate, as JSON.
+//!
+//! A scenario names a lattice, a rule, the loads and the outputs. Files are parsed strictly
+//! (`deny_unknown_fields` everywhere) so that a misspelt key is an error, not a silent default.
+//! Any value can be overridden from the command line by dotted path (`--set rule.k=0.3`).
+//!
+//! ```
+//! use forcelattice::scenario::Scenario;
+//! let json = r#"{
+//!   "name": "sieved",
+//!   "lattice": {"kind": "wedge", "layers": 50, "surface_slope": 1.5},
+//!   "rule": {"kind": "symmetric", "theta_deg": 30}
+//! }"#;
+//! let s = Scenario::from_json_str(json).unwrap();
+//! assert_eq!(s.load.grain_weight, 1.0);
+//! s.validate().unwrap();
+//! ```
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use thiserror::Error;
+
+/// Errors met while reading, overriding or validating a scenario.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Io {
+        /// The path given.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text is not valid JSON, or does not have the scenario's shape.
+    #[error("invalid scenario {origin}: {message}")]
+    Parse {
+        /// Where the text came from.
+        origin: String,
+        /// What serde said, with line and column.
+        message: String,
+    },
+    /// A `--set` override is malformed or names a path that does not exist.
+    #[error("bad override `{spec}`: {reason}")]
+    Override {
+        /// The override as given.
+        spec: String,
+        /// Why it cannot be applied.
+        reason: String,
+    },
+    /// A value is outside its allowed range.
+    #[error("{key} = {value}: {allowed}")]
+    Invalid {
+        /// Dotted path of the offending key.
+        key: String,
+        /// The value found.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+}
+
+fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        key: key.to_string(),
+        value: value.to_string(),
+        allowed: allowed.into(),
+    }
+}
+
+/// A complete scenario.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used in summaries and plot titles.
+    #[serde(default)]
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The lattice geometry.
+    pub lattice: LatticeSpec,
+    /// The force-transfer rule.
+    pub rule: RuleSpec,
+    /// Weights and external loads.
+    #[serde(default)]
+    pub load: LoadSpec,
+    /// What to record besides the base profile.
+    #[serde(default)]
+    pub output: OutputSpec,
+    /// Seed of the random streams (noisy rules).
+    #[serde(default)]
+    pub seed: u64,
+    /// Number of realisations (noisy rules).
+    #[serde(default = "one_u64")]
+    pub samples: u64,
+}
+
+fn one_u64() -> u64 {
+    1
+}
+fn one_f64() -> f64 {
+    1.0
+}
+
+/// Side boundaries of a slab.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Sides {
+    /// The slab wraps around: the last column neighbours the first.
+    #[default]
+    Periodic,
+    /// Rigid side walls take any force sent across them.
+    Walls,
+}
+
+/// How a wedge was built.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Construction {
+    /// The rule as given everywhere (a pile built by sieving).
+    #[default]
+    Sieved,
+    /// The rule for the right half, its mirror image for the left half (poured from a point).
+    Poured,
+}
+
+/// Whether to simulate the whole scene or use its mirror symmetry.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Symmetry {
+    /// Simulate the whole domain.
+    #[default]
+    Full,
+    /// Simulate x ≥ 0 only, against a frictionless symmetry wall at x = 0.
+    Half,
+}
+
+/// Lattice geometry.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LatticeSpec {
+    /// A flat layer of `width` grains, `layers` deep.
+    Slab {
+        /// Grains per layer.
+        width: usize,
+        /// Number of grain layers.
+        layers: usize,
+        /// Periodic sides or rigid walls.
+        #[serde(default)]
+        sides: Sides,
+        /// Full domain or half domain with a symmetry wall.
+        #[serde(default)]
+        symmetry: Symmetry,
+    },
+    /// A two-dimensional pile with its apex at the top.
+    Wedge {
+        /// Number of grain layers (the apex is layer 0).
+        layers: usize,
+        /// Half-width gained per unit depth (χ = cot of the free-surface angle).
+        surface_slope: f64,
+        /// Sieved or poured.
+        #[serde(default)]
+        construction: Construction,
+        /// Full domain or half domain with a symmetry wall.
+        #[serde(default)]
+        symmetry: Symmetry,
+    },
+}
+
+impl LatticeSpec {
+    /// Number of grain layers.
+    pub fn layers(&self) -> usize {
+        match self {
+            LatticeSpec::Slab { layers, .. } | LatticeSpec::Wedge { layers, .. } => *layers,
+        }
+    }
+    /// Requested symmetry treatment.
+    pub fn symmetry(&self) -> Symmetry {
+        match self {
+            LatticeSpec::Slab { symmetry, .. } | LatticeSpec::Wedge { symmetry, .. } => *symmetry,
+        }
+    }
+}
+
+/// q-model fractions.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum QSpec {
+    /// For two neighbours: the fraction sent to the lower-left neighbour.
+    Left(f64),
+    /// Explicit fractions for each lower neighbour, leftmost first (must sum to 1).
+    Fractions(Vec<f64>),
+}
+
+/// The force-transfer rule, spelt as in the seed paper's appendix.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RuleSpec {
+    /// Symmetric two-neighbour rule (BCC): bonds at ±θ.
+    Symmetric {
+        /// Bond angle from the vertical, degrees.
+        theta_deg: f64,
+    },
+    /// Asymmetric two-neighbour rule: left bond at θL, right bond at θR.
+    Asymmetric {
+        /// Left bond angle from the vertical, degrees.
+        theta_left_deg: f64,
+        /// Right bond angle from the vertical, degrees.
+        theta_right_deg: f64,
+    },
+    /// Three-neighbour rule: diagonals at ±θ and a vertical bond with f2 = α (f1 + f3).
+    ThreeNeighbour {
+        /// Diagonal angle from the vertical, degrees.
+        theta_deg: f64,
+        /// Vertical share α ≥ 0.
+        alpha: f64,
+    },
+    /// Trollope's rule.
+    Trollope {
+        /// Diagonal angle from the vertical, degrees.
+        theta_deg: f64,
+        /// Share k in (0, 1].
+        k: f64,
+    },
+    /// Scalar q-model.
+    QModel {
+        /// Number of lower neighbours (2 or 3).
+        neighbours: usize,
+        /// Fractions passed to each neighbour.
+        q: QSpec,
+    },
+}
+
+impl RuleSpec {
+    /// True if the rule is its own mirror image.
+    pub fn is_mirror_symmetric(&self) -> bool {
+        match self {
+            RuleSpec::Symmetric { .. }
+            | RuleSpec::ThreeNeighbour { .. }
+            | RuleSpec::Trollope { .. } => true,
+            RuleSpec::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => theta_left_deg == theta_right_deg,
+            RuleSpec::QModel { .. } => match self.q_fractions() {
+                Some(q) => q.iter().zip(q.iter().rev()).all(|(a, b)| a == b),
+                None => false,
+            },
+        }
+    }
+
+    /// The q-model fractions, leftmost first (None for other rules or malformed q).
+    pub fn q_fractions(&self) -> Option<Vec<f64>> {
+        match self {
+            RuleSpec::QModel { neighbours, q } => match q {
+                QSpec::Left(l) if *neighbours == 2 => Some(vec![*l, 1.0 - *l]),
+                QSpec::Left(_) => None,
+                QSpec::Fractions(v) => Some(v.clone()),
+            },
+            _ => None,
+        }
+    }
+}
+
+/// A concentrated external force on one grain.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PointLoad {
+    /// Horizontal position (x = 0 on the centreline of a wedge or the middle of a slab);
+    /// the load goes to the grain nearest `x` in its layer.
+    pub x: f64,
+    /// Layer index (0 = top).
+    pub layer: usize,
+    /// Horizontal force component (toward +x).
+    #[serde(default)]
+    pub fx: f64,
+    /// Vertical force component (downward).
+    #[serde(default)]
+    pub fz: f64,
+}
+
+/// Weights and external loads.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSpec {
+    /// Weight of every grain.
+    #[serde(default = "one_f64")]
+    pub grain_weight: f64,
+    /// Concentrated loads, each acting on its grain like extra weight.
+    #[serde(default)]
+    pub point_loads: Vec<PointLoad>,
+    /// Extra vertical load on every top-surface grain.
+    #[serde(default)]
+    pub overload: f64,
+}
+
+impl Default for LoadSpec {
+    fn default() -> Self {
+        LoadSpec {
+            grain_weight: 1.0,
+            point_loads: Vec::new(),
+            overload: 0.0,
+        }
+    }
+}
+
+/// What to record.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Layers at which to record a profile besides the base: profile `n` is the force crossing
+    /// into layer `n` from above (`n = layers` is the base).
+    #[serde(default)]
+    pub profiles: Vec<usize>,
+}
+
+impl Scenario {
+    /// Parse a scenario from JSON text.
+    pub fn from_json_str(text: &str) -> Result<Self, ScenarioError> {
+        let value: Value = serde_json::from_str(text).map_err(|e| ScenarioError::Parse {
+            origin: "text".into(),
+            message: e.to_string(),
+        })?;
+        Self::from_value(value, "text")
+    }
+
+    /// Build a scenario from a JSON value.
+    pub fn from_value(value: Value, origin: &str) -> Result<Self, ScenarioError> {
+        serde_json::from_value(value).map_err(|e| ScenarioError::Parse {
+            origin: origin.into(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Read a scenario file and apply `--set path=value` overrides.
+    pub fn load(path: &std::path::Path, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.display().to_string(),
+            source: e,
+        })?;
+        let mut value: Value = serde_json::from_str(&text).map_err(|e| ScenarioError::Parse {
+            origin: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        for o in overrides {
+            apply_override(&mut value, o)?;
+        }
+        Self::from_value(value, &path.display().to_string())
+    }
+
+    /// The scenario as a JSON value (defaults filled in).
+    pub fn to_value(&self) -> Value {
+        serde_json::to_value(self).expect("scenario serialises")
+    }
+
+    /// Check every value against its allowed range.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let layers = self.lattice.layers();
+        if layers == 0 {
+            return Err(invalid("lattice.layers", layers, "must be at least 1"));
+        }
+        let angle = |key: &str, v: f64| -> Result<(), ScenarioError> {
+            if !(v > 0.0 && v < 90.0) {
+                return Err(invalid(
+                    key,
+                    v,
+                    "bond angles are measured from the vertical and must lie in (0°, 90°)",
+                ));
+            }
+            Ok(())
+        };
+        match &self.rule {
+            RuleSpec::Symmetric { theta_deg } => angle("rule.theta_deg", *theta_deg)?,
+            RuleSpec::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => {
+                angle("rule.theta_left_deg", *theta_left_deg)?;
+                angle("rule.theta_right_deg", *theta_right_deg)?;
+            }
+            RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
+                angle("rule.theta_deg", *theta_deg)?;
+                if !(*alpha >= 0.0 && alpha.is_finite()) {
+                    return Err(invalid("rule.alpha", alpha, "must be a finite number ≥ 0"));
+                }
+            }
+            RuleSpec::Trollope { theta_deg, k } => {
+                angle("rule.theta_deg", *theta_deg)?;
+                if !(*k > 0.0 && *k <= 1.0) {
+                    return Err(invalid("rule.k", k, "must lie in (0, 1]"));
+                }
+            }
+            RuleSpec::QModel { neighbours, q } => {
+                if *neighbours != 2 && *neighbours != 3 {
+                    return Err(invalid("rule.neighbours", neighbours, "must be 2 or 3"));
+                }
+                let fr = self.rule.q_fractions().ok_or_else(|| {
+                    invalid(
+                        "rule.q",
+                        serde_json::to_string(q).unwrap_or_default(),
+                        "a single number is allowed only for neighbours = 2; give a list of fractions",
+                    )
+                })?;
+                if fr.len() != *neighbours {
+                    return Err(invalid(
+                        "rule.q",
+                        format!("{fr:?}"),
+                        format!("needs exactly {neighbours} fractions"),
+                    ));
+                }
+                if fr.iter().any(|v| !(0.0..=1.0).contains(v)) {
+                    return Err(invalid(
+                        "rule.q",
+                        format!("{fr:?}"),
+                        "fractions must lie in [0, 1]",
+                    ));
+                }
+                let sum: f64 = fr.iter().sum();
+                if (sum - 1.0).abs() > 1e-12 {
+                    return Err(invalid(
+                        "rule.q",
+                        format!("{fr:?}"),
+                        "fractions must sum to 1",
+                    ));
+                }
+                for (i, p) in self.load.point_loads.iter().enumerate() {
+                    if p.fx != 0.0 {
+                        return Err(invalid(
+                            &format!("load.point_loads[{i}].fx"),
+                            p.fx,
+                            "the scalar q-model carries vertical forces only: fx must be 0",
+                        ));
+                    }
+                }
+            }
+        }
+        let w = self.load.grain_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(invalid(
+                "load.grain_weight",
+                w,
+                "must be a finite number ≥ 0",
+            ));
+        }
+        if !self.load.overload.is_finite() {
+            return Err(invalid(
+                "load.overload",
+                self.load.overload,
+                "must be finite",
+            ));
+        }
+        for (i, p) in self.load.point_loads.iter().enumerate() {
+            if p.layer >= layers {
+                return Err(invalid(
+                    &format!("load.point_loads[{i}].layer"),
+                    p.layer,
+                    format!("must be a grain layer, 0 ..= {}", layers - 1),
+                ));
+            }
+            if !(p.x.is_finite() && p.fx.is_finite() && p.fz.is_finite()) {
+                return Err(invalid(
+                    &format!("load.point_loads[{i}]"),
+                    format!("x={}, fx={}, fz={}", p.x, p.fx, p.fz),
+                    "x, fx and fz must be finite",
+                ));
+            }
+        }
+        for &p in &self.output.profiles {
+            if p == 0 || p > layers {
+                return Err(invalid(
+                    "output.profiles",
+                    p,
+                    format!("profile layers run from 1 to lattice.layers = {layers}"),
+                ));
+            }
+        }
+        if self.samples == 0 {
+            return Err(invalid("samples", 0, "must be at least 1"));
+        }
+        match &self.lattice {
+            LatticeSpec::Slab { width, sides, .. } => {
+                if *width < 2 {
+                    return Err(invalid("lattice.width", width, "must be at least 2 grains"));
+                }
+                if *sides == Sides::Periodic {
+                    if let RuleSpec::Trollope { k, .. } = &self.rule {
+                        if *k < 1.0 {
+                            return Err(invalid(
+                                "lattice.sides",
+                                "\"periodic\"",
+                                "Trollope's row force (k < 1) grows along every row and a periodic row cannot balance it; use \"walls\"",
+                            ));
+                        }
+                    }
+                }
+            }
+            LatticeSpec::Wedge {
+                surface_slope,
+                construction,
+                ..
+            } => {
+                if !(surface_slope.is_finite() && *surface_slope > 0.0) {
+                    return Err(invalid(
+                        "lattice.surface_slope",
+                        surface_slope,
+                        "must be a positive number (half-width gained per unit depth)",
+                    ));
+                }
+                if let RuleSpec::Trollope { .. } = &self.rule {
+                    if *construction == Construction::Sieved {
+                        return Err(invalid(
+                            "lattice.construction",
+                            "\"sieved\"",
+                            "Trollope's row force must run from each free surface toward the centreline; use \"poured\"",
+                        ));
+                    }
+                }
+                let reach = self.max_bond_reach();
+                if *surface_slope <= reach * (1.0 + 1e-9) {
+                    return Err(invalid(
+                        "lattice.surface_slope",
+                        surface_slope,
+                        format!(
+                            "must exceed the steepest bond's horizontal reach per layer ({reach:.6}), or forces would leave the pile through its free surface"
+                        ),
+                    ));
+                }
+            }
+        }
+        if self.lattice.symmetry() == Symmetry::Half {
+            self.validate_half()?;
+        }
+        Ok(())
+    }
+
+    /// Largest horizontal distance a bond travels per layer.
+    pub fn max_bond_reach(&self) -> f64 {
+        let t = |d: f64| d.to_radians().tan();
+        match &self.rule {
+            RuleSpec::Symmetric { theta_deg }
+            | RuleSpec::ThreeNeighbour { theta_deg, .. }
+            | RuleSpec::Trollope { theta_deg, .. } => t(*theta_deg),
+            RuleSpec::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => t(*theta_left_deg).max(t(*theta_right_deg)),
+            RuleSpec::QModel { neighbours, .. } => {
+                if *neighbours == 2 {
+                    0.5
+                } else {
+                    1.0
+                }
+            }
+        }
+    }
+
+    fn validate_half(&self) -> Result<(), ScenarioError> {
+        let mirror_ok = match &self.lattice {
+            LatticeSpec::Wedge { construction, .. } => {
+                *construction == Construction::Poured || self.rule.is_mirror_symmetric()
+            }
+            LatticeSpec::Slab { sides, .. } => {
+                if *sides == Sides::Periodic {
+                    return Err(invalid(
+                        "lattice.symmetry",
+                        "\"half\"",
+                        "a half domain needs side walls (sides = \"walls\") or a wedge",
+                    ));
+                }
+                self.rule.is_mirror_symmetric()
+            }
+        };
+        if !mirror_ok {
+            return Err(invalid(
+                "lattice.symmetry",
+                "\"half\"",
+                "the scene is not mirror-symmetric (use a mirror-symmetric rule or a poured wedge)",
+            ));
+        }
+        for (i, p) in self.load.point_loads.iter().enumerate() {
+            if p.x != 0.0 || p.fx != 0.0 {
+                return Err(invalid(
+                    &format!("load.point_loads[{i}]"),
+                    format!("x={}, fx={}", p.x, p.fx),
+                    "with symmetry = \"half\" point loads must sit on the centreline (x = 0) with fx = 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Apply one `path=value` override to a scenario JSON value.
+///
+/// The value uses JSON syntax (`0.3`, `"walls"`, `[1,2]`); text that is not valid JSON is taken as
+/// a string, so `--set lattice.sides=walls` works. Every parent on the path must exist; the last key
+/// may be new (strict parsing afterwards rejects keys the scenario does not know).
+pub fn apply_override(root: &mut Value, spec: &str) -> Result<(), ScenarioError> {
+    let err = |reason: String| ScenarioError::Override {
+        spec: spec.to_string(),
+        reason,
+    };
+    let (path, raw) = spec
+        .split_once('=')
+        .ok_or_else(|| err("expected PATH=VALUE, e.g. rule.k=0.3".into()))?;
+    let path = path.trim();
+    if path.is_empty() {
+        return Err(err("empty path".into()));
+    }
+    let value: Value =
+        serde_json::from_str(raw.trim()).unwrap_or_else(|_| Value::String(raw.trim().to_string()));
+    let keys: Vec<&str> = path.split('.').collect();
+    let mut node = root;
+    for (depth, key) in keys.iter().enumerate() {
+        let last = depth + 1 == keys.len();
+        let here = keys[..depth].join(".");
+        match node {
+            Value::Object(map) => {
+                if last {
+                    map.insert(key.to_string(), value);
+                    return Ok(());
+                }
+                node = map.get_mut(*key).ok_or_else(|| {
+                    err(format!(
+                        "`{}` does not exist in the scenario",
+                        keys[..=depth].join(".")
+                    ))
+                })?;
+            }
+            Value::Array(items) => {
+                let idx: usize = key.parse().map_err(|_| {
+                    err(format!(
+                        "`{here}` is a list: index it with a number, not `{key}`"
+                    ))
+                })?;
+                let len = items.len();
+                let slot = items.get_mut(idx).ok_or_else(|| {
+                    err(format!(
+                        "`{here}` has {len} entries, index {idx} does not exist"
+                    ))
+                })?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                node = slot;
+            }
+            _ => {
+                return Err(err(format!(
+                    "`{here}` is a value, not an object: cannot set `{key}` inside it"
+                )))
+            }
+        }
+    }
+    unreachable!("loop returns on the last key")
+}
