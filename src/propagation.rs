@@ -10,6 +10,9 @@
 //! When grains are weightless and there is no overload (a point-load response), only sites that
 //! carry force are visited: the work stays inside the light cone of the loads.
 
+// Hot loops index several parallel arrays at once; iterator chains would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
 use crate::rules::{
     Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,

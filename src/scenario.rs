@@ -567,7 +567,11 @@ impl Scenario {
                         "a half domain needs side walls (sides = \"walls\") or a wedge",
                     ));
                 }
-                self.rule.is_mirror_symmetric()
+                // On a slab Trollope's row force runs one way (toward −x): mirror-symmetric only if k = 1.
+                match &self.rule {
+                    RuleSpec::Trollope { k, .. } => *k == 1.0,
+                    r => r.is_mirror_symmetric(),
+                }
             }
         };
         if !mirror_ok {
