@@ -136,8 +136,8 @@ pub enum Symmetry {
 }
 
 /// Lattice geometry.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum LatticeSpec {
     /// A flat layer of `width` grains, `layers` deep.
     Slab {
@@ -193,8 +193,8 @@ pub enum QSpec {
 }
 
 /// The force-transfer rule, spelt as in the seed paper's appendix.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RuleSpec {
     /// Symmetric two-neighbour rule (BCC): bonds at ±θ.
     Symmetric {
@@ -326,9 +326,17 @@ impl Scenario {
 
     /// Build a scenario from a JSON value.
     pub fn from_value(value: Value, origin: &str) -> Result<Self, ScenarioError> {
-        serde_json::from_value(value).map_err(|e| ScenarioError::Parse {
-            origin: origin.into(),
-            message: e.to_string(),
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            ScenarioError::Parse {
+                origin: origin.into(),
+                message: if path == "." || path.is_empty() || inner.starts_with(&path) {
+                    inner
+                } else {
+                    format!("at `{path}`: {inner}")
+                },
+            }
         })
     }
 
@@ -657,4 +665,199 @@ pub fn apply_override(root: &mut Value, spec: &str) -> Result<(), ScenarioError>
         }
     }
     unreachable!("loop returns on the last key")
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tagged enums are parsed by hand: serde's derived internally tagged enums buffer their content
+// and lose the path of a bad key, so `lattice.layers = -3` would only be reported "at lattice".
+// Each variant is read from its own strict struct, and errors name the variant's key.
+
+mod raw {
+    use super::*;
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Slab {
+        pub width: usize,
+        pub layers: usize,
+        #[serde(default)]
+        pub sides: Sides,
+        #[serde(default)]
+        pub symmetry: Symmetry,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Wedge {
+        pub layers: usize,
+        pub surface_slope: f64,
+        #[serde(default)]
+        pub construction: Construction,
+        #[serde(default)]
+        pub symmetry: Symmetry,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Symmetric {
+        pub theta_deg: f64,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Asymmetric {
+        pub theta_left_deg: f64,
+        pub theta_right_deg: f64,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct ThreeNeighbour {
+        pub theta_deg: f64,
+        pub alpha: f64,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Trollope {
+        pub theta_deg: f64,
+        pub k: f64,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct QModel {
+        pub neighbours: usize,
+        pub q: QSpec,
+    }
+}
+
+/// Split a tagged object into its `kind` and the remaining fields.
+fn split_kind<E: serde::de::Error>(
+    v: Value,
+    what: &str,
+    kinds: &[&str],
+) -> Result<(String, Value), E> {
+    let Value::Object(mut map) = v else {
+        return Err(E::custom(format!(
+            "{what} must be an object with a \"kind\" key, one of {kinds:?}"
+        )));
+    };
+    let kind = match map.remove("kind") {
+        Some(Value::String(k)) => k,
+        Some(other) => {
+            return Err(E::custom(format!(
+                "{what}.kind = {other}: must be one of {kinds:?}"
+            )))
+        }
+        None => {
+            return Err(E::custom(format!(
+                "{what} needs a \"kind\" key, one of {kinds:?}"
+            )))
+        }
+    };
+    Ok((kind, Value::Object(map)))
+}
+
+/// Read one variant's fields, naming the offending key on error.
+fn variant<T: serde::de::DeserializeOwned, E: serde::de::Error>(
+    v: Value,
+    what: &str,
+    kind: &str,
+) -> Result<T, E> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path == "." || path.is_empty() {
+            E::custom(format!("{what} (kind \"{kind}\"): {inner}"))
+        } else {
+            E::custom(format!("{what}.{path} (kind \"{kind}\"): {inner}"))
+        }
+    })
+}
+
+impl<'de> Deserialize<'de> for LatticeSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        const KINDS: &[&str] = &["slab", "wedge"];
+        let (kind, rest) = split_kind(Value::deserialize(d)?, "lattice", KINDS)?;
+        Ok(match kind.as_str() {
+            "slab" => {
+                let r: raw::Slab = variant(rest, "lattice", &kind)?;
+                LatticeSpec::Slab {
+                    width: r.width,
+                    layers: r.layers,
+                    sides: r.sides,
+                    symmetry: r.symmetry,
+                }
+            }
+            "wedge" => {
+                let r: raw::Wedge = variant(rest, "lattice", &kind)?;
+                LatticeSpec::Wedge {
+                    layers: r.layers,
+                    surface_slope: r.surface_slope,
+                    construction: r.construction,
+                    symmetry: r.symmetry,
+                }
+            }
+            other => {
+                return Err(serde::de::Error::custom(format!(
+                    "lattice.kind = \"{other}\": must be one of {KINDS:?}"
+                )))
+            }
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for RuleSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        const KINDS: &[&str] = &[
+            "symmetric",
+            "asymmetric",
+            "three_neighbour",
+            "trollope",
+            "q_model",
+        ];
+        let (kind, rest) = split_kind(Value::deserialize(d)?, "rule", KINDS)?;
+        Ok(match kind.as_str() {
+            "symmetric" => {
+                let r: raw::Symmetric = variant(rest, "rule", &kind)?;
+                RuleSpec::Symmetric {
+                    theta_deg: r.theta_deg,
+                }
+            }
+            "asymmetric" => {
+                let r: raw::Asymmetric = variant(rest, "rule", &kind)?;
+                RuleSpec::Asymmetric {
+                    theta_left_deg: r.theta_left_deg,
+                    theta_right_deg: r.theta_right_deg,
+                }
+            }
+            "three_neighbour" => {
+                let r: raw::ThreeNeighbour = variant(rest, "rule", &kind)?;
+                RuleSpec::ThreeNeighbour {
+                    theta_deg: r.theta_deg,
+                    alpha: r.alpha,
+                }
+            }
+            "trollope" => {
+                let r: raw::Trollope = variant(rest, "rule", &kind)?;
+                RuleSpec::Trollope {
+                    theta_deg: r.theta_deg,
+                    k: r.k,
+                }
+            }
+            "q_model" => {
+                let r: raw::QModel = variant(rest, "rule", &kind)?;
+                RuleSpec::QModel {
+                    neighbours: r.neighbours,
+                    q: r.q,
+                }
+            }
+            other => {
+                return Err(serde::de::Error::custom(format!(
+                    "rule.kind = \"{other}\": must be one of {KINDS:?}"
+                )))
+            }
+        })
+    }
 }
