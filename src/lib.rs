@@ -1,2 +1,5 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
+
+pub mod noise;
+pub mod rng;
