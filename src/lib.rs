@@ -2,7 +2,9 @@
 #![deny(missing_docs)]
 
 pub mod lattice;
+pub mod noise;
 pub mod propagation;
 pub mod report;
+pub mod rng;
 pub mod rules;
 pub mod scenario;
