@@ -1,2 +1,3 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
+pub mod continuum;
