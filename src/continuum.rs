@@ -36,7 +36,9 @@
 //! (at `0−`) this gives `σxz(0) = (B − A)/(2λ+)` and the outgoing variables
 //! `R+(0+) = A + (λ+ − λ−) σxz(0)`, `R−'(0−) = B − (λ+ − λ−) σxz(0)`
 //! (see [`centreline_matching`]). For a single force ray hitting the centreline this is
-//! exactly vector force balance at the junction (tested in [`point_response_poured`]).
+//! exactly vector force balance at the junction used by [`point_response_poured`] (the unit
+//! tests check the two against each other). On the free surface the conditions above assume
+//! the surface is not itself a characteristic, which the validity conditions below ensure.
 //!
 //! # Closed forms
 //! The wedge closed forms of `PHYSICS.md` ([`symmetric_wedge_szz`], [`trollope_wedge_szz`])
