@@ -1,2 +1,4 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
+
+pub mod plot;
