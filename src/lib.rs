@@ -4,6 +4,7 @@
 pub mod continuum;
 pub mod lattice;
 pub mod noise;
+pub mod pictures;
 pub mod plot;
 pub mod propagation;
 pub mod report;

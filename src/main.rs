@@ -36,6 +36,9 @@ enum Command {
         /// Replace an existing result in the output directory.
         #[arg(long)]
         overwrite: bool,
+        /// Do not write SVG plots.
+        #[arg(long)]
+        no_plots: bool,
     },
     /// Check a scenario file without running it.
     ///
@@ -57,6 +60,7 @@ fn run() -> Result<()> {
             out,
             set,
             overwrite,
+            no_plots,
         } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;
@@ -84,6 +88,10 @@ fn run() -> Result<()> {
             let doc = ResultDoc::new(&sc, &outcome, secs, 1);
             write_result(&dir, &doc, overwrite)
                 .with_context(|| format!("writing results to {}", dir.display()))?;
+            if !no_plots {
+                forcelattice::pictures::base_plot(&dir, &sc, &outcome)
+                    .with_context(|| format!("plotting into {}", dir.display()))?;
+            }
             print!("{}", doc.summary());
             println!("wrote {}", dir.join("result.json").display());
             Ok(())

@@ -1,0 +1,78 @@
+//! Pictures written next to result.json: SVG plots of what a run found.
+
+use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
+use crate::plot::{line_plot, Axis, LinePlot, PlotError, Series};
+use crate::propagation::Outcome;
+use crate::scenario::{Construction, LatticeSpec, RuleSpec, Scenario};
+use std::path::Path;
+
+/// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a closed model exists.
+pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
+    let LatticeSpec::Wedge {
+        layers,
+        surface_slope,
+        construction,
+        ..
+    } = &sc.lattice
+    else {
+        return None;
+    };
+    let h = *layers as f64;
+    let chi = *surface_slope;
+    let c = match construction {
+        Construction::Sieved => CConstruction::Sieved,
+        Construction::Poured => CConstruction::Poured,
+    };
+    let model = match &sc.rule {
+        RuleSpec::Symmetric { theta_deg } => OslModel::symmetric(theta_deg.to_radians()),
+        RuleSpec::Asymmetric {
+            theta_left_deg,
+            theta_right_deg,
+        } => OslModel::asymmetric(theta_left_deg.to_radians(), theta_right_deg.to_radians()),
+        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
+            OslModel::three_neighbour(theta_deg.to_radians(), *alpha)
+        }
+        RuleSpec::Trollope { theta_deg, k } => {
+            let m = TrollopeModel {
+                theta: theta_deg.to_radians(),
+                k: *k,
+            };
+            return xs
+                .iter()
+                .map(|&x| continuum::trollope_wedge_szz(&m, chi, 1.0, x, h).ok())
+                .collect();
+        }
+        RuleSpec::QModel { .. } => return None,
+    };
+    continuum::wedge_base_profile(&model, c, chi, 1.0, h, xs)
+        .ok()
+        .map(|v| v.iter().map(|s| s.szz).collect())
+}
+
+/// Plot the base profile (σzz / ρg) with the continuum prediction overlaid, as `dir/base.svg`.
+pub fn base_plot(dir: &Path, sc: &Scenario, out: &Outcome) -> Result<(), PlotError> {
+    let b = &out.base;
+    let w = sc.load.grain_weight;
+    let rho_g = w / (out.column_spacing * out.layer_spacing);
+    let (ys, ylabel): (Vec<f64>, &str) = if rho_g > 0.0 {
+        (b.sigma_zz.iter().map(|v| v / rho_g).collect(), "σzz / ρg")
+    } else {
+        (b.sigma_zz.clone(), "σzz")
+    };
+    let theory = if rho_g > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0 {
+        continuum_wedge_base(sc, &b.x)
+    } else {
+        None
+    };
+    let title = format!("{}: base at depth {}", sc.name, b.z);
+    let mut plot = LinePlot::new(
+        title,
+        Axis::new("x").with_unit("layer spacings"),
+        Axis::new(ylabel),
+    )
+    .with_series(Series::line("lattice", &b.x, &ys));
+    if let Some(t) = &theory {
+        plot = plot.with_series(Series::line("continuum OSL", &b.x, t).dashed());
+    }
+    line_plot(dir.join("base.svg"), &plot)
+}
