@@ -3,7 +3,7 @@
 use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
 use crate::plot::{line_plot, Axis, LinePlot, PlotError, Series};
 use crate::propagation::Outcome;
-use crate::scenario::{Construction, LatticeSpec, RuleSpec, Scenario};
+use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario};
 use std::path::Path;
 
 /// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a closed model exists.
@@ -23,26 +23,18 @@ pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
         Construction::Sieved => CConstruction::Sieved,
         Construction::Poured => CConstruction::Poured,
     };
-    let model = match &sc.rule {
-        RuleSpec::Symmetric { theta_deg } => OslModel::symmetric(theta_deg.to_radians()),
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => OslModel::asymmetric(theta_left_deg.to_radians(), theta_right_deg.to_radians()),
-        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
-            OslModel::three_neighbour(theta_deg.to_radians(), *alpha)
-        }
-        RuleSpec::Trollope { theta_deg, k } => {
-            let m = TrollopeModel {
-                theta: theta_deg.to_radians(),
-                k: *k,
-            };
+    let model = match sc.rule.nominal_rule() {
+        NominalRule::Symmetric { theta } => OslModel::symmetric(theta),
+        NominalRule::Asymmetric { theta_l, theta_r } => OslModel::asymmetric(theta_l, theta_r),
+        NominalRule::ThreeNeighbour { theta, alpha } => OslModel::three_neighbour(theta, alpha),
+        NominalRule::Trollope { theta, k } => {
+            let m = TrollopeModel { theta, k };
             return xs
                 .iter()
                 .map(|&x| continuum::trollope_wedge_szz(&m, chi, 1.0, x, h).ok())
                 .collect();
         }
-        RuleSpec::QModel { .. } => return None,
+        NominalRule::QModel { .. } => return None,
     };
     continuum::wedge_base_profile(&model, c, chi, 1.0, h, xs)
         .ok()

@@ -18,7 +18,7 @@ use crate::rules::{
     Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
 };
 use crate::scenario::{
-    Construction, LatticeSpec, RuleSpec, Scenario, ScenarioError, Sides, Symmetry,
+    Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides, Symmetry,
 };
 use serde::Serialize;
 use thiserror::Error;
@@ -37,6 +37,9 @@ pub enum PropagationError {
         /// Where the bond would have ended.
         x: f64,
     },
+    /// A noisy rule was given to the deterministic engine.
+    #[error("rule parameters drawn per grain need the ensemble engine (forcelattice::ensemble); propagate() runs fixed rules only")]
+    NoisyRule,
     /// A point load does not fall on the lattice.
     #[error("load.point_loads[{index}]: x = {x} is outside layer {layer}, whose grains span [{min:.6}, {max:.6}]")]
     LoadOutside {
@@ -201,22 +204,15 @@ pub struct Domain {
     pub layers: usize,
 }
 
-fn shape_of(rule: &RuleSpec) -> crate::rules::LatticeShape {
+fn shape_of(rule: &NominalRule) -> crate::rules::LatticeShape {
     match rule {
-        RuleSpec::Symmetric { theta_deg } => {
-            TwoNeighbour::new(theta_deg.to_radians(), theta_deg.to_radians()).shape()
+        NominalRule::Symmetric { theta } => TwoNeighbour::new(*theta, *theta).shape(),
+        NominalRule::Asymmetric { theta_l, theta_r } => {
+            TwoNeighbour::new(*theta_l, *theta_r).shape()
         }
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => TwoNeighbour::new(theta_left_deg.to_radians(), theta_right_deg.to_radians()).shape(),
-        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
-            ThreeNeighbour::new(theta_deg.to_radians(), *alpha).shape()
-        }
-        RuleSpec::Trollope { theta_deg, k } => Trollope::new(theta_deg.to_radians(), *k).shape(),
-        RuleSpec::QModel { .. } => {
-            QModel::new(&rule.q_fractions().unwrap_or_else(|| vec![0.5, 0.5])).shape()
-        }
+        NominalRule::ThreeNeighbour { theta, alpha } => ThreeNeighbour::new(*theta, *alpha).shape(),
+        NominalRule::Trollope { theta, k } => Trollope::new(*theta, *k).shape(),
+        NominalRule::QModel { q } => QModel::new(q).shape(),
     }
 }
 
@@ -242,7 +238,7 @@ fn mirrored_shape(s: crate::rules::LatticeShape) -> crate::rules::LatticeShape {
 impl Domain {
     /// Lay out the domain a (validated) scenario asks for.
     pub fn new(sc: &Scenario) -> Domain {
-        let shape = shape_of(&sc.rule);
+        let shape = shape_of(&sc.rule.nominal_rule());
         let half = sc.lattice.symmetry() == Symmetry::Half;
         match &sc.lattice {
             LatticeSpec::Slab {
@@ -357,6 +353,9 @@ impl Domain {
 /// Run a validated scenario's deterministic propagation.
 pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
     sc.validate()?;
+    if sc.rule.is_noisy() {
+        return Err(PropagationError::NoisyRule);
+    }
     let domain = Domain::new(sc);
     let sieved = matches!(
         sc.lattice,
@@ -365,32 +364,28 @@ pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
             ..
         }
     );
-    match &sc.rule {
-        RuleSpec::Symmetric { theta_deg } => {
-            let t = theta_deg.to_radians();
-            let k = TwoNeighbour::new(t, t);
+    match sc.rule.nominal_rule() {
+        NominalRule::Symmetric { theta } => {
+            let k = TwoNeighbour::new(theta, theta);
             Engine::new(&domain, sc, [k, k])?.run()
         }
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => {
-            let k = TwoNeighbour::new(theta_left_deg.to_radians(), theta_right_deg.to_radians());
+        NominalRule::Asymmetric { theta_l, theta_r } => {
+            let k = TwoNeighbour::new(theta_l, theta_r);
             let left = if sieved { k.mirrored() } else { k };
             Engine::new(&domain, sc, [k, left])?.run()
         }
-        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
-            let k = ThreeNeighbour::new(theta_deg.to_radians(), *alpha);
+        NominalRule::ThreeNeighbour { theta, alpha } => {
+            let k = ThreeNeighbour::new(theta, alpha);
             Engine::new(&domain, sc, [k, k])?.run()
         }
-        RuleSpec::Trollope { theta_deg, k } => {
-            let k = Trollope::new(theta_deg.to_radians(), *k);
+        NominalRule::Trollope { theta, k } => {
+            let k = Trollope::new(theta, k);
             Engine::new(&domain, sc, [k, k])?.run()
         }
-        RuleSpec::QModel { neighbours, .. } => {
-            let q = QModel::new(&sc.rule.q_fractions().expect("validated"));
+        NominalRule::QModel { q } => {
+            let q = QModel::new(&q);
             let left = if sieved { q.mirrored() } else { q };
-            if *neighbours == 2 {
+            if q.neighbours() == 2 {
                 Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.run()
             } else {
                 Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.run()

@@ -16,6 +16,7 @@
 //! s.validate().unwrap();
 //! ```
 
+use crate::noise::{Param, QParam, ValidRange};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
@@ -182,57 +183,174 @@ impl LatticeSpec {
     }
 }
 
-/// q-model fractions.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(untagged)]
-pub enum QSpec {
-    /// For two neighbours: the fraction sent to the lower-left neighbour.
-    Left(f64),
-    /// Explicit fractions for each lower neighbour, leftmost first (must sum to 1).
-    Fractions(Vec<f64>),
-}
-
 /// The force-transfer rule, spelt as in the seed paper's appendix.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RuleSpec {
     /// Symmetric two-neighbour rule (BCC): bonds at ±θ.
     Symmetric {
-        /// Bond angle from the vertical, degrees.
-        theta_deg: f64,
+        /// Bond angle from the vertical, degrees (a number or a distribution).
+        theta_deg: Param,
     },
     /// Asymmetric two-neighbour rule: left bond at θL, right bond at θR.
     Asymmetric {
         /// Left bond angle from the vertical, degrees.
-        theta_left_deg: f64,
+        theta_left_deg: Param,
         /// Right bond angle from the vertical, degrees.
-        theta_right_deg: f64,
+        theta_right_deg: Param,
     },
     /// Three-neighbour rule: diagonals at ±θ and a vertical bond with f2 = α (f1 + f3).
     ThreeNeighbour {
         /// Diagonal angle from the vertical, degrees.
-        theta_deg: f64,
+        theta_deg: Param,
         /// Vertical share α ≥ 0.
-        alpha: f64,
+        alpha: Param,
     },
     /// Trollope's rule.
     Trollope {
         /// Diagonal angle from the vertical, degrees.
-        theta_deg: f64,
+        theta_deg: Param,
         /// Share k in (0, 1].
-        k: f64,
+        k: Param,
     },
     /// Scalar q-model.
     QModel {
         /// Number of lower neighbours (2 or 3).
         neighbours: usize,
         /// Fractions passed to each neighbour.
-        q: QSpec,
+        q: QParam,
     },
 }
 
+/// A rule with plain numbers: the nominal values of its parameters (the number itself, or the mean
+/// of its law), angles in radians. The lattice geometry and deterministic runs use it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NominalRule {
+    /// Symmetric two-neighbour rule.
+    Symmetric {
+        /// Bond angle, radians.
+        theta: f64,
+    },
+    /// Asymmetric two-neighbour rule.
+    Asymmetric {
+        /// Left bond angle, radians.
+        theta_l: f64,
+        /// Right bond angle, radians.
+        theta_r: f64,
+    },
+    /// Three-neighbour rule.
+    ThreeNeighbour {
+        /// Diagonal angle, radians.
+        theta: f64,
+        /// Vertical share.
+        alpha: f64,
+    },
+    /// Trollope's rule.
+    Trollope {
+        /// Diagonal angle, radians.
+        theta: f64,
+        /// Share k.
+        k: f64,
+    },
+    /// Scalar q-model.
+    QModel {
+        /// Mean fractions, leftmost first.
+        q: Vec<f64>,
+    },
+}
+
+/// Valid range of a bond angle, degrees from the vertical.
+pub const ANGLE_RANGE: ValidRange = ValidRange::open(0.0, 90.0);
+/// Valid range of the three-neighbour rule's vertical share α.
+pub const ALPHA_RANGE: ValidRange = ValidRange::at_least(0.0);
+/// Valid range of Trollope's share k.
+pub const K_RANGE: ValidRange = ValidRange::left_open(0.0, 1.0);
+
 impl RuleSpec {
-    /// True if the rule is its own mirror image.
+    /// The rule's numeric parameters: (key, value, valid range).
+    pub fn params(&self) -> Vec<(&'static str, &Param, ValidRange)> {
+        match self {
+            RuleSpec::Symmetric { theta_deg } => vec![("theta_deg", theta_deg, ANGLE_RANGE)],
+            RuleSpec::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => vec![
+                ("theta_left_deg", theta_left_deg, ANGLE_RANGE),
+                ("theta_right_deg", theta_right_deg, ANGLE_RANGE),
+            ],
+            RuleSpec::ThreeNeighbour { theta_deg, alpha } => vec![
+                ("theta_deg", theta_deg, ANGLE_RANGE),
+                ("alpha", alpha, ALPHA_RANGE),
+            ],
+            RuleSpec::Trollope { theta_deg, k } => {
+                vec![("theta_deg", theta_deg, ANGLE_RANGE), ("k", k, K_RANGE)]
+            }
+            RuleSpec::QModel { .. } => vec![],
+        }
+    }
+
+    /// The nominal rule (plain numbers, radians).
+    pub fn nominal_rule(&self) -> NominalRule {
+        let a = |p: &Param| RuleSpec::nominal(p, ANGLE_RANGE).to_radians();
+        match self {
+            RuleSpec::Symmetric { theta_deg } => NominalRule::Symmetric {
+                theta: a(theta_deg),
+            },
+            RuleSpec::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => NominalRule::Asymmetric {
+                theta_l: a(theta_left_deg),
+                theta_r: a(theta_right_deg),
+            },
+            RuleSpec::ThreeNeighbour { theta_deg, alpha } => NominalRule::ThreeNeighbour {
+                theta: a(theta_deg),
+                alpha: RuleSpec::nominal(alpha, ALPHA_RANGE),
+            },
+            RuleSpec::Trollope { theta_deg, k } => NominalRule::Trollope {
+                theta: a(theta_deg),
+                k: RuleSpec::nominal(k, K_RANGE),
+            },
+            RuleSpec::QModel { neighbours, .. } => NominalRule::QModel {
+                q: self
+                    .q_mean_fractions()
+                    .unwrap_or_else(|| vec![1.0 / *neighbours as f64; *neighbours]),
+            },
+        }
+    }
+
+    /// True if some parameter is drawn per grain.
+    pub fn is_noisy(&self) -> bool {
+        match self {
+            RuleSpec::QModel { q, .. } => !q.is_fixed(),
+            _ => self.params().iter().any(|(_, p, _)| !p.is_fixed()),
+        }
+    }
+
+    /// The rule's kind as spelt in scenario files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            RuleSpec::Symmetric { .. } => "symmetric",
+            RuleSpec::Asymmetric { .. } => "asymmetric",
+            RuleSpec::ThreeNeighbour { .. } => "three_neighbour",
+            RuleSpec::Trollope { .. } => "trollope",
+            RuleSpec::QModel { .. } => "q_model",
+        }
+    }
+
+    /// The nominal value of a parameter: the number itself, or the mean of its law.
+    /// The lattice geometry is built from nominal values.
+    pub fn nominal(p: &Param, range: ValidRange) -> f64 {
+        match p {
+            Param::Fixed(v) => *v,
+            _ => p
+                .sampler("nominal", range)
+                .map(|s| s.mean())
+                .unwrap_or(f64::NAN),
+        }
+    }
+
+    /// True if the rule is its own mirror image (in law, for noisy rules).
     pub fn is_mirror_symmetric(&self) -> bool {
         match self {
             RuleSpec::Symmetric { .. }
@@ -242,21 +360,33 @@ impl RuleSpec {
                 theta_left_deg,
                 theta_right_deg,
             } => theta_left_deg == theta_right_deg,
-            RuleSpec::QModel { .. } => match self.q_fractions() {
-                Some(q) => q.iter().zip(q.iter().rev()).all(|(a, b)| a == b),
-                None => false,
+            RuleSpec::QModel { q, .. } => match q {
+                QParam::Scalar(Param::Fixed(v)) => *v == 0.5,
+                QParam::Scalar(_) => false,
+                QParam::Explicit(v) => v.iter().zip(v.iter().rev()).all(|(a, b)| a == b),
+                QParam::UniformSimplex | QParam::Singular | QParam::Dirichlet(_) => true,
             },
         }
     }
 
-    /// The q-model fractions, leftmost first (None for other rules or malformed q).
+    /// The fixed q-model fractions, leftmost first (None for other rules or random q).
     pub fn q_fractions(&self) -> Option<Vec<f64>> {
         match self {
             RuleSpec::QModel { neighbours, q } => match q {
-                QSpec::Left(l) if *neighbours == 2 => Some(vec![*l, 1.0 - *l]),
-                QSpec::Left(_) => None,
-                QSpec::Fractions(v) => Some(v.clone()),
+                QParam::Scalar(Param::Fixed(l)) if *neighbours == 2 => Some(vec![*l, 1.0 - *l]),
+                QParam::Explicit(v) => Some(v.clone()),
+                _ => None,
             },
+            _ => None,
+        }
+    }
+
+    /// The mean q-model fractions (the fixed ones for a deterministic q).
+    pub fn q_mean_fractions(&self) -> Option<Vec<f64>> {
+        match self {
+            RuleSpec::QModel { neighbours, q } => {
+                q.sampler(*neighbours).ok().map(|s| s.mean_fractions())
+            }
             _ => None,
         }
     }
@@ -367,78 +497,28 @@ impl Scenario {
         if layers == 0 {
             return Err(invalid("lattice.layers", layers, "must be at least 1"));
         }
-        let angle = |key: &str, v: f64| -> Result<(), ScenarioError> {
-            if !(v > 0.0 && v < 90.0) {
-                return Err(invalid(
-                    key,
-                    v,
-                    "bond angles are measured from the vertical and must lie in (0°, 90°)",
-                ));
+        for (key, p, range) in self.rule.params() {
+            p.validate(&format!("rule.{key}"), range)
+                .map_err(|e| invalid(&format!("rule.{key}"), p, e.to_string()))?;
+        }
+        if let RuleSpec::QModel { neighbours, q } = &self.rule {
+            if *neighbours != 2 && *neighbours != 3 {
+                return Err(invalid("rule.neighbours", neighbours, "must be 2 or 3"));
             }
-            Ok(())
-        };
-        match &self.rule {
-            RuleSpec::Symmetric { theta_deg } => angle("rule.theta_deg", *theta_deg)?,
-            RuleSpec::Asymmetric {
-                theta_left_deg,
-                theta_right_deg,
-            } => {
-                angle("rule.theta_left_deg", *theta_left_deg)?;
-                angle("rule.theta_right_deg", *theta_right_deg)?;
-            }
-            RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
-                angle("rule.theta_deg", *theta_deg)?;
-                if !(*alpha >= 0.0 && alpha.is_finite()) {
-                    return Err(invalid("rule.alpha", alpha, "must be a finite number ≥ 0"));
-                }
-            }
-            RuleSpec::Trollope { theta_deg, k } => {
-                angle("rule.theta_deg", *theta_deg)?;
-                if !(*k > 0.0 && *k <= 1.0) {
-                    return Err(invalid("rule.k", k, "must lie in (0, 1]"));
-                }
-            }
-            RuleSpec::QModel { neighbours, q } => {
-                if *neighbours != 2 && *neighbours != 3 {
-                    return Err(invalid("rule.neighbours", neighbours, "must be 2 or 3"));
-                }
-                let fr = self.rule.q_fractions().ok_or_else(|| {
-                    invalid(
-                        "rule.q",
-                        serde_json::to_string(q).unwrap_or_default(),
-                        "a single number is allowed only for neighbours = 2; give a list of fractions",
-                    )
-                })?;
-                if fr.len() != *neighbours {
+            q.validate(*neighbours).map_err(|e| {
+                invalid(
+                    "rule.q",
+                    serde_json::to_string(q).unwrap_or_default(),
+                    e.to_string(),
+                )
+            })?;
+            for (i, p) in self.load.point_loads.iter().enumerate() {
+                if p.fx != 0.0 {
                     return Err(invalid(
-                        "rule.q",
-                        format!("{fr:?}"),
-                        format!("needs exactly {neighbours} fractions"),
+                        &format!("load.point_loads[{i}].fx"),
+                        p.fx,
+                        "the scalar q-model carries vertical forces only: fx must be 0",
                     ));
-                }
-                if fr.iter().any(|v| !(0.0..=1.0).contains(v)) {
-                    return Err(invalid(
-                        "rule.q",
-                        format!("{fr:?}"),
-                        "fractions must lie in [0, 1]",
-                    ));
-                }
-                let sum: f64 = fr.iter().sum();
-                if (sum - 1.0).abs() > 1e-12 {
-                    return Err(invalid(
-                        "rule.q",
-                        format!("{fr:?}"),
-                        "fractions must sum to 1",
-                    ));
-                }
-                for (i, p) in self.load.point_loads.iter().enumerate() {
-                    if p.fx != 0.0 {
-                        return Err(invalid(
-                            &format!("load.point_loads[{i}].fx"),
-                            p.fx,
-                            "the scalar q-model carries vertical forces only: fx must be 0",
-                        ));
-                    }
                 }
             }
         }
@@ -492,11 +572,13 @@ impl Scenario {
                 }
                 if *sides == Sides::Periodic {
                     if let RuleSpec::Trollope { k, .. } = &self.rule {
-                        if *k < 1.0 {
+                        if *k != Param::Fixed(1.0)
+                            || self.load.point_loads.iter().any(|p| p.fx != 0.0)
+                        {
                             return Err(invalid(
                                 "lattice.sides",
                                 "\"periodic\"",
-                                "Trollope's row force (k < 1) grows along every row and a periodic row cannot balance it; use \"walls\"",
+                                "Trollope's row force (k < 1, or horizontal point loads) builds up along every row and a periodic row cannot balance it; use \"walls\"",
                             ));
                         }
                     }
@@ -543,15 +625,15 @@ impl Scenario {
 
     /// Largest horizontal distance a bond travels per layer.
     pub fn max_bond_reach(&self) -> f64 {
-        let t = |d: f64| d.to_radians().tan();
+        let t = |p: &Param| RuleSpec::nominal(p, ANGLE_RANGE).to_radians().tan();
         match &self.rule {
             RuleSpec::Symmetric { theta_deg }
             | RuleSpec::ThreeNeighbour { theta_deg, .. }
-            | RuleSpec::Trollope { theta_deg, .. } => t(*theta_deg),
+            | RuleSpec::Trollope { theta_deg, .. } => t(theta_deg),
             RuleSpec::Asymmetric {
                 theta_left_deg,
                 theta_right_deg,
-            } => t(*theta_left_deg).max(t(*theta_right_deg)),
+            } => t(theta_left_deg).max(t(theta_right_deg)),
             RuleSpec::QModel { neighbours, .. } => {
                 if *neighbours == 2 {
                     0.5
@@ -577,7 +659,7 @@ impl Scenario {
                 }
                 // On a slab Trollope's row force runs one way (toward −x): mirror-symmetric only if k = 1.
                 match &self.rule {
-                    RuleSpec::Trollope { k, .. } => *k == 1.0,
+                    RuleSpec::Trollope { k, .. } => *k == Param::Fixed(1.0),
                     r => r.is_mirror_symmetric(),
                 }
             }
@@ -700,35 +782,35 @@ mod raw {
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct Symmetric {
-        pub theta_deg: f64,
+        pub theta_deg: Param,
     }
 
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct Asymmetric {
-        pub theta_left_deg: f64,
-        pub theta_right_deg: f64,
+        pub theta_left_deg: Param,
+        pub theta_right_deg: Param,
     }
 
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct ThreeNeighbour {
-        pub theta_deg: f64,
-        pub alpha: f64,
+        pub theta_deg: Param,
+        pub alpha: Param,
     }
 
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct Trollope {
-        pub theta_deg: f64,
-        pub k: f64,
+        pub theta_deg: Param,
+        pub k: Param,
     }
 
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct QModel {
         pub neighbours: usize,
-        pub q: QSpec,
+        pub q: QParam,
     }
 }
 
