@@ -700,7 +700,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
     ) -> Result<(), PropagationError> {
         let d = self.d;
         let part = d.parts[p];
-        let k = self.kernels[p.min(1)];
+        let k = self.kernels[p.min(1)].clone();
         let len = row.len();
         let rn = rows_next[p];
         // Source window.
@@ -739,7 +739,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             let (cfx, cfz) = (&cur.fx[..len], &cur.fz[..len]);
             let (nfx, nfz) = (&mut next.fx[..], &mut next.fz[..]);
             for i in b0..b1 {
-                let out = k.split([cfx[i], cfz[i]], own);
+                let out = k.split(i, [cfx[i], cfz[i]], own);
                 for b in 0..K::BONDS {
                     let t = (i as i64 + shift + K::OFFSETS[b]) as usize;
                     nfx[t] += out[b][0];
@@ -752,7 +752,9 @@ impl<'a, K: Kernel> Engine<'a, K> {
             );
             if K::ROW {
                 // every bulk grain adds the same push to its row
-                row_push.add(k.row_push(own) * (b1 - b0) as f64);
+                for i in b0..b1 {
+                    row_push.add(k.row_push(i, own));
+                }
             }
         }
         // Edges: the grains of the window outside the bulk.
@@ -772,22 +774,23 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 own
             };
             let cur = &self.cur[p];
-            let out = k.split([cur.fx[i], cur.fz[i]], o);
+            let out = k.split(i, [cur.fx[i], cur.fz[i]], o);
             for b in 0..K::BONDS {
                 sink.deposit(p, a + K::OFFSETS[b], out[b])?;
             }
             if K::ROW {
-                row_push.add(k.row_push(o));
+                row_push.add(k.row_push(i, o));
             }
         }
         // Extra loads on single grains, by linearity.
         for l in loads.iter().filter(|l| l.part == p) {
-            let out = k.split([0.0, 0.0], l.force);
+            let li = (l.site - row.lo) as usize;
+            let out = k.split(li, [0.0, 0.0], l.force);
             for b in 0..K::BONDS {
                 sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
             }
             if K::ROW {
-                row_push.add(k.row_push(l.force));
+                row_push.add(k.row_push(li, l.force));
             }
             let real = part.to_real(l.force);
             self.total.add(real);
@@ -832,7 +835,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                     mismatch = mismatch.max((r[p] - r[q]).abs());
                     scale = scale.max(r[p].abs()).max(r[q].abs());
                     if hx != 0.0 {
-                        let out = self.kernels[p.min(1)].horizontal_correction(hx);
+                        let out = self.kernels[p.min(1)].horizontal_correction(0, hx);
                         for b in 0..K::BONDS {
                             sink.deposit(p, rows[p].lo + K::OFFSETS[b], out[b])?;
                         }

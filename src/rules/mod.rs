@@ -23,7 +23,10 @@ pub use two_neighbour::TwoNeighbour;
 pub type Force = [f64; 2];
 
 /// A monomorphised force-transfer rule.
-pub trait Kernel: Copy + Send + Sync + 'static {
+///
+/// `i` is the grain's local index in its row: deterministic rules ignore it, noisy rules read the
+/// coefficients they drew for that grain in [`Kernel::begin_layer`].
+pub trait Kernel: Clone + Send + Sync + 'static {
     /// Number of lower neighbours a grain pushes on (2 or 3).
     const BONDS: usize;
     /// Lattice-index offsets, in the next layer, of the lower neighbours (first `BONDS` used).
@@ -34,18 +37,23 @@ pub trait Kernel: Copy + Send + Sync + 'static {
 
     /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
     /// Entries past `BONDS` are zero.
-    fn split(&self, inc: Force, own: Force) -> [Force; 3];
+    fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3];
+
+    /// Prepare the per-grain coefficients of one row of `len` grains (noisy rules draw them from
+    /// `rng`; deterministic rules do nothing and never touch the generator).
+    #[inline(always)]
+    fn begin_layer(&mut self, _rng: &mut crate::rng::LatticeRng, _len: usize) {}
 
     /// Horizontal force this grain adds to the row force it passes toward own −x (Trollope only).
     #[inline(always)]
-    fn row_push(&self, _own: Force) -> f64 {
+    fn row_push(&self, _i: usize, _own: Force) -> f64 {
         0.0
     }
 
     /// Forces sent down the grain's bonds that give it a net horizontal force `hx` (own space)
     /// and no vertical force: used to balance a grain whose row force is cut short (Trollope).
     #[inline(always)]
-    fn horizontal_correction(&self, _hx: f64) -> [Force; 3] {
+    fn horizontal_correction(&self, _i: usize, _hx: f64) -> [Force; 3] {
         [[0.0; 2]; 3]
     }
 }

@@ -11,7 +11,7 @@ use super::{Force, Kernel, LatticeShape};
 /// ```
 /// use forcelattice::rules::{Kernel, QModel, QModel2};
 /// let r = QModel2(QModel::new(&[0.25, 0.75]));
-/// let out = r.split([0.0, 2.0], [0.0, 1.0]);
+/// let out = r.split(0, [0.0, 2.0], [0.0, 1.0]);
 /// assert_eq!(out[0][1], 0.75);
 /// assert_eq!(out[1][1], 2.25);
 /// ```
@@ -76,7 +76,7 @@ impl Kernel for QModel2 {
     const OFFSETS: [i64; 3] = [-1, 0, 0];
 
     #[inline(always)]
-    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+    fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let fz = inc[1] + own[1];
         [[0.0, self.0.q[0] * fz], [0.0, self.0.q[1] * fz], [0.0, 0.0]]
     }
@@ -87,7 +87,7 @@ impl Kernel for QModel3 {
     const OFFSETS: [i64; 3] = [-1, 0, 1];
 
     #[inline(always)]
-    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+    fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let fz = inc[1] + own[1];
         [
             [0.0, self.0.q[0] * fz],

@@ -9,7 +9,7 @@ use super::{Force, Kernel, LatticeShape};
 /// ```
 /// use forcelattice::rules::{Kernel, ThreeNeighbour};
 /// let r = ThreeNeighbour::new(45f64.to_radians(), 0.5);
-/// let out = r.split([0.0, 0.0], [0.0, 1.0]);
+/// let out = r.split(0, [0.0, 0.0], [0.0, 1.0]);
 /// let fz: f64 = out.iter().map(|f| f[1]).sum();
 /// assert!((fz - 1.0).abs() < 1e-15);
 /// ```
@@ -62,7 +62,7 @@ impl Kernel for ThreeNeighbour {
     const OFFSETS: [i64; 3] = [-1, 0, 1];
 
     #[inline(always)]
-    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+    fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let fx = inc[0] + own[0];
         let fz = inc[1] + own[1];
         let sum = fz * self.inv_sum;

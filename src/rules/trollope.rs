@@ -19,7 +19,7 @@ use super::{Force, Kernel, LatticeShape};
 /// ```
 /// use forcelattice::rules::{Kernel, Trollope};
 /// let r = Trollope::new(30f64.to_radians(), 0.5);
-/// let out = r.split([0.0, 0.0], [0.0, 1.0]);
+/// let out = r.split(0, [0.0, 0.0], [0.0, 1.0]);
 /// let c = 30f64.to_radians().cos();
 /// // down-right (outward) diagonal carries w/[c(1+k)], down-left carries wk/[c(1+k)]
 /// assert!((out[1][1] / c - 1.0 / (c * 1.5)).abs() < 1e-15);
@@ -90,7 +90,7 @@ impl Kernel for Trollope {
     const ROW: bool = true;
 
     #[inline(always)]
-    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+    fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let (p, q) = self.diagonals(inc);
         let p2 = p + own[1] * self.p_share;
         let q2 = q + own[1] * self.q_share;
@@ -102,12 +102,12 @@ impl Kernel for Trollope {
     }
 
     #[inline(always)]
-    fn row_push(&self, own: Force) -> f64 {
+    fn row_push(&self, _i: usize, own: Force) -> f64 {
         own[1] * self.r_share - own[0]
     }
 
     #[inline(always)]
-    fn horizontal_correction(&self, hx: f64) -> [Force; 3] {
+    fn horizontal_correction(&self, _i: usize, hx: f64) -> [Force; 3] {
         // δp = hx/(2s) along (s, c), δq = −δp along (−s, c): net (hx, 0).
         let dp = 0.5 * hx * self.inv_sin;
         [

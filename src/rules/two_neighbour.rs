@@ -12,7 +12,7 @@ use super::{Force, Kernel, LatticeShape};
 /// ```
 /// use forcelattice::rules::{Kernel, TwoNeighbour};
 /// let r = TwoNeighbour::new(30f64.to_radians(), 30f64.to_radians());
-/// let out = r.split([0.0, 0.0], [0.0, 1.0]);
+/// let out = r.split(0, [0.0, 0.0], [0.0, 1.0]);
 /// // each bond carries w / (2 cos θ) along its direction: vertical parts add up to the weight
 /// assert!((out[0][1] + out[1][1] - 1.0).abs() < 1e-15);
 /// assert!((out[0][0] + out[1][0]).abs() < 1e-15);
@@ -76,7 +76,7 @@ impl Kernel for TwoNeighbour {
     const OFFSETS: [i64; 3] = [-1, 0, 0];
 
     #[inline(always)]
-    fn split(&self, inc: Force, own: Force) -> [Force; 3] {
+    fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let f = [inc[0] + own[0], inc[1] + own[1]];
         let (fl, fr) = self.magnitudes(f);
         [
