@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod continuum;
+pub mod ensemble;
 pub mod lattice;
 pub mod noise;
 pub mod pictures;

@@ -1,13 +1,15 @@
 //! The `forcelattice` command line: builds options and calls the library.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+use forcelattice::ensemble::{self, EnsembleOptions, Partial, CHECKPOINT, PARTIAL};
 use forcelattice::propagation::propagate;
-use forcelattice::report::{write_result, ResultDoc};
+use forcelattice::report::{write_atomic, write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Discrete force-transfer lattice models of granular matter.
 ///
@@ -21,12 +23,19 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write DIR/result.json plus a CSV per profile.
+    /// Run a scenario and write DIR/result.json plus CSV tables and SVG plots.
     ///
-    /// Example: forcelattice run scenarios/sieved_wedge.json --set lattice.layers=800 --out out/deep
+    /// Noisy rules (a parameter given as a distribution) run `samples` realisations in parallel
+    /// and report means with standard errors.
+    ///
+    /// Examples:
+    ///   forcelattice run scenarios/sieved_wedge.json --set lattice.layers=800 --out out/deep
+    ///   forcelattice run scenarios/noisy_three_neighbour.json --threads 2 --shard 0/4 --out out/s0
+    ///   forcelattice run --resume out/long_ensemble
+    #[command(verbatim_doc_comment)]
     Run {
-        /// Scenario file (JSON).
-        scenario: PathBuf,
+        /// Scenario file (JSON); not needed with --resume.
+        scenario: Option<PathBuf>,
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -39,6 +48,19 @@ enum Command {
         /// Do not write SVG plots.
         #[arg(long)]
         no_plots: bool,
+        /// Worker threads for ensembles (default: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Run only shard K of N (K = 0 .. N-1): a disjoint range of realisations, written as a
+        /// partial result for `forcelattice merge`. Example: --shard 3/8
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Continue the interrupted ensemble run whose checkpoint is in DIR.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
+        /// Seconds between checkpoints of an ensemble run.
+        #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
+        checkpoint_every: f64,
     },
     /// Check a scenario file without running it.
     ///
@@ -50,6 +72,172 @@ enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
+    /// Combine the partial results of shards (DIR/partial.json each) into one result.
+    ///
+    /// Example: forcelattice merge out/s0 out/s1 out/s2 out/s3 --out out/all
+    Merge {
+        /// Shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory of the merged result.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing result in the output directory.
+        #[arg(long)]
+        overwrite: bool,
+        /// Do not write SVG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+}
+
+fn parse_shard(s: &str) -> Result<(u64, u64)> {
+    let (k, n) = s
+        .split_once('/')
+        .with_context(|| format!("--shard {s}: expected K/N, e.g. 0/4"))?;
+    let k: u64 = k
+        .trim()
+        .parse()
+        .with_context(|| format!("--shard {s}: K is not a number"))?;
+    let n: u64 = n
+        .trim()
+        .parse()
+        .with_context(|| format!("--shard {s}: N is not a number"))?;
+    if n == 0 || k >= n {
+        bail!("--shard {s}: need 0 <= K < N (shards are numbered 0 .. N-1)");
+    }
+    Ok((k, n))
+}
+
+fn default_dir(sc: &Scenario, path: Option<&Path>) -> PathBuf {
+    let name = if sc.name.is_empty() {
+        path.and_then(|p| p.file_stem())
+            .and_then(|s| s.to_str())
+            .unwrap_or("run")
+            .to_string()
+    } else {
+        sc.name.clone()
+    };
+    PathBuf::from("out").join(name)
+}
+
+fn finish_ensemble(
+    sc: &Scenario,
+    dir: &Path,
+    partial: &Partial,
+    seconds: f64,
+    threads: usize,
+    overwrite: bool,
+    no_plots: bool,
+) -> Result<()> {
+    let e = ensemble::finish(sc, partial)?;
+    let doc = ResultDoc::from_ensemble(sc, &e, (partial.start, partial.end), seconds, threads);
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_atomic(&dir.join(PARTIAL), &serde_json::to_vec(partial)?)?;
+    write_result(dir, &doc, overwrite)
+        .with_context(|| format!("writing results to {}", dir.display()))?;
+    if !no_plots {
+        forcelattice::pictures::base_plot(dir, sc, &e.outcome)
+            .with_context(|| format!("plotting into {}", dir.display()))?;
+    }
+    let _ = std::fs::remove_file(dir.join(CHECKPOINT));
+    print!("{}", doc.summary());
+    println!("wrote {}", dir.join("result.json").display());
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_command(
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+    set: Vec<String>,
+    overwrite: bool,
+    no_plots: bool,
+    threads: usize,
+    shard: Option<String>,
+    resume: Option<PathBuf>,
+    checkpoint_every: f64,
+) -> Result<()> {
+    let every = Duration::from_secs_f64(checkpoint_every.max(0.0));
+    if let Some(dir) = resume {
+        if scenario.is_some() || !set.is_empty() || shard.is_some() {
+            bail!("--resume continues the run recorded in {}/{CHECKPOINT}: give no scenario, --set or --shard with it", dir.display());
+        }
+        let cp = dir.join(CHECKPOINT);
+        if !cp.exists() {
+            bail!(
+                "{} not found: nothing to resume (a finished run removes its checkpoint)",
+                cp.display()
+            );
+        }
+        let partial = ensemble::read_partial(&cp)?;
+        let sc = Scenario::from_value(partial.scenario.clone(), &cp.display().to_string())?;
+        let t0 = Instant::now();
+        let opts = EnsembleOptions {
+            threads,
+            shard: None,
+            checkpoint: Some((dir.clone(), every)),
+            progress: std::io::stderr().is_terminal(),
+        };
+        let partial = ensemble::run(&sc, &opts, Some(partial))?;
+        return finish_ensemble(
+            &sc,
+            &dir,
+            &partial,
+            t0.elapsed().as_secs_f64(),
+            threads,
+            true,
+            no_plots,
+        );
+    }
+    let Some(path) = scenario else {
+        bail!("run needs a scenario file (or --resume DIR)");
+    };
+    let sc = Scenario::load(&path, &set)?;
+    sc.validate()?;
+    let dir = out.unwrap_or_else(|| default_dir(&sc, Some(&path)));
+    if dir.join("result.json").exists() && !overwrite {
+        bail!(
+            "output directory {} already holds a result.json; pass --overwrite to replace it or choose another --out",
+            dir.display()
+        );
+    }
+    let shard = shard.as_deref().map(parse_shard).transpose()?;
+    if sc.rule.is_noisy() {
+        let t0 = Instant::now();
+        let opts = EnsembleOptions {
+            threads,
+            shard,
+            checkpoint: Some((dir.clone(), every)),
+            progress: std::io::stderr().is_terminal(),
+        };
+        let partial = ensemble::run(&sc, &opts, None)?;
+        return finish_ensemble(
+            &sc,
+            &dir,
+            &partial,
+            t0.elapsed().as_secs_f64(),
+            threads,
+            overwrite,
+            no_plots,
+        );
+    }
+    if shard.is_some() {
+        bail!("--shard splits the realisations of a noisy rule; this scenario's rule is deterministic");
+    }
+    let t0 = Instant::now();
+    let outcome = propagate(&sc)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let doc = ResultDoc::new(&sc, &outcome, secs, 1);
+    write_result(&dir, &doc, overwrite)
+        .with_context(|| format!("writing results to {}", dir.display()))?;
+    if !no_plots {
+        forcelattice::pictures::base_plot(&dir, &sc, &outcome)
+            .with_context(|| format!("plotting into {}", dir.display()))?;
+    }
+    print!("{}", doc.summary());
+    println!("wrote {}", dir.join("result.json").display());
+    Ok(())
 }
 
 fn run() -> Result<()> {
@@ -61,51 +249,56 @@ fn run() -> Result<()> {
             set,
             overwrite,
             no_plots,
-        } => {
-            let sc = Scenario::load(&scenario, &set)?;
-            sc.validate()?;
-            let dir = out.unwrap_or_else(|| {
-                let name = if sc.name.is_empty() {
-                    scenario
-                        .file_stem()
-                        .and_then(|s| s.to_str())
-                        .unwrap_or("run")
-                        .to_string()
-                } else {
-                    sc.name.clone()
-                };
-                PathBuf::from("out").join(name)
-            });
-            if dir.join("result.json").exists() && !overwrite {
-                anyhow::bail!(
-                    "output directory {} already holds a result.json; pass --overwrite to replace it or choose another --out",
-                    dir.display()
-                );
-            }
-            let t0 = Instant::now();
-            let outcome = propagate(&sc)?;
-            let secs = t0.elapsed().as_secs_f64();
-            let doc = ResultDoc::new(&sc, &outcome, secs, 1);
-            write_result(&dir, &doc, overwrite)
-                .with_context(|| format!("writing results to {}", dir.display()))?;
-            if !no_plots {
-                forcelattice::pictures::base_plot(&dir, &sc, &outcome)
-                    .with_context(|| format!("plotting into {}", dir.display()))?;
-            }
-            print!("{}", doc.summary());
-            println!("wrote {}", dir.join("result.json").display());
-            Ok(())
-        }
+            threads,
+            shard,
+            resume,
+            checkpoint_every,
+        } => run_command(
+            scenario,
+            out,
+            set,
+            overwrite,
+            no_plots,
+            threads,
+            shard,
+            resume,
+            checkpoint_every,
+        ),
         Command::Validate { scenario, set } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;
             println!(
-                "{}: valid ({} layers, rule {})",
+                "{}: valid ({} layers, rule {}{})",
                 scenario.display(),
                 sc.lattice.layers(),
-                serde_json::to_string(&sc.rule)?
+                serde_json::to_string(&sc.rule)?,
+                if sc.rule.is_noisy() {
+                    format!(", {} realisations", sc.samples)
+                } else {
+                    String::new()
+                }
             );
             Ok(())
+        }
+        Command::Merge {
+            dirs,
+            out,
+            overwrite,
+            no_plots,
+        } => {
+            let parts = dirs
+                .iter()
+                .map(|d| ensemble::read_partial(&d.join(PARTIAL)))
+                .collect::<Result<Vec<_>, _>>()?;
+            let merged = ensemble::merge(&parts)?;
+            let sc = Scenario::from_value(merged.scenario.clone(), "merged partial results")?;
+            if out.join("result.json").exists() && !overwrite {
+                bail!(
+                    "output directory {} already holds a result.json; pass --overwrite to replace it",
+                    out.display()
+                );
+            }
+            finish_ensemble(&sc, &out, &merged, 0.0, 0, overwrite, no_plots)
         }
     }
 }

@@ -14,6 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
+use crate::rng::LatticeRng;
 use crate::rules::{
     Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
 };
@@ -118,6 +119,21 @@ pub struct Profile {
     pub force_z: Vec<f64>,
     /// Horizontal force received by each site.
     pub force_x: Vec<f64>,
+    /// Width of the cut each site stands for (σ = force / cell width): the grain spacing, or
+    /// half the distance between its neighbours where the spacing is irregular (wedge centreline).
+    pub cell_width: Vec<f64>,
+    /// Ensemble runs: mean σzz over the realisations (equal to `sigma_zz`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_zz_mean: Option<Vec<f64>>,
+    /// Ensemble runs: standard error of the mean σzz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_zz_stderr: Option<Vec<f64>>,
+    /// Ensemble runs: mean σxz over the realisations (equal to `sigma_xz`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_xz_mean: Option<Vec<f64>>,
+    /// Ensemble runs: standard error of the mean σxz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_xz_stderr: Option<Vec<f64>>,
 }
 
 impl Profile {
@@ -350,6 +366,19 @@ impl Domain {
     }
 }
 
+/// Run a scenario with the given kernels (right part, left/mirrored part) and generator.
+///
+/// Used by the ensemble (noisy kernels, one generator per realisation) and by the mean-response
+/// theory (a linear kernel with averaged coefficients). The scenario must be valid.
+pub fn propagate_with<K: Kernel>(
+    domain: &Domain,
+    sc: &Scenario,
+    kernels: [K; 2],
+    rng: Option<&mut LatticeRng>,
+) -> Result<Outcome, PropagationError> {
+    Engine::new(domain, sc, kernels)?.run(rng)
+}
+
 /// Run a validated scenario's deterministic propagation.
 pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
     sc.validate()?;
@@ -367,28 +396,28 @@ pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
     match sc.rule.nominal_rule() {
         NominalRule::Symmetric { theta } => {
             let k = TwoNeighbour::new(theta, theta);
-            Engine::new(&domain, sc, [k, k])?.run()
+            Engine::new(&domain, sc, [k, k])?.run(None)
         }
         NominalRule::Asymmetric { theta_l, theta_r } => {
             let k = TwoNeighbour::new(theta_l, theta_r);
             let left = if sieved { k.mirrored() } else { k };
-            Engine::new(&domain, sc, [k, left])?.run()
+            Engine::new(&domain, sc, [k, left])?.run(None)
         }
         NominalRule::ThreeNeighbour { theta, alpha } => {
             let k = ThreeNeighbour::new(theta, alpha);
-            Engine::new(&domain, sc, [k, k])?.run()
+            Engine::new(&domain, sc, [k, k])?.run(None)
         }
         NominalRule::Trollope { theta, k } => {
             let k = Trollope::new(theta, k);
-            Engine::new(&domain, sc, [k, k])?.run()
+            Engine::new(&domain, sc, [k, k])?.run(None)
         }
         NominalRule::QModel { q } => {
             let q = QModel::new(&q);
             let left = if sieved { q.mirrored() } else { q };
             if q.neighbours() == 2 {
-                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.run()
+                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.run(None)
             } else {
-                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.run()
+                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.run(None)
             }
         }
     }
@@ -608,7 +637,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         })
     }
 
-    fn run(mut self) -> Result<Outcome, PropagationError> {
+    fn run(mut self, mut rng: Option<&mut LatticeRng>) -> Result<Outcome, PropagationError> {
         let d = self.d;
         let np = d.parts.len();
         let mut profiles = Vec::new();
@@ -636,7 +665,13 @@ impl<'a, K: Kernel> Engine<'a, K> {
             load_cursor = load_end;
             let mut row_push = vec![Accumulator::default(); np];
             for p in 0..np {
-                self.step_part(p, n, rows[p], &rows_next, &loads, &mut row_push[p])?;
+                let win = self.window(p, rows[p], &loads);
+                if win.0 < win.1 {
+                    if let Some(rng) = rng.as_deref_mut() {
+                        self.kernels[p.min(1)].begin_layer(rng, win.0, win.1);
+                    }
+                }
+                self.step_part(p, n, rows[p], &rows_next, &loads, win, &mut row_push[p])?;
             }
             if K::ROW {
                 self.finish_rows(n, &rows, &rows_next, &row_push)?;
@@ -689,21 +724,9 @@ impl<'a, K: Kernel> Engine<'a, K> {
     }
 
     /// Propagate part `p` from layer `n` to layer `n + 1`.
-    fn step_part(
-        &mut self,
-        p: usize,
-        n: usize,
-        row: Row,
-        rows_next: &[Row],
-        loads: &[PlacedLoad],
-        row_push: &mut Accumulator,
-    ) -> Result<(), PropagationError> {
-        let d = self.d;
-        let part = d.parts[p];
-        let k = self.kernels[p.min(1)].clone();
+    /// Grains of part `p`'s row `row` that can carry force this layer (local indices).
+    fn window(&self, p: usize, row: Row, loads: &[PlacedLoad]) -> (usize, usize) {
         let len = row.len();
-        let rn = rows_next[p];
-        // Source window.
         let (mut w0, mut w1) = if self.light_cone {
             self.cur[p].dirty
         } else {
@@ -718,10 +741,44 @@ impl<'a, K: Kernel> Engine<'a, K> {
             }
         }
         w1 = w1.min(len);
+        if K::ROW && w0 < w1 {
+            // the row force runs to the low end of the row, whose grain may need balancing
+            w0 = 0;
+        }
+        (w0, w1)
+    }
+
+    /// Propagate part `p` from layer `n` to layer `n + 1`, over the source window `(w0, w1)`.
+    #[allow(clippy::too_many_arguments)]
+    fn step_part(
+        &mut self,
+        p: usize,
+        n: usize,
+        row: Row,
+        rows_next: &[Row],
+        loads: &[PlacedLoad],
+        (w0, w1): (usize, usize),
+        row_push: &mut Accumulator,
+    ) -> Result<(), PropagationError> {
+        let d = self.d;
+        let part = d.parts[p];
+        let len = row.len();
+        let rn = rows_next[p];
         if w0 >= w1 {
             return Ok(());
         }
-        self.updates += (w1 - w0) as u64;
+        let Engine {
+            kernels,
+            cur,
+            next,
+            walls,
+            total,
+            updates,
+            weight,
+            ..
+        } = self;
+        let k = &kernels[p.min(1)];
+        *updates += (w1 - w0) as u64;
         // Bulk: every target inside the next row, no centre grain.
         let offs = &K::OFFSETS[..K::BONDS];
         let min_off = *offs.iter().min().expect("bonds");
@@ -731,11 +788,11 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let b0 = b0.max(usize::from(row.centre));
         let b1 = (rn.len() as i64 - shift - max_off).max(0) as usize;
         let (b0, b1) = (b0.max(w0), b1.min(w1));
-        let own = [0.0, self.weight];
-        let centre_own = [0.0, 0.5 * self.weight];
+        let own = [0.0, *weight];
+        let centre_own = [0.0, 0.5 * *weight];
         if b0 < b1 {
-            let cur = &self.cur[p];
-            let next = &mut self.next[p];
+            let cur = &cur[p];
+            let next = &mut next[p];
             let (cfx, cfz) = (&cur.fx[..len], &cur.fz[..len]);
             let (nfx, nfz) = (&mut next.fx[..], &mut next.fz[..]);
             for i in b0..b1 {
@@ -763,8 +820,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
             d,
             rows: rows_next,
             layer: n + 1,
-            next: &mut self.next,
-            walls: &mut self.walls,
+            next: &mut next[..],
+            walls: &mut walls[..],
         };
         for i in (w0..e0).chain(e1..w1) {
             let a = row.lo + i as i64;
@@ -773,8 +830,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
             } else {
                 own
             };
-            let cur = &self.cur[p];
-            let out = k.split(i, [cur.fx[i], cur.fz[i]], o);
+            let c = &cur[p];
+            let out = k.split(i, [c.fx[i], c.fz[i]], o);
             for b in 0..K::BONDS {
                 sink.deposit(p, a + K::OFFSETS[b], out[b])?;
             }
@@ -793,9 +850,9 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 row_push.add(k.row_push(li, l.force));
             }
             let real = part.to_real(l.force);
-            self.total.add(real);
+            total.add(real);
             if d.aliased {
-                self.total.add(mirror(real));
+                total.add(mirror(real));
             }
         }
         Ok(())
@@ -928,16 +985,22 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 0.5 * (xs[j + 1] - xs[j - 1])
             }
         };
-        let sigma_zz = (0..m).map(|j| fs[j][1] / cell(j)).collect();
-        let sigma_xz = (0..m).map(|j| fs[j][0] / cell(j)).collect();
+        let cell_width: Vec<f64> = (0..m).map(cell).collect();
+        let sigma_zz = (0..m).map(|j| fs[j][1] / cell_width[j]).collect();
+        let sigma_xz = (0..m).map(|j| fs[j][0] / cell_width[j]).collect();
         Profile {
             layer: n,
             z: n as f64,
             force_x: fs.iter().map(|f| f[0]).collect(),
             force_z: fs.iter().map(|f| f[1]).collect(),
             x: xs,
+            cell_width,
             sigma_zz,
             sigma_xz,
+            sigma_zz_mean: None,
+            sigma_zz_stderr: None,
+            sigma_xz_mean: None,
+            sigma_xz_stderr: None,
         }
     }
 }

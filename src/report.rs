@@ -87,6 +87,61 @@ pub struct ResultDoc {
     pub conservation: Conservation,
     /// Timing.
     pub timing: Timing,
+    /// Realisations behind the numbers (1 for a deterministic rule).
+    pub samples: u64,
+    /// Seed of the random streams.
+    pub seed: u64,
+    /// Ensemble facts (noisy rules).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ensemble: Option<EnsembleFacts>,
+    /// Distribution of single-grain loads (when requested).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_histogram: Option<HistogramDoc>,
+}
+
+/// Facts about an ensemble run.
+#[derive(Clone, Debug, Serialize)]
+pub struct EnsembleFacts {
+    /// First realisation index included.
+    pub start: u64,
+    /// One past the last realisation index included.
+    pub end: u64,
+    /// Realisations the scenario asks for in all.
+    pub samples_requested: u64,
+    /// Largest relative conservation residual of any single realisation.
+    pub max_conservation_residual: f64,
+    /// Standard errors of the mean wall forces (left fx, left fz, right fx, right fz).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walls_stderr: Option<[f64; 4]>,
+    /// How the statistics were reduced.
+    pub reduction: &'static str,
+}
+
+/// The pooled distribution P(v) of v = load / mean load over one layer and the ensemble.
+#[derive(Clone, Debug, Serialize)]
+pub struct HistogramDoc {
+    /// Layer whose received vertical forces were binned.
+    pub layer: usize,
+    /// Bin edges (bins + 1 values on [0, max]).
+    pub edges: Vec<f64>,
+    /// Bin centres.
+    pub v: Vec<f64>,
+    /// Counts per bin.
+    pub counts: Vec<u64>,
+    /// Normalised density: counts / (total × bin width), total including overflow and negatives.
+    pub density: Vec<f64>,
+    /// Values above max.
+    pub overflow: u64,
+    /// Negative (tensile) values.
+    pub negative: u64,
+    /// All values pooled.
+    pub total: u64,
+    /// Theory density at the bin centres, where one exists (q-model, q uniform on the simplex).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theory: Option<Vec<f64>>,
+    /// Which theory.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theory_name: Option<String>,
 }
 
 impl ResultDoc {
@@ -134,12 +189,82 @@ impl ResultDoc {
                 },
                 threads,
             },
+            samples: 1,
+            seed: sc.seed,
+            ensemble: None,
+            force_histogram: None,
         }
+    }
+
+    /// Assemble the document for an ensemble run.
+    pub fn from_ensemble(
+        sc: &Scenario,
+        e: &crate::ensemble::EnsembleOutcome,
+        range: (u64, u64),
+        seconds: f64,
+        threads: usize,
+    ) -> ResultDoc {
+        let mut doc = ResultDoc::new(sc, &e.outcome, seconds, threads);
+        doc.samples = e.samples;
+        doc.conservation.relative = doc.conservation.relative.max(e.max_residual);
+        doc.ensemble = Some(EnsembleFacts {
+            start: range.0,
+            end: range.1,
+            samples_requested: sc.samples,
+            max_conservation_residual: e.max_residual,
+            walls_stderr: e.walls_stderr,
+            reduction: "exact 128-bit fixed-point sums: identical for any thread count, shard split or resume",
+        });
+        doc.force_histogram = e.histogram.as_ref().map(|(spec, c)| {
+            let width = spec.max / spec.bins as f64;
+            let total = c.counts.iter().sum::<u64>() + c.overflow + c.negative;
+            let v: Vec<f64> = (0..spec.bins).map(|j| (j as f64 + 0.5) * width).collect();
+            let (theory, theory_name) = match &sc.rule {
+                crate::scenario::RuleSpec::QModel {
+                    neighbours,
+                    q: crate::noise::QParam::UniformSimplex,
+                } => (
+                    Some(
+                        v.iter()
+                            .map(|&x| crate::ensemble::q_model_load_density(*neighbours, x))
+                            .collect(),
+                    ),
+                    Some(format!(
+                        "q-model mean field, q uniform on the simplex: P(v) = N^N v^(N-1) e^(-Nv)/(N-1)!, N = {neighbours}"
+                    )),
+                ),
+                _ => (None, None),
+            };
+            HistogramDoc {
+                layer: spec.layer,
+                edges: (0..=spec.bins).map(|j| j as f64 * width).collect(),
+                density: c
+                    .counts
+                    .iter()
+                    .map(|&k| if total > 0 { k as f64 / (total as f64 * width) } else { 0.0 })
+                    .collect(),
+                v,
+                counts: c.counts.clone(),
+                overflow: c.overflow,
+                negative: c.negative,
+                total,
+                theory,
+                theory_name,
+            }
+        });
+        doc
     }
 
     /// A few lines for the terminal.
     pub fn summary(&self) -> String {
         let name = self.scenario["name"].as_str().unwrap_or("");
+        let ens = match &self.ensemble {
+            Some(e) => format!(
+                "ensemble of {} realisations ({}..{}) of seed {}; ",
+                self.samples, e.start, e.end, self.seed
+            ),
+            None => String::new(),
+        };
         let b = &self.base;
         let (imax, smax) =
             b.sigma_zz
@@ -156,7 +281,7 @@ impl ResultDoc {
                 .map(|(i, _)| b.sigma_zz[i])
                 .unwrap_or(0.0);
         let mut s = format!(
-            "{name}: {} layers, {} grains, {:.3e} grain updates in {:.3} s ({:.3e}/s)\n",
+            "{name}: {ens}{} layers, {} grains, {:.3e} grain updates in {:.3} s ({:.3e}/s)\n",
             self.lattice.layers,
             self.lattice.grains,
             self.timing.grain_updates as f64,
@@ -219,12 +344,25 @@ pub fn profile_csv(p: &Profile) -> String {
         "# forcelattice profile: forces pushed onto layer n from above; sigma = force per unit horizontal length (rho*g = grain_weight / (column_spacing * layer_spacing))\n",
     );
     s += &format!("# layer = {}, z = {}\n", p.layer, p.z);
-    s += "x,sigma_zz,sigma_xz,force_z,force_x\n";
-    for i in 0..p.x.len() {
-        s += &format!(
-            "{},{},{},{},{}\n",
-            p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i]
-        );
+    match (&p.sigma_zz_stderr, &p.sigma_xz_stderr) {
+        (Some(ez), Some(ex)) => {
+            s += "x,sigma_zz,sigma_xz,force_z,force_x,sigma_zz_stderr,sigma_xz_stderr\n";
+            for i in 0..p.x.len() {
+                s += &format!(
+                    "{},{},{},{},{},{},{}\n",
+                    p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i], ez[i], ex[i]
+                );
+            }
+        }
+        _ => {
+            s += "x,sigma_zz,sigma_xz,force_z,force_x\n";
+            for i in 0..p.x.len() {
+                s += &format!(
+                    "{},{},{},{},{}\n",
+                    p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i]
+                );
+            }
+        }
     }
     s
 }
@@ -246,6 +384,30 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
             &dir.join(format!("profile_{:06}.csv", p.layer)),
             profile_csv(p).as_bytes(),
         )?;
+    }
+    if let Some(h) = &doc.force_histogram {
+        let mut s = String::from("# forcelattice force histogram: v = load / mean load of the layer's grains, pooled over the ensemble\n");
+        s += &format!(
+            "# layer = {}, total = {}, overflow = {}, negative = {}\n",
+            h.layer, h.total, h.overflow, h.negative
+        );
+        s += "v_lo,v_hi,count,density,theory\n";
+        for j in 0..h.counts.len() {
+            let t = h
+                .theory
+                .as_ref()
+                .map(|t| t[j].to_string())
+                .unwrap_or_default();
+            s += &format!(
+                "{},{},{},{},{}\n",
+                h.edges[j],
+                h.edges[j + 1],
+                h.counts[j],
+                h.density[j],
+                t
+            );
+        }
+        write_atomic(&dir.join("force_histogram.csv"), s.as_bytes())?;
     }
     let json = serde_json::to_vec_pretty(doc).expect("result serialises");
     write_atomic(&result, &json)

@@ -442,6 +442,21 @@ pub struct OutputSpec {
     /// into layer `n` from above (`n = layers` is the base).
     #[serde(default)]
     pub profiles: Vec<usize>,
+    /// Distribution of single-grain vertical loads at one layer (ensembles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_histogram: Option<HistogramSpec>,
+}
+
+/// Histogram of `v = load / mean load` of the grains of one layer, pooled over the ensemble.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HistogramSpec {
+    /// Profile layer whose received vertical forces are binned (1 ..= layers).
+    pub layer: usize,
+    /// Number of bins on [0, max].
+    pub bins: usize,
+    /// Upper end of the binned range of v (larger values are counted as overflow).
+    pub max: f64,
 }
 
 impl Scenario {
@@ -559,6 +574,45 @@ impl Scenario {
                     "output.profiles",
                     p,
                     format!("profile layers run from 1 to lattice.layers = {layers}"),
+                ));
+            }
+        }
+        if let Some(h) = &self.output.force_histogram {
+            if h.layer == 0 || h.layer > layers {
+                return Err(invalid(
+                    "output.force_histogram.layer",
+                    h.layer,
+                    format!("must be a profile layer, 1 ..= lattice.layers = {layers}"),
+                ));
+            }
+            if h.bins == 0 || h.bins > 1_000_000 {
+                return Err(invalid(
+                    "output.force_histogram.bins",
+                    h.bins,
+                    "must lie in 1 ..= 1000000",
+                ));
+            }
+            if !(h.max.is_finite() && h.max > 0.0) {
+                return Err(invalid(
+                    "output.force_histogram.max",
+                    h.max,
+                    "must be a positive number",
+                ));
+            }
+        }
+        if self.rule.is_noisy() && self.lattice.symmetry() == Symmetry::Half {
+            return Err(invalid(
+                "lattice.symmetry",
+                "\"half\"",
+                "a noisy realisation is not mirror-symmetric (only its ensemble mean is): use \"full\"",
+            ));
+        }
+        if let RuleSpec::Trollope { theta_deg, .. } = &self.rule {
+            if !theta_deg.is_fixed() {
+                return Err(invalid(
+                    "rule.theta_deg",
+                    theta_deg,
+                    "Trollope's rule tells its contact forces apart by the lattice diagonals, so its angle must be a number; make k random instead",
                 ));
             }
         }

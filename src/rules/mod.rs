@@ -9,11 +9,15 @@
 //! the grains above) and the grain's *own load* (its weight plus any external load on it), and returns
 //! the force vectors it pushes onto each lower neighbour.
 
+mod linear;
+mod noisy;
 mod q_model;
 mod three_neighbour;
 mod trollope;
 mod two_neighbour;
 
+pub use linear::{LinearCoefs, LinearKernel};
+pub use noisy::{NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour};
 pub use q_model::{QModel, QModel2, QModel3};
 pub use three_neighbour::ThreeNeighbour;
 pub use trollope::Trollope;
@@ -39,10 +43,10 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// Entries past `BONDS` are zero.
     fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3];
 
-    /// Prepare the per-grain coefficients of one row of `len` grains (noisy rules draw them from
-    /// `rng`; deterministic rules do nothing and never touch the generator).
+    /// Prepare the per-grain coefficients of grains `w0..w1` of a row (noisy rules draw them from
+    /// `rng`, in grain order; deterministic rules do nothing and never touch the generator).
     #[inline(always)]
-    fn begin_layer(&mut self, _rng: &mut crate::rng::LatticeRng, _len: usize) {}
+    fn begin_layer(&mut self, _rng: &mut crate::rng::LatticeRng, _w0: usize, _w1: usize) {}
 
     /// Horizontal force this grain adds to the row force it passes toward own −x (Trollope only).
     #[inline(always)]
