@@ -190,6 +190,10 @@ pub struct EnsembleSums {
     pub walls2: Exact,
     /// Histogram, if requested.
     pub histogram: Option<HistogramCounts>,
+    /// Lobe-moment scales (point-load responses only).
+    pub moment_scales: Option<MomentScales>,
+    /// Per profile (same order as `profiles`): Σ lobe moments (2 × 3) and Σ products (2 × 6).
+    pub moments: Vec<(Exact, Exact)>,
     /// Largest relative conservation residual of any realisation.
     pub max_residual: f64,
     /// Grain updates performed.
@@ -241,8 +245,54 @@ struct Contribution {
     fx2: Vec<Vec<i128>>,
     walls: [f64; 4],
     hist: Option<HistogramCounts>,
+    /// Per profile: lobe moments (2 lobes × 3) and their products (2 lobes × 6).
+    moments: Vec<(Vec<i128>, Vec<i128>)>,
     residual: f64,
     updates: u64,
+}
+
+/// Products m_i m_j (i ≤ j) of a lobe's moments, in the order 00, 01, 02, 11, 12, 22.
+const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+
+/// Fixed-point shifts for the lobe moments of point-load responses.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MomentScales {
+    /// Shifts of m0, m1, m2.
+    pub m: [i32; 3],
+    /// Shifts of the products in [`PAIRS`] order.
+    pub mm: [i32; 6],
+    /// Where the response is centred (the point load's x).
+    pub centre: f64,
+    /// One lobe (q-model) or two (vector rules).
+    pub single: bool,
+}
+
+fn shift_for(bound: f64, samples: u64) -> i32 {
+    let b = bound.max(f64::MIN_POSITIVE).log2().ceil() as i32;
+    let n = ((samples + 1) as f64).log2().ceil() as i32;
+    124 - b - n
+}
+
+impl MomentScales {
+    fn new(total: f64, xmax: f64, samples: u64, centre: f64, single: bool) -> MomentScales {
+        let t = 64.0 * total.max(f64::MIN_POSITIVE);
+        let x = xmax.max(1.0);
+        let bound = |k: usize| t * x.powi(k as i32);
+        let mut mm = [0; 6];
+        for (j, (a, b)) in PAIRS.iter().enumerate() {
+            mm[j] = shift_for(bound(*a) * bound(*b), samples);
+        }
+        MomentScales {
+            m: [
+                shift_for(bound(0), samples),
+                shift_for(bound(1), samples),
+                shift_for(bound(2), samples),
+            ],
+            mm,
+            centre,
+            single,
+        }
+    }
 }
 
 /// The noisy kernels of a scenario, prepared once per run.
@@ -312,6 +362,7 @@ struct Recorder {
     layers: Vec<usize>,
     hist: Option<crate::scenario::HistogramSpec>,
     scales: Scales,
+    moments: Option<MomentScales>,
 }
 
 impl Recorder {
@@ -334,6 +385,7 @@ impl Recorder {
             fx2: Vec::new(),
             walls: [0.0; 4],
             hist: None,
+            moments: Vec::new(),
             residual: 0.0,
             updates: o.grain_updates,
         };
@@ -354,6 +406,20 @@ impl Recorder {
             c.fx.push(p.force_x.iter().map(|&v| self.scales.q1(v)).collect());
             c.fx2
                 .push(p.force_x.iter().map(|&v| self.scales.q2(v)).collect());
+            if let Some(ms) = &self.moments {
+                let m = crate::mean_response::lobe_moments(p, ms.centre, ms.single);
+                let mut a = Vec::with_capacity(6);
+                let mut b = Vec::with_capacity(12);
+                for lobe in &m {
+                    for (k, v) in lobe.iter().enumerate() {
+                        a.push((v * 2f64.powi(ms.m[k])).round() as i128);
+                    }
+                    for (j, (x, y)) in PAIRS.iter().enumerate() {
+                        b.push((lobe[*x] * lobe[*y] * 2f64.powi(ms.mm[j])).round() as i128);
+                    }
+                }
+                c.moments.push((a, b));
+            }
         }
         if let Some(w) = &o.walls {
             c.walls = [w.left.fx, w.left.fz, w.right.fx, w.right.fz];
@@ -479,7 +545,12 @@ fn recorded_layers(sc: &Scenario) -> Vec<usize> {
 }
 
 impl EnsembleSums {
-    fn empty(sc: &Scenario, scales: Scales, sites: &[usize]) -> EnsembleSums {
+    fn empty(
+        sc: &Scenario,
+        scales: Scales,
+        sites: &[usize],
+        moment_scales: Option<MomentScales>,
+    ) -> EnsembleSums {
         let layers = recorded_layers(sc);
         EnsembleSums {
             scales,
@@ -502,6 +573,15 @@ impl EnsembleSums {
                 overflow: 0,
                 negative: 0,
             }),
+            moments: if moment_scales.is_some() {
+                layers
+                    .iter()
+                    .map(|_| (Exact::zeros(6), Exact::zeros(12)))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            moment_scales,
             max_residual: 0.0,
             grain_updates: 0,
         }
@@ -533,6 +613,14 @@ impl EnsembleSums {
             }
             h.overflow += ch.overflow;
             h.negative += ch.negative;
+        }
+        for (acc, (a, b)) in self.moments.iter_mut().zip(&c.moments) {
+            for (x, y) in acc.0 .0.iter_mut().zip(a) {
+                *x += *y;
+            }
+            for (x, y) in acc.1 .0.iter_mut().zip(b) {
+                *x += *y;
+            }
         }
         self.max_residual = self.max_residual.max(c.residual);
         self.grain_updates += c.updates;
@@ -570,6 +658,13 @@ impl EnsembleSums {
             (None, None) => {}
             _ => return Err(EnsembleError::Merge("histogram settings differ".into())),
         }
+        if self.moment_scales != o.moment_scales || self.moments.len() != o.moments.len() {
+            return Err(EnsembleError::Merge("moment settings differ".into()));
+        }
+        for (a, b) in self.moments.iter_mut().zip(&o.moments) {
+            a.0.add(&b.0);
+            a.1.add(&b.1);
+        }
         self.count += o.count;
         self.max_residual = self.max_residual.max(o.max_residual);
         self.grain_updates += o.grain_updates;
@@ -590,6 +685,8 @@ pub struct EnsembleOutcome {
     pub max_residual: f64,
     /// Mean wall forces' standard errors: left fx, left fz, right fx, right fz.
     pub walls_stderr: Option<[f64; 4]>,
+    /// Point-load responses: measured mean-ray statistics per recorded depth.
+    pub rays: Option<Vec<crate::mean_response::DepthStats>>,
 }
 
 /// Run realisations `start..end` (all of them unless sharded), continuing `resume` if given.
@@ -627,10 +724,24 @@ pub fn run(
             }
         })
         .collect();
+    let moment_scales = response_centre(sc).map(|centre| {
+        let xmax = std::iter::once(&probe.base)
+            .chain(&probe.profiles)
+            .flat_map(|p| p.x.iter())
+            .fold(0.0f64, |m, x| m.max((x - centre).abs()));
+        MomentScales::new(
+            total,
+            xmax,
+            sc.samples,
+            centre,
+            crate::mean_response::is_scalar(sc),
+        )
+    });
     let recorder = Recorder {
         layers,
         hist: sc.output.force_histogram.clone(),
         scales,
+        moments: moment_scales,
     };
     let (start, end) = match opts.shard {
         Some((k, n)) => shard_range(sc.samples, k, n),
@@ -644,7 +755,7 @@ pub fn run(
             start,
             end,
             done: start,
-            sums: EnsembleSums::empty(sc, scales, &sites),
+            sums: EnsembleSums::empty(sc, scales, &sites, moment_scales),
         },
     };
     let threads = if opts.threads == 0 {
@@ -712,6 +823,13 @@ pub fn run(
     }
     let _ = threads;
     Ok(partial)
+}
+
+/// For a point-load response (weightless grains, no overload, one point load): the load's x.
+pub fn response_centre(sc: &Scenario) -> Option<f64> {
+    let l = &sc.load;
+    (l.grain_weight == 0.0 && l.overload == 0.0 && l.point_loads.len() == 1)
+        .then(|| l.point_loads[0].x)
 }
 
 /// File name of the checkpoint inside an output directory.
@@ -836,7 +954,46 @@ pub fn finish(sc: &Scenario, p: &Partial) -> Result<EnsembleOutcome, EnsembleErr
         [e[0], e[1], e[2], e[3]]
     });
     o.grain_updates = p.sums.grain_updates;
+    let load_layer = sc.load.point_loads.first().map(|l| l.layer).unwrap_or(0);
+    let rays = p.sums.moment_scales.map(|ms| {
+        let nlobes = if ms.single { 1 } else { 2 };
+        p.sums
+            .profiles
+            .iter()
+            .zip(&p.sums.moments)
+            .map(|(prof, (m, mm))| {
+                let lobes = (0..nlobes)
+                    .map(|lobe| {
+                        let mut mean = [0.0; 3];
+                        for (k, v) in mean.iter_mut().enumerate() {
+                            *v = m.0[3 * lobe + k] as f64 / 2f64.powi(ms.m[k]) / n as f64;
+                        }
+                        let mut e2 = [[0.0; 3]; 3];
+                        for (j, (a, b)) in PAIRS.iter().enumerate() {
+                            let v = mm.0[6 * lobe + j] as f64 / 2f64.powi(ms.mm[j]) / n as f64;
+                            e2[*a][*b] = v;
+                            e2[*b][*a] = v;
+                        }
+                        let mut cov = [[0.0; 3]; 3];
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                cov[a][b] = (e2[a][b] - mean[a] * mean[b]) * n as f64
+                                    / (n as f64 - 1.0).max(1.0);
+                            }
+                        }
+                        crate::mean_response::mc_lobe_stats(&mean, &cov, n)
+                    })
+                    .collect();
+                crate::mean_response::DepthStats {
+                    layer: prof.layer,
+                    depth: prof.layer as f64 - load_layer as f64,
+                    lobes,
+                }
+            })
+            .collect()
+    });
     Ok(EnsembleOutcome {
+        rays,
         outcome: o,
         samples: n,
         histogram: sc

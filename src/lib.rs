@@ -4,6 +4,7 @@
 pub mod continuum;
 pub mod ensemble;
 pub mod lattice;
+pub mod mean_response;
 pub mod noise;
 pub mod pictures;
 pub mod plot;

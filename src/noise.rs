@@ -652,6 +652,13 @@ fn draw_accepted(accept: Accept, mut draw: impl FnMut() -> f64) -> f64 {
 }
 
 impl Sampler {
+    /// A sampler that always gives `v` (and never touches a generator).
+    pub fn fixed(v: f64) -> Sampler {
+        Param::Fixed(v)
+            .sampler("fixed", ValidRange::REAL)
+            .expect("a finite fixed value is valid on the real line")
+    }
+
     /// The parameter this sampler was built from.
     pub fn param(&self) -> Param {
         self.param

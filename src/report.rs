@@ -97,6 +97,60 @@ pub struct ResultDoc {
     /// Distribution of single-grain loads (when requested).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub force_histogram: Option<HistogramDoc>,
+    /// Noisy point-load responses: mean rays, predicted and measured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_response: Option<MeanResponseDoc>,
+}
+
+/// A ray's speed and diffusion constant measured from the Monte Carlo mean, with standard errors.
+#[derive(Clone, Debug, Serialize)]
+pub struct RayFit {
+    /// Horizontal distance per layer.
+    pub speed: f64,
+    /// Its standard error.
+    pub speed_stderr: f64,
+    /// Diffusion constant (variance grows by 2D per layer).
+    pub diffusion: f64,
+    /// Its standard error.
+    pub diffusion_stderr: f64,
+}
+
+/// Mean response of a noisy rule: the exact averaged recursion against the Monte Carlo mean.
+#[derive(Clone, Debug, Serialize)]
+pub struct MeanResponseDoc {
+    /// Rays of the averaged layer operator's symbol (small-k expansion), sorted by speed.
+    pub theory_rays: Vec<crate::mean_response::RayTheory>,
+    /// Lobe centroids and variances of the exact mean recursion at each recorded depth.
+    pub exact: Vec<crate::mean_response::DepthStats>,
+    /// The same measured from the Monte Carlo mean, with standard errors.
+    pub measured: Vec<crate::mean_response::DepthStats>,
+    /// Speeds and diffusion constants fitted between the shallowest and deepest recorded depths.
+    pub measured_rays: Vec<RayFit>,
+    /// The same fit applied to the exact recursion.
+    pub exact_rays: Vec<RayFit>,
+    /// Most negative (tensile) value of the exact mean base profile's σzz (reported, not clipped).
+    pub min_mean_sigma_zz: f64,
+}
+
+/// Fit ray speeds and diffusion constants between the first and last depth of `stats`.
+pub fn fit_rays(stats: &[crate::mean_response::DepthStats]) -> Vec<RayFit> {
+    let (Some(a), Some(b)) = (stats.first(), stats.last()) else {
+        return Vec::new();
+    };
+    let dd = b.depth - a.depth;
+    if dd <= 0.0 {
+        return Vec::new();
+    }
+    a.lobes
+        .iter()
+        .zip(&b.lobes)
+        .map(|(la, lb)| RayFit {
+            speed: (lb.centroid - la.centroid) / dd,
+            speed_stderr: la.centroid_stderr.hypot(lb.centroid_stderr) / dd,
+            diffusion: (lb.variance - la.variance) / (2.0 * dd),
+            diffusion_stderr: la.variance_stderr.hypot(lb.variance_stderr) / (2.0 * dd),
+        })
+        .collect()
 }
 
 /// Facts about an ensemble run.
@@ -193,6 +247,7 @@ impl ResultDoc {
             seed: sc.seed,
             ensemble: None,
             force_histogram: None,
+            mean_response: None,
         }
     }
 
@@ -215,6 +270,26 @@ impl ResultDoc {
             walls_stderr: e.walls_stderr,
             reduction: "exact 128-bit fixed-point sums: identical for any thread count, shard split or resume",
         });
+        if let (Some(measured), Some(centre)) = (&e.rays, crate::ensemble::response_centre(sc)) {
+            if let Ok(exact) = crate::mean_response::exact_mean(sc) {
+                let load_layer = sc.load.point_loads[0].layer;
+                let single = crate::mean_response::is_scalar(sc);
+                let ex =
+                    crate::mean_response::exact_depth_stats(&exact, centre, load_layer, single);
+                doc.mean_response = Some(MeanResponseDoc {
+                    theory_rays: crate::mean_response::mean_rays(sc),
+                    exact_rays: fit_rays(&ex),
+                    exact: ex,
+                    measured_rays: fit_rays(measured),
+                    measured: measured.clone(),
+                    min_mean_sigma_zz: exact
+                        .base
+                        .sigma_zz
+                        .iter()
+                        .fold(f64::INFINITY, |m, v| m.min(*v)),
+                });
+            }
+        }
         doc.force_histogram = e.histogram.as_ref().map(|(spec, c)| {
             let width = spec.max / spec.bins as f64;
             let total = c.counts.iter().sum::<u64>() + c.overflow + c.negative;

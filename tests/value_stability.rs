@@ -135,3 +135,101 @@ fn q_model_values_are_stable() {
         &[0.0; 7],
     );
 }
+
+/// Pin the ensemble-mean base of a 3-realisation run of a noisy rule (seed 17): this covers the
+/// generator streams, the samplers, the noisy kernels and the exact reduction.
+fn pin_noisy(rule: serde_json::Value, fz: &[f64]) {
+    use forcelattice::ensemble::{self, EnsembleOptions};
+    let sc = forcelattice::scenario::Scenario::from_value(
+        json!({
+            "name": "vs",
+            "lattice": {"kind": "slab", "width": 7, "layers": 5, "sides": "walls"},
+            "rule": rule.clone(),
+            "load": {"grain_weight": 1.0, "point_loads": [{"x": 0.3, "layer": 2, "fz": 1.5}]},
+            "seed": 17,
+            "samples": 3
+        }),
+        "test",
+    )
+    .unwrap();
+    let p = ensemble::run(
+        &sc,
+        &EnsembleOptions {
+            threads: 1,
+            ..Default::default()
+        },
+        None,
+    )
+    .unwrap();
+    let e = ensemble::finish(&sc, &p).unwrap();
+    assert_eq!(
+        e.outcome.base.force_z, fz,
+        "{rule}: ensemble-mean base force_z changed"
+    );
+}
+
+#[test]
+fn noisy_rule_values_are_stable() {
+    pin_noisy(
+        json!({"kind": "symmetric", "theta_deg": {"uniform": [25, 35]}}),
+        &[
+            3.193602430397924,
+            4.297142714117151,
+            5.30293875178753,
+            5.096662911848178,
+            4.610214660620153,
+            2.977918856554197,
+        ],
+    );
+    pin_noisy(
+        json!({"kind": "asymmetric", "theta_left_deg": {"normal": {"mean": 40, "std": 3}}, "theta_right_deg": {"beta": {"a": 2, "b": 3, "lo": 15, "hi": 25}}}),
+        &[
+            3.3052317691175763,
+            5.674068753996035,
+            4.676282810044607,
+            4.7481547431977935,
+            5.052608101227938,
+            3.8367113075918957,
+            3.710984785809392,
+        ],
+    );
+    pin_noisy(
+        json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": {"uniform": [0, 1.4]}}),
+        &[
+            4.42850019310628,
+            2.91140591731098,
+            3.427279107605102,
+            5.34192814346254,
+            4.126042848188523,
+            2.933561782046572,
+            3.9033550109546624,
+        ],
+    );
+    pin_noisy(
+        json!({"kind": "trollope", "theta_deg": 30, "k": {"uniform": [0.2, 0.8]}}),
+        &[
+            2.374630573488253,
+            3.9747271071488317,
+            4.920724661373707,
+            5.032304386058169,
+            5.580909423554228,
+            3.685064087640326,
+        ],
+    );
+    pin_noisy(
+        json!({"kind": "q_model", "neighbours": 3, "q": "uniform_simplex"}),
+        &[
+            3.625689591902274,
+            2.8519132641103515,
+            5.950918042876673,
+            6.556173255993998,
+            5.485736940654985,
+            3.174011326059698,
+            3.5926323549136625,
+        ],
+    );
+    pin_noisy(
+        json!({"kind": "q_model", "neighbours": 2, "q": "singular"}),
+        &[3.3333333333333335, 1.0, 13.0, 4.5, 0.6666666666666666, 7.0],
+    );
+}

@@ -1,0 +1,366 @@
+//! Ensemble-mean response of a noisy rule: the exact averaged recursion and its diffusive rays.
+//!
+//! A noisy rule draws its coefficients independently for every grain and layer, independent of the
+//! forces arriving from above; every rule is linear in the forces. So the ensemble mean of the forces
+//! obeys the deterministic recursion whose layer operator is the average ⟨T⟩ of the random one
+//! (PHYSICS.md, "Noise"): the same engine run with a [`LinearKernel`] whose coefficients are the exact
+//! expectations of the noisy rule's coefficients ([`mean_coefs`], by quadrature over the laws).
+//!
+//! From the Fourier symbol of ⟨T⟩ for a weightless point load, `T(k) = Σ_b A_b e^{−i k dx_b}`, the small-k
+//! expansion of each eigenvalue `λ(k) ≈ exp(−i v k − D k²)` gives each mean ray's speed `v`
+//! (horizontal distance per layer) and diffusion constant `D` (its variance grows by `2D` per layer).
+
+use crate::noise::Sampler;
+use crate::propagation::{propagate_with, Domain, Outcome, Profile, PropagationError};
+use crate::rules::{
+    LatticeShape, LinearCoefs, LinearKernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope,
+    TwoNeighbour,
+};
+use crate::scenario::{
+    Construction, LatticeSpec, RuleSpec, Scenario, ALPHA_RANGE, ANGLE_RANGE, K_RANGE,
+};
+use serde::Serialize;
+
+fn sampler(p: &crate::noise::Param, range: crate::noise::ValidRange) -> Sampler {
+    p.sampler("rule", range).expect("validated parameter")
+}
+
+/// Entry-wise expectation of `f(params)` over independent draws of two samplers.
+fn expect2(a: &Sampler, b: &Sampler, f: &dyn Fn(f64, f64) -> LinearCoefs) -> LinearCoefs {
+    let n = LinearCoefs::default().to_vec().len();
+    let mut out = vec![0.0; n];
+    // Entries that vanish for the nominal values vanish for all values (they are structural zeros).
+    let probe = f(a.mean(), b.mean()).to_vec();
+    for (e, o) in out.iter_mut().enumerate() {
+        if probe[e] == 0.0 && f(a.support().0, b.support().1).to_vec()[e] == 0.0 {
+            continue;
+        }
+        *o = a.expect(|x| b.expect(|y| f(x, y).to_vec()[e]));
+    }
+    LinearCoefs::from_slice(&out)
+}
+
+/// Exact mean coefficients of the rule of each part (right part, left/mirrored part).
+pub fn mean_coefs(sc: &Scenario) -> [LinearCoefs; 2] {
+    let sieved = matches!(
+        sc.lattice,
+        LatticeSpec::Wedge {
+            construction: Construction::Sieved,
+            ..
+        }
+    );
+    let fixed = |v: f64| Sampler::fixed(v);
+    match &sc.rule {
+        RuleSpec::Symmetric { theta_deg } => {
+            let s = sampler(theta_deg, ANGLE_RANGE);
+            let c = expect2(&s, &fixed(0.0), &|t, _| {
+                let t = t.to_radians();
+                LinearCoefs::of(&TwoNeighbour::new(t, t))
+            });
+            [c, c]
+        }
+        RuleSpec::Asymmetric {
+            theta_left_deg,
+            theta_right_deg,
+        } => {
+            let (l, r) = (
+                sampler(theta_left_deg, ANGLE_RANGE),
+                sampler(theta_right_deg, ANGLE_RANGE),
+            );
+            let c = expect2(&l, &r, &|a, b| {
+                LinearCoefs::of(&TwoNeighbour::new(a.to_radians(), b.to_radians()))
+            });
+            let m = if sieved {
+                expect2(&l, &r, &|a, b| {
+                    LinearCoefs::of(&TwoNeighbour::new(b.to_radians(), a.to_radians()))
+                })
+            } else {
+                c
+            };
+            [c, m]
+        }
+        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
+            let (t, a) = (sampler(theta_deg, ANGLE_RANGE), sampler(alpha, ALPHA_RANGE));
+            let c = expect2(&t, &a, &|x, y| {
+                LinearCoefs::of(&ThreeNeighbour::new(x.to_radians(), y))
+            });
+            [c, c]
+        }
+        RuleSpec::Trollope { theta_deg, k } => {
+            let t = RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians();
+            let ks = sampler(k, K_RANGE);
+            let c = expect2(&ks, &fixed(0.0), &|k, _| {
+                LinearCoefs::of(&Trollope::new(t, k))
+            });
+            [c, c]
+        }
+        RuleSpec::QModel { neighbours, .. } => {
+            let q = sc.rule.q_mean_fractions().expect("validated q");
+            let m = QModel::new(&q);
+            let l = if sieved { m.mirrored() } else { m };
+            if *neighbours == 2 {
+                [LinearCoefs::of(&QModel2(m)), LinearCoefs::of(&QModel2(l))]
+            } else {
+                [LinearCoefs::of(&QModel3(m)), LinearCoefs::of(&QModel3(l))]
+            }
+        }
+    }
+}
+
+/// The exact ensemble-mean outcome: the engine run with the averaged coefficients.
+pub fn exact_mean(sc: &Scenario) -> Result<Outcome, PropagationError> {
+    sc.validate()?;
+    let d = Domain::new(sc);
+    let [c0, c1] = mean_coefs(sc);
+    match &sc.rule {
+        RuleSpec::ThreeNeighbour { .. } => propagate_with(
+            &d,
+            sc,
+            [LinearKernel::<3, false>(c0), LinearKernel::<3, false>(c1)],
+            None,
+        ),
+        RuleSpec::QModel { neighbours: 3, .. } => propagate_with(
+            &d,
+            sc,
+            [LinearKernel::<3, false>(c0), LinearKernel::<3, false>(c1)],
+            None,
+        ),
+        RuleSpec::Trollope { .. } => propagate_with(
+            &d,
+            sc,
+            [LinearKernel::<2, true>(c0), LinearKernel::<2, true>(c1)],
+            None,
+        ),
+        _ => propagate_with(
+            &d,
+            sc,
+            [LinearKernel::<2, false>(c0), LinearKernel::<2, false>(c1)],
+            None,
+        ),
+    }
+}
+
+/// A mean ray predicted by the symbol of the averaged layer operator.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct RayTheory {
+    /// Horizontal distance travelled per layer.
+    pub speed: f64,
+    /// Diffusion constant: the ray's variance grows by `2 D` per layer.
+    pub diffusion: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct C(f64, f64);
+impl C {
+    fn add(self, o: C) -> C {
+        C(self.0 + o.0, self.1 + o.1)
+    }
+    fn sub(self, o: C) -> C {
+        C(self.0 - o.0, self.1 - o.1)
+    }
+    fn mul(self, o: C) -> C {
+        C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
+    }
+    fn scale(self, s: f64) -> C {
+        C(self.0 * s, self.1 * s)
+    }
+    fn sqrt(self) -> C {
+        let r = self.0.hypot(self.1);
+        let re = ((r + self.0) / 2.0).max(0.0).sqrt();
+        let im = ((r - self.0) / 2.0).max(0.0).sqrt().copysign(self.1);
+        C(re, im)
+    }
+    fn ln(self) -> C {
+        C(self.0.hypot(self.1).ln(), self.1.atan2(self.0))
+    }
+}
+
+/// Eigenvalues of the 2×2 complex symbol at wavenumber `k` (incident-force block `A`).
+fn symbol_eigs(coefs: &LinearCoefs, bonds: usize, dx: &[f64; 3], k: f64, scalar: bool) -> [C; 2] {
+    let mut t = [C(0.0, 0.0); 4];
+    for (b, d) in dx.iter().enumerate().take(bonds) {
+        let ph = C((k * d).cos(), -(k * d).sin());
+        for (e, te) in t.iter_mut().enumerate() {
+            *te = te.add(ph.scale(coefs.a[b][e]));
+        }
+    }
+    if scalar {
+        // q-model: only the vertical component is carried
+        return [t[3], t[3]];
+    }
+    let tr = t[0].add(t[3]);
+    let det = t[0].mul(t[3]).sub(t[1].mul(t[2]));
+    let disc = tr.mul(tr).sub(det.scale(4.0)).sqrt();
+    [tr.add(disc).scale(0.5), tr.sub(disc).scale(0.5)]
+}
+
+/// Speeds and diffusion constants of the mean rays of a rule with averaged coefficients `coefs` on
+/// a lattice of shape `shape`, from the small-k expansion of the symbol's eigenvalues.
+pub fn symbol_rays(
+    coefs: &LinearCoefs,
+    shape: &LatticeShape,
+    bonds: usize,
+    scalar: bool,
+) -> Vec<RayTheory> {
+    let k = 1e-3 / shape.spacing.max(1e-300);
+    let plus = symbol_eigs(coefs, bonds, &shape.bond_dx, k, scalar);
+    let minus = symbol_eigs(coefs, bonds, &shape.bond_dx, -k, scalar);
+    let mut rays = Vec::new();
+    let n = if scalar { 1 } else { 2 };
+    for p in plus.iter().take(n) {
+        // pair with the eigenvalue at −k that is its complex conjugate image (λ(−k) = conj λ(k))
+        let lp = p.ln();
+        let m = minus
+            .iter()
+            .min_by(|a, b| {
+                let da = (a.0 - p.0).hypot(a.1 + p.1);
+                let db = (b.0 - p.0).hypot(b.1 + p.1);
+                da.total_cmp(&db)
+            })
+            .expect("two eigenvalues");
+        let lm = m.ln();
+        let speed = -(lp.1 - lm.1) / (2.0 * k);
+        let diffusion = -(lp.0 + lm.0) / (2.0 * k * k);
+        rays.push(RayTheory { speed, diffusion });
+    }
+    rays.sort_by(|a, b| a.speed.total_cmp(&b.speed));
+    rays
+}
+
+/// Mean rays of a scenario's rule (right part's rule, own coordinates = real for x > 0).
+pub fn mean_rays(sc: &Scenario) -> Vec<RayTheory> {
+    let [c, _] = mean_coefs(sc);
+    let shape = crate::propagation::Domain::new(sc).parts[0].shape;
+    match &sc.rule {
+        RuleSpec::ThreeNeighbour { .. } => symbol_rays(&c, &shape, 3, false),
+        RuleSpec::QModel { neighbours, .. } => symbol_rays(&c, &shape, *neighbours, true),
+        _ => symbol_rays(&c, &shape, 2, false),
+    }
+}
+
+/// Zeroth, first and second moments `(Σ f, Σ f x, Σ f x²)` of the vertical force of each lobe of a
+/// profile, `x` measured from `centre`: lobe 0 is `x < centre`, lobe 1 is `x > centre`, a site on
+/// the centre counts half in each. With `single` the whole profile is one lobe (returned twice).
+pub fn lobe_moments(p: &Profile, centre: f64, single: bool) -> [[f64; 3]; 2] {
+    let mut m = [[0.0; 3]; 2];
+    for (x, f) in p.x.iter().zip(&p.force_z) {
+        let u = x - centre;
+        let w = [f, &(f * u), &(f * u * u)];
+        let shares: [f64; 2] = if single {
+            [1.0, 1.0]
+        } else if u.abs() < 1e-9 {
+            [0.5, 0.5]
+        } else if u < 0.0 {
+            [1.0, 0.0]
+        } else {
+            [0.0, 1.0]
+        };
+        for lobe in 0..2 {
+            for k in 0..3 {
+                m[lobe][k] += shares[lobe] * w[k];
+            }
+        }
+    }
+    m
+}
+
+/// Centroid and variance of a lobe from its moments.
+pub fn centroid_variance(m: &[f64; 3]) -> (f64, f64) {
+    let c = m[1] / m[0];
+    (c, m[2] / m[0] - c * c)
+}
+
+/// One lobe of a mean response at one depth.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct LobeStats {
+    /// Centroid (distance from the load).
+    pub centroid: f64,
+    /// Standard error of the centroid (Monte Carlo; 0 for the exact recursion).
+    pub centroid_stderr: f64,
+    /// Variance about the centroid.
+    pub variance: f64,
+    /// Standard error of the variance.
+    pub variance_stderr: f64,
+    /// Force carried by the lobe.
+    pub weight: f64,
+}
+
+/// Lobe statistics of the rays at one depth.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct DepthStats {
+    /// Profile layer.
+    pub layer: usize,
+    /// Depth below the load.
+    pub depth: f64,
+    /// Left lobe, right lobe (a single lobe for the q-model).
+    pub lobes: Vec<LobeStats>,
+}
+
+/// Exact-recursion lobe statistics of an outcome's profiles.
+pub fn exact_depth_stats(
+    o: &Outcome,
+    centre: f64,
+    load_layer: usize,
+    single: bool,
+) -> Vec<DepthStats> {
+    let mut out = Vec::new();
+    for p in o.profiles.iter().chain(std::iter::once(&o.base)) {
+        let m = lobe_moments(p, centre, single);
+        let n = if single { 1 } else { 2 };
+        let lobes = m[..n]
+            .iter()
+            .map(|mm| {
+                let (c, v) = centroid_variance(mm);
+                LobeStats {
+                    centroid: c,
+                    centroid_stderr: 0.0,
+                    variance: v,
+                    variance_stderr: 0.0,
+                    weight: mm[0],
+                }
+            })
+            .collect();
+        out.push(DepthStats {
+            layer: p.layer,
+            depth: (p.layer - load_layer) as f64,
+            lobes,
+        });
+    }
+    out.dedup_by(|a, b| a.layer == b.layer);
+    out
+}
+
+/// Monte Carlo lobe statistics from the per-realisation moment sums: the mean moments `M_k`, and
+/// their covariance from `Σ m_i m_j`, give centroid `M1/M0` and variance `M2/M0 − (M1/M0)²` with
+/// standard errors by the delta method.
+pub fn mc_lobe_stats(mean: &[f64; 3], cov: &[[f64; 3]; 3], n: u64) -> LobeStats {
+    let (m0, m1, m2) = (mean[0], mean[1], mean[2]);
+    let gc = [-m1 / (m0 * m0), 1.0 / m0, 0.0];
+    let gv = [
+        -m2 / (m0 * m0) + 2.0 * m1 * m1 / (m0 * m0 * m0),
+        -2.0 * m1 / (m0 * m0),
+        1.0 / m0,
+    ];
+    let quad = |g: &[f64; 3]| -> f64 {
+        let mut s = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                s += g[i] * cov[i][j] * g[j];
+            }
+        }
+        (s / n as f64).max(0.0).sqrt()
+    };
+    let (c, v) = centroid_variance(mean);
+    LobeStats {
+        centroid: c,
+        centroid_stderr: quad(&gc),
+        variance: v,
+        variance_stderr: quad(&gv),
+        weight: m0,
+    }
+}
+
+/// Whether a kernel is scalar (the q-model), whose response is a single diffusing peak.
+pub fn is_scalar(sc: &Scenario) -> bool {
+    matches!(sc.rule, RuleSpec::QModel { .. })
+}
