@@ -194,6 +194,18 @@ impl OslModel {
         ThreeNeighbourLattice { theta, alpha }.continuum()
     }
 
+    /// Rectified Trollope rule (`rules::TrollopeRectified`), diagonals at `±theta`, share `k`:
+    /// `η = tan²θ/k`, `μ = −tanθ (1−k)/k`, characteristics `λ+ = tanθ` (outward diagonal) and
+    /// `λ− = −tanθ/k`; the same continuum as the asymmetric rule with `tanθR = tanθ`,
+    /// `tanθL = tanθ/k`. `k = 1` is the symmetric rule.
+    pub fn trollope_rectified(theta: f64, k: f64) -> Self {
+        let t = theta.tan();
+        OslModel {
+            eta: t * t / k,
+            mu: -t * (1.0 - k) / k,
+        }
+    }
+
     /// Fixed principal axes (FPA) for angle of repose `phi`: `η = 1`, `μ = −2 tanφ`.
     /// The matching pile at repose has `chi = 1/tan φ`.
     pub fn fpa(phi: f64) -> Self {

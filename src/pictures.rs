@@ -27,6 +27,7 @@ pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
         NominalRule::Symmetric { theta } => OslModel::symmetric(theta),
         NominalRule::Asymmetric { theta_l, theta_r } => OslModel::asymmetric(theta_l, theta_r),
         NominalRule::ThreeNeighbour { theta, alpha } => OslModel::three_neighbour(theta, alpha),
+        NominalRule::TrollopeRectified { theta, k } => OslModel::trollope_rectified(theta, k),
         NominalRule::Trollope { theta, k } => {
             let m = TrollopeModel { theta, k };
             return xs

@@ -15,10 +15,11 @@
 
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
 use crate::rules::{
-    Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
+    Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
+    TwoNeighbour,
 };
 use crate::scenario::{
-    Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides, Symmetry,
+    Construction, LatticeSpec, LoadVia, NominalRule, Scenario, ScenarioError, Sides, Symmetry,
 };
 use serde::Serialize;
 use thiserror::Error;
@@ -166,6 +167,27 @@ pub struct RowBalance {
     pub first_layer: Option<usize>,
 }
 
+/// Trollope's horizontal row force at every grain of one layer (`output.row_forces`).
+///
+/// `r[j]` is the compressive force in the horizontal contact on the inner side of grain `j` (the
+/// side toward the centreline of a wedge, toward the left wall of a slab): the row force the grain
+/// passes on. It is zero at the free surface (or right wall) end of a row. Where the rows of the two
+/// halves of a wedge meet (the centre grain, or the two innermost grains when no grain sits on
+/// x = 0) the contact carries the mean of the two rows' thrusts; their difference is the
+/// mismatch reported in [`RowBalance`]. On a walled slab the leftmost value is the row's thrust
+/// on the left wall.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RowForces {
+    /// Grain layer (0 = top).
+    pub layer: usize,
+    /// Depth of the layer, `layer × layer_spacing`.
+    pub z: f64,
+    /// Positions of the grains, ascending.
+    pub x: Vec<f64>,
+    /// Compressive row force in each grain's inner contact.
+    pub r: Vec<f64>,
+}
+
 /// Everything one propagation produces.
 #[derive(Clone, Debug, Serialize)]
 pub struct Outcome {
@@ -185,8 +207,10 @@ pub struct Outcome {
     pub profiles: Vec<Profile>,
     /// Side-wall forces, for walled slabs.
     pub walls: Option<Walls>,
-    /// Horizontal row-force balance (Trollope's rule only).
+    /// Horizontal row-force balance (Trollope's rules only).
     pub row_balance: Option<RowBalance>,
+    /// Requested row-force layers (`output.row_forces`, Trollope's rules), in ascending order.
+    pub row_forces: Vec<RowForces>,
     /// Grain updates performed (grains visited by the kernel).
     pub grain_updates: u64,
 }
@@ -212,6 +236,7 @@ fn shape_of(rule: &NominalRule) -> crate::rules::LatticeShape {
         }
         NominalRule::ThreeNeighbour { theta, alpha } => ThreeNeighbour::new(*theta, *alpha).shape(),
         NominalRule::Trollope { theta, k } => Trollope::new(*theta, *k).shape(),
+        NominalRule::TrollopeRectified { theta, k } => TrollopeRectified::new(*theta, *k).shape(),
         NominalRule::QModel { q } => QModel::new(q).shape(),
     }
 }
@@ -382,6 +407,10 @@ pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
             let k = Trollope::new(theta, k);
             Engine::new(&domain, sc, [k, k])?.run()
         }
+        NominalRule::TrollopeRectified { theta, k } => {
+            let k = TrollopeRectified::new(theta, k);
+            Engine::new(&domain, sc, [k, k])?.run()
+        }
         NominalRule::QModel { q } => {
             let q = QModel::new(&q);
             let left = if sieved { q.mirrored() } else { q };
@@ -438,13 +467,16 @@ impl Buf {
     }
 }
 
-/// A load on one grain copy: layer, part, lattice index, force in own coordinates.
+/// A load on one grain copy: layer, part, lattice index, force in own coordinates, and whether
+/// it arrives through the grain's upper contacts (added to its incident force) rather than as
+/// extra weight (added to its own load).
 #[derive(Clone, Copy, Debug)]
 struct PlacedLoad {
     layer: usize,
     part: usize,
     site: i64,
     force: Force,
+    contacts: bool,
 }
 
 struct Engine<'a, K: Kernel> {
@@ -454,6 +486,11 @@ struct Engine<'a, K: Kernel> {
     light_cone: bool,
     loads: Vec<PlacedLoad>,
     profile_layers: Vec<usize>,
+    row_layers: Vec<usize>,
+    /// Per-part scratch: the row force of each grain of the layer being recorded (ROW_IN_SUM rules).
+    row_r: Vec<Vec<f64>>,
+    /// Whether the layer being stepped is one of `row_layers`.
+    recording: bool,
     cur: Vec<Buf>,
     next: Vec<Buf>,
     walls: Vec<[ForceSum; 2]>,
@@ -556,7 +593,16 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let np = d.parts.len();
         let mut loads = Vec::new();
         for (index, pl) in sc.load.point_loads.iter().enumerate() {
-            place_load(d, index, pl.layer, pl.x, [pl.fx, pl.fz], &mut loads)?;
+            let contacts = pl.via == LoadVia::Contacts;
+            place_load(
+                d,
+                index,
+                pl.layer,
+                pl.x,
+                [pl.fx, pl.fz],
+                contacts,
+                &mut loads,
+            )?;
         }
         let overload = sc.load.overload;
         if overload != 0.0 {
@@ -583,6 +629,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                             part: p,
                             site: a,
                             force: [0.0, f],
+                            contacts: false,
                         });
                     }
                 }
@@ -592,6 +639,18 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let mut profile_layers = sc.output.profiles.clone();
         profile_layers.sort_unstable();
         profile_layers.dedup();
+        let mut row_layers = if K::ROW {
+            sc.output.row_forces.clone()
+        } else {
+            Vec::new()
+        };
+        row_layers.sort_unstable();
+        row_layers.dedup();
+        let row_cap = if K::ROW_IN_SUM && !row_layers.is_empty() {
+            cap
+        } else {
+            0
+        };
         Ok(Engine {
             d,
             kernels,
@@ -599,6 +658,9 @@ impl<'a, K: Kernel> Engine<'a, K> {
             light_cone: sc.load.grain_weight == 0.0 && overload == 0.0,
             loads,
             profile_layers,
+            row_layers,
+            row_r: vec![vec![0.0; row_cap]; np],
+            recording: false,
             cur: (0..np).map(|_| Buf::new(cap)).collect(),
             next: (0..np).map(|_| Buf::new(cap)).collect(),
             walls: vec![[ForceSum::default(); 2]; np],
@@ -612,10 +674,22 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let d = self.d;
         let np = d.parts.len();
         let mut profiles = Vec::new();
+        let mut row_forces = Vec::new();
         let mut load_cursor = 0;
         let first_load_layer = self.loads.first().map(|l| l.layer).unwrap_or(d.layers);
         // Layers above the first load carry nothing when grains are weightless.
         let start = if self.light_cone { first_load_layer } else { 0 };
+        // Outputs requested above the first load of a response are zero: record them too.
+        for m in 0..=start {
+            let rows_m: Vec<Row> = d.parts.iter().map(|p| p.row(m)).collect();
+            if m > 0 && self.profile_layers.binary_search(&m).is_ok() {
+                profiles.push(self.profile(m, &rows_m));
+            }
+            if m < start && self.row_layers.binary_search(&m).is_ok() {
+                let zero = vec![Accumulator::default(); np];
+                row_forces.push(self.row_forces(m, &rows_m, &[], &zero));
+            }
+        }
         let mut rows: Vec<Row> = d.parts.iter().map(|p| p.row(start)).collect();
         for n in start..d.layers {
             let rows_next: Vec<Row> = d.parts.iter().map(|p| p.row(n + 1)).collect();
@@ -635,11 +709,20 @@ impl<'a, K: Kernel> Engine<'a, K> {
             let loads: Vec<PlacedLoad> = self.loads[load_cursor..load_end].to_vec();
             load_cursor = load_end;
             let mut row_push = vec![Accumulator::default(); np];
+            self.recording = self.row_layers.binary_search(&n).is_ok();
+            if self.recording {
+                for v in &mut self.row_r {
+                    v.fill(0.0);
+                }
+            }
             for p in 0..np {
                 self.step_part(p, n, rows[p], &rows_next, &loads, &mut row_push[p])?;
             }
             if K::ROW {
                 self.finish_rows(n, &rows, &rows_next, &row_push)?;
+            }
+            if self.recording {
+                row_forces.push(self.row_forces(n, &rows, &loads, &row_push));
             }
             self.balance_centre(&rows_next);
             std::mem::swap(&mut self.cur, &mut self.next);
@@ -665,6 +748,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             profiles,
             walls,
             row_balance,
+            row_forces,
             grain_updates: self.updates,
         })
     }
@@ -711,6 +795,10 @@ impl<'a, K: Kernel> Engine<'a, K> {
         };
         for l in loads.iter().filter(|l| l.part == p) {
             let i = (l.site - row.lo) as usize;
+            if l.contacts || K::ROW_IN_SUM {
+                // through the upper contacts: part of the grain's incident force
+                self.cur[p].add(i, l.force);
+            }
             if w0 >= w1 {
                 (w0, w1) = (i, i + 1);
             } else {
@@ -720,6 +808,34 @@ impl<'a, K: Kernel> Engine<'a, K> {
         w1 = w1.min(len);
         if w0 >= w1 {
             return Ok(());
+        }
+        let own = [0.0, self.weight];
+        let centre_own = [0.0, 0.5 * self.weight];
+        if K::ROW_IN_SUM {
+            // Sweep the row from its outer end (r = 0 there: nothing lies beyond w1) to its inner
+            // end, folding (r_out − r_in, 0) into each grain's incident force. The row force reaches
+            // every grain inward of the window.
+            w0 = 0;
+            let rec = self.recording;
+            let cur = &mut self.cur[p];
+            let rr = &mut self.row_r[p];
+            let mut r_in = 0.0;
+            for i in (0..w1).rev() {
+                let o = if row.centre && i == 0 {
+                    centre_own
+                } else {
+                    own
+                };
+                let f = [cur.fx[i] - r_in + o[0], cur.fz[i] + o[1]];
+                let r_out = k.row_out(i, f);
+                cur.fx[i] += r_out - r_in;
+                if rec {
+                    rr[i] = r_out;
+                }
+                r_in = r_out;
+            }
+            cur.mark(0, w1);
+            row_push.add(r_in);
         }
         self.updates += (w1 - w0) as u64;
         // Bulk: every target inside the next row, no centre grain.
@@ -731,8 +847,6 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let b0 = b0.max(usize::from(row.centre));
         let b1 = (rn.len() as i64 - shift - max_off).max(0) as usize;
         let (b0, b1) = (b0.max(w0), b1.min(w1));
-        let own = [0.0, self.weight];
-        let centre_own = [0.0, 0.5 * self.weight];
         if b0 < b1 {
             let cur = &self.cur[p];
             let next = &mut self.next[p];
@@ -750,7 +864,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 (b0 as i64 + shift + min_off) as usize,
                 (b1 as i64 + shift + max_off) as usize,
             );
-            if K::ROW {
+            if K::ROW && !K::ROW_IN_SUM {
                 // every bulk grain adds the same push to its row
                 for i in b0..b1 {
                     row_push.add(k.row_push(i, own));
@@ -778,19 +892,22 @@ impl<'a, K: Kernel> Engine<'a, K> {
             for b in 0..K::BONDS {
                 sink.deposit(p, a + K::OFFSETS[b], out[b])?;
             }
-            if K::ROW {
+            if K::ROW && !K::ROW_IN_SUM {
                 row_push.add(k.row_push(i, o));
             }
         }
-        // Extra loads on single grains, by linearity.
+        // Extra weight on single grains, by linearity (loads through the contacts, and every load
+        // of a ROW_IN_SUM rule, are already in the incident force).
         for l in loads.iter().filter(|l| l.part == p) {
-            let li = (l.site - row.lo) as usize;
-            let out = k.split(li, [0.0, 0.0], l.force);
-            for b in 0..K::BONDS {
-                sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
-            }
-            if K::ROW {
-                row_push.add(k.row_push(li, l.force));
+            if !(l.contacts || K::ROW_IN_SUM) {
+                let li = (l.site - row.lo) as usize;
+                let out = k.split(li, [0.0, 0.0], l.force);
+                for b in 0..K::BONDS {
+                    sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
+                }
+                if K::ROW {
+                    row_push.add(k.row_push(li, l.force));
+                }
             }
             let real = part.to_real(l.force);
             self.total.add(real);
@@ -850,6 +967,83 @@ impl<'a, K: Kernel> Engine<'a, K> {
             rb.first_layer.get_or_insert(n);
         }
         Ok(())
+    }
+
+    /// Row force at every grain of layer `n` (called after [`Engine::finish_rows`]; only for the
+    /// layers of `output.row_forces`, so it may allocate).
+    fn row_forces(
+        &self,
+        n: usize,
+        rows: &[Row],
+        loads: &[PlacedLoad],
+        push: &[Accumulator],
+    ) -> RowForces {
+        let d = self.d;
+        let np = d.parts.len();
+        let mut per_part: Vec<Vec<f64>> = Vec::with_capacity(np);
+        for p in 0..np {
+            let row = rows[p];
+            let len = row.len();
+            let k = &self.kernels[p.min(1)];
+            let mut r = vec![0.0; len];
+            if K::ROW_IN_SUM {
+                r.copy_from_slice(&self.row_r[p][..len]);
+            } else {
+                // Trollope: r at a grain = sum of the pushes of the grains from the outer end to it.
+                let mut pushes = vec![0.0; len];
+                for (i, v) in pushes.iter_mut().enumerate() {
+                    let half = row.centre && i == 0;
+                    let w = if half { 0.5 * self.weight } else { self.weight };
+                    *v = k.row_push(i, [0.0, w]);
+                }
+                for l in loads.iter().filter(|l| l.part == p && !l.contacts) {
+                    let li = (l.site - row.lo) as usize;
+                    pushes[li] += k.row_push(li, l.force);
+                }
+                let mut acc = 0.0;
+                for i in (0..len).rev() {
+                    acc += pushes[i];
+                    r[i] = acc;
+                }
+            }
+            let part = d.parts[p];
+            if len > 0 && part.low == LowEnd::Centre {
+                // the two halves' rows meet in this contact: it carries their mean thrust
+                r[0] = 0.5 * (push[p].value() + push[d.partner[p]].value());
+            }
+            per_part.push(r);
+        }
+        let mut xs = Vec::new();
+        let mut rs = Vec::new();
+        if d.parts.len() == 2 || d.aliased {
+            let (p0, p1) = (0, d.partner[0]);
+            let (r0, r1) = (rows[p0], rows[p1]);
+            for i in (usize::from(r1.centre)..r1.len()).rev() {
+                xs.push(-d.parts[p1].x_own(n, r1.lo + i as i64));
+                rs.push(per_part[p1][i]);
+            }
+            for i in 0..r0.len() {
+                xs.push(d.parts[p0].x_own(n, r0.lo + i as i64));
+                rs.push(per_part[p0][i]);
+            }
+        } else {
+            let part = d.parts[0];
+            let row = rows[0];
+            let mut v: Vec<(f64, f64)> = (0..row.len())
+                .map(|i| (part.x_real(n, row.lo + i as i64), per_part[0][i]))
+                .collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (x, r) in v {
+                xs.push(x);
+                rs.push(r);
+            }
+        }
+        RowForces {
+            layer: n,
+            z: n as f64,
+            x: xs,
+            r: rs,
+        }
     }
 
     /// Share the force on a shared centre grain equally between its two halves.
@@ -953,6 +1147,7 @@ fn place_load(
     layer: usize,
     x: f64,
     f: Force,
+    contacts: bool,
     out: &mut Vec<PlacedLoad>,
 ) -> Result<(), PropagationError> {
     let spacing = d.parts[0].shape.spacing;
@@ -1018,6 +1213,7 @@ fn place_load(
                 part: p,
                 site: a,
                 force: part.to_real(half),
+                contacts,
             });
             if !d.aliased {
                 let q = d.partner[p];
@@ -1027,6 +1223,7 @@ fn place_load(
                     part: q,
                     site: qrow.lo,
                     force: d.parts[q].to_real(half),
+                    contacts,
                 });
             }
         } else {
@@ -1035,6 +1232,7 @@ fn place_load(
                 part: p,
                 site: a,
                 force: part.to_real(g),
+                contacts,
             });
         }
     }

@@ -2,7 +2,7 @@
 //!
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
-use crate::propagation::{ForceXZ, Outcome, Profile, RowBalance, Walls};
+use crate::propagation::{ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::scenario::Scenario;
 use serde::Serialize;
 use std::io::Write;
@@ -83,6 +83,9 @@ pub struct ResultDoc {
     /// Row-force balance (Trollope).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub row_balance: Option<RowBalance>,
+    /// Trollope's row forces at the layers of `output.row_forces`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub row_forces: Vec<RowForces>,
     /// Conservation check.
     pub conservation: Conservation,
     /// Timing.
@@ -119,6 +122,7 @@ impl ResultDoc {
             profiles: out.profiles.clone(),
             walls: out.walls,
             row_balance: out.row_balance,
+            row_forces: out.row_forces.clone(),
             conservation: Conservation {
                 base: base.into(),
                 residual: res.into(),

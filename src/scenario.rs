@@ -213,6 +213,14 @@ pub enum RuleSpec {
         /// Share k in (0, 1].
         k: Param,
     },
+    /// Rectified Trollope rule: the vector sum of every force on the grain is split by Trollope's
+    /// shares (an OSL model, see `rules::TrollopeRectified`).
+    TrollopeRectified {
+        /// Diagonal angle from the vertical, degrees.
+        theta_deg: Param,
+        /// Share k in (0, 1].
+        k: Param,
+    },
     /// Scalar q-model.
     QModel {
         /// Number of lower neighbours (2 or 3).
@@ -252,6 +260,13 @@ pub enum NominalRule {
         /// Share k.
         k: f64,
     },
+    /// Rectified Trollope rule.
+    TrollopeRectified {
+        /// Diagonal angle, radians.
+        theta: f64,
+        /// Share k.
+        k: f64,
+    },
     /// Scalar q-model.
     QModel {
         /// Mean fractions, leftmost first.
@@ -282,7 +297,7 @@ impl RuleSpec {
                 ("theta_deg", theta_deg, ANGLE_RANGE),
                 ("alpha", alpha, ALPHA_RANGE),
             ],
-            RuleSpec::Trollope { theta_deg, k } => {
+            RuleSpec::Trollope { theta_deg, k } | RuleSpec::TrollopeRectified { theta_deg, k } => {
                 vec![("theta_deg", theta_deg, ANGLE_RANGE), ("k", k, K_RANGE)]
             }
             RuleSpec::QModel { .. } => vec![],
@@ -311,6 +326,10 @@ impl RuleSpec {
                 theta: a(theta_deg),
                 k: RuleSpec::nominal(k, K_RANGE),
             },
+            RuleSpec::TrollopeRectified { theta_deg, k } => NominalRule::TrollopeRectified {
+                theta: a(theta_deg),
+                k: RuleSpec::nominal(k, K_RANGE),
+            },
             RuleSpec::QModel { neighbours, .. } => NominalRule::QModel {
                 q: self
                     .q_mean_fractions()
@@ -334,6 +353,7 @@ impl RuleSpec {
             RuleSpec::Asymmetric { .. } => "asymmetric",
             RuleSpec::ThreeNeighbour { .. } => "three_neighbour",
             RuleSpec::Trollope { .. } => "trollope",
+            RuleSpec::TrollopeRectified { .. } => "trollope_rectified",
             RuleSpec::QModel { .. } => "q_model",
         }
     }
@@ -355,7 +375,8 @@ impl RuleSpec {
         match self {
             RuleSpec::Symmetric { .. }
             | RuleSpec::ThreeNeighbour { .. }
-            | RuleSpec::Trollope { .. } => true,
+            | RuleSpec::Trollope { .. }
+            | RuleSpec::TrollopeRectified { .. } => true,
             RuleSpec::Asymmetric {
                 theta_left_deg,
                 theta_right_deg,
@@ -377,6 +398,15 @@ impl RuleSpec {
                 QParam::Explicit(v) => Some(v.clone()),
                 _ => None,
             },
+            _ => None,
+        }
+    }
+
+    /// Trollope's share `k` for the two rules with a horizontal row force (`trollope`,
+    /// `trollope_rectified`); None for every other rule.
+    pub fn row_force_k(&self) -> Option<&Param> {
+        match self {
+            RuleSpec::Trollope { k, .. } | RuleSpec::TrollopeRectified { k, .. } => Some(k),
             _ => None,
         }
     }
@@ -407,6 +437,27 @@ pub struct PointLoad {
     /// Vertical force component (downward).
     #[serde(default)]
     pub fz: f64,
+    /// How the force reaches the grain: as extra weight (the default) or as pushes through its
+    /// upper contacts.
+    #[serde(default)]
+    pub via: LoadVia,
+}
+
+/// How a point load acts on its grain.
+///
+/// For a rule that splits the vector sum of the forces on a grain (every rule but `trollope`)
+/// the two are the same by construction. Trollope's rule treats them differently: extra weight is
+/// split by its shares (outward diagonal, inward diagonal, row), while pushes through the upper
+/// contacts are added to the incident diagonal forces `p` and `q` (with resultant equal to the
+/// load) and carried straight on.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadVia {
+    /// The load acts like extra weight of the grain.
+    #[default]
+    Weight,
+    /// The load arrives through the grain's upper contacts, like forces from the grains above.
+    Contacts,
 }
 
 /// Weights and external loads.
@@ -442,6 +493,10 @@ pub struct OutputSpec {
     /// into layer `n` from above (`n = layers` is the base).
     #[serde(default)]
     pub profiles: Vec<usize>,
+    /// Grain layers (0 = top) at which to record Trollope's horizontal row force at every grain
+    /// (`trollope` and `trollope_rectified` only): result.json `row_forces`.
+    #[serde(default)]
+    pub row_forces: Vec<usize>,
 }
 
 impl Scenario {
@@ -562,6 +617,22 @@ impl Scenario {
                 ));
             }
         }
+        for &n in &self.output.row_forces {
+            if self.rule.row_force_k().is_none() {
+                return Err(invalid(
+                    "output.row_forces",
+                    n,
+                    "row forces exist only for Trollope's rules (trollope, trollope_rectified)",
+                ));
+            }
+            if n >= layers {
+                return Err(invalid(
+                    "output.row_forces",
+                    n,
+                    format!("must be a grain layer, 0 ..= {}", layers - 1),
+                ));
+            }
+        }
         if self.samples == 0 {
             return Err(invalid("samples", 0, "must be at least 1"));
         }
@@ -571,10 +642,15 @@ impl Scenario {
                     return Err(invalid("lattice.width", width, "must be at least 2 grains"));
                 }
                 if *sides == Sides::Periodic {
-                    if let RuleSpec::Trollope { k, .. } = &self.rule {
-                        if *k != Param::Fixed(1.0)
-                            || self.load.point_loads.iter().any(|p| p.fx != 0.0)
-                        {
+                    if let Some(k) = self.rule.row_force_k() {
+                        // Trollope's rule puts a horizontal load given as weight on the row.
+                        let horizontal = matches!(self.rule, RuleSpec::Trollope { .. })
+                            && self
+                                .load
+                                .point_loads
+                                .iter()
+                                .any(|p| p.fx != 0.0 && p.via == LoadVia::Weight);
+                        if *k != Param::Fixed(1.0) || horizontal {
                             return Err(invalid(
                                 "lattice.sides",
                                 "\"periodic\"",
@@ -596,7 +672,7 @@ impl Scenario {
                         "must be a positive number (half-width gained per unit depth)",
                     ));
                 }
-                if let RuleSpec::Trollope { .. } = &self.rule {
+                if self.rule.row_force_k().is_some() {
                     if *construction == Construction::Sieved {
                         return Err(invalid(
                             "lattice.construction",
@@ -629,7 +705,8 @@ impl Scenario {
         match &self.rule {
             RuleSpec::Symmetric { theta_deg }
             | RuleSpec::ThreeNeighbour { theta_deg, .. }
-            | RuleSpec::Trollope { theta_deg, .. } => t(theta_deg),
+            | RuleSpec::Trollope { theta_deg, .. }
+            | RuleSpec::TrollopeRectified { theta_deg, .. } => t(theta_deg),
             RuleSpec::Asymmetric {
                 theta_left_deg,
                 theta_right_deg,
@@ -658,9 +735,9 @@ impl Scenario {
                     ));
                 }
                 // On a slab Trollope's row force runs one way (toward −x): mirror-symmetric only if k = 1.
-                match &self.rule {
-                    RuleSpec::Trollope { k, .. } => *k == Param::Fixed(1.0),
-                    r => r.is_mirror_symmetric(),
+                match self.rule.row_force_k() {
+                    Some(k) => *k == Param::Fixed(1.0),
+                    None => self.rule.is_mirror_symmetric(),
                 }
             }
         };
@@ -897,6 +974,7 @@ impl<'de> Deserialize<'de> for RuleSpec {
             "asymmetric",
             "three_neighbour",
             "trollope",
+            "trollope_rectified",
             "q_model",
         ];
         let (kind, rest) = split_kind(Value::deserialize(d)?, "rule", KINDS)?;
@@ -924,6 +1002,13 @@ impl<'de> Deserialize<'de> for RuleSpec {
             "trollope" => {
                 let r: raw::Trollope = variant(rest, "rule", &kind)?;
                 RuleSpec::Trollope {
+                    theta_deg: r.theta_deg,
+                    k: r.k,
+                }
+            }
+            "trollope_rectified" => {
+                let r: raw::Trollope = variant(rest, "rule", &kind)?;
+                RuleSpec::TrollopeRectified {
                     theta_deg: r.theta_deg,
                     k: r.k,
                 }

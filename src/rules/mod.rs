@@ -12,11 +12,13 @@
 mod q_model;
 mod three_neighbour;
 mod trollope;
+mod trollope_rectified;
 mod two_neighbour;
 
 pub use q_model::{QModel, QModel2, QModel3};
 pub use three_neighbour::ThreeNeighbour;
 pub use trollope::Trollope;
+pub use trollope_rectified::TrollopeRectified;
 pub use two_neighbour::TwoNeighbour;
 
 /// A force vector `[fx, fz]` (z down, compression positive).
@@ -34,6 +36,12 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     const OFFSETS: [i64; 3];
     /// Whether the rule also passes a horizontal force along its row (Trollope).
     const ROW: bool = false;
+    /// Whether the row force a grain receives from its outer neighbour is part of the vector sum
+    /// it splits (rectified Trollope). The engine then sweeps each row from its outer end (free
+    /// surface or right wall), adding `(r_out − r_in, 0)` to each grain's incident force, before
+    /// any grain is split; see [`Kernel::row_out`]. Loads are then always added to the incident
+    /// force (for such a rule, extra weight and pushes through the contacts are the same).
+    const ROW_IN_SUM: bool = false;
 
     /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
     /// Entries past `BONDS` are zero.
@@ -47,6 +55,14 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// Horizontal force this grain adds to the row force it passes toward own −x (Trollope only).
     #[inline(always)]
     fn row_push(&self, _i: usize, _own: Force) -> f64 {
+        0.0
+    }
+
+    /// Row force passed to the inner neighbour (toward own −x) by a grain whose vector sum of all
+    /// forces (incident, own load, and `(−r_in, 0)` from its outer neighbour) is `f` (own space).
+    /// Used only when [`Kernel::ROW_IN_SUM`] is set.
+    #[inline(always)]
+    fn row_out(&self, _i: usize, _f: Force) -> f64 {
         0.0
     }
 
