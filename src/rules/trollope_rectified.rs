@@ -45,10 +45,14 @@
 //! is the continuum of the asymmetric two-neighbour rule with `tan θout = tan θ`,
 //! `tan θin = tan θ / k`, and a poured wedge has a central dip (`μ < 0`).
 //!
-//! On the lattice the outward ray is exact: a force along `e_out` passes every grain unchanged, so
-//! an extra weight `δw` sends `δw/[c(1+k)]` down its outward diagonal forever (vertical share
-//! `1/(1+k)`, the OSL value). The inward share `k/(1+k)` travels on a ray whose centroid moves
-//! exactly `−t/k` per layer and which widens diffusively (as the three-neighbour rule's rays do).
+//! On the lattice the layer operator factorises (symbolic computation, checked by
+//! `tests/trollope.rs`): at every wavenumber `κ` (per column of width `2t`) one eigenvalue is
+//! exactly 1 — a force along `e_out` passes every grain unchanged, so an extra weight `δw` sends
+//! `δw/[c(1+k)]` down its outward diagonal forever (vertical share `1/(1+k)`, the OSL value) —
+//! and the other is `2k e^{iκ}/[(1+k) − (1−k) e^{iκ}]`, a geometric jump law: the inward share
+//! `k/(1+k)` travels on a non-negative ray whose centroid moves exactly `−t/k` per layer and
+//! whose variance grows by exactly `t²(1−k²)/k²` per layer (so its width ∝ √depth: two rays in
+//! the continuum limit, as for the three-neighbour rule).
 //!
 //! # Why this resolution
 //! Trollope's shares fix the split of a vertical force only; the horizontal part of `F` has one free
