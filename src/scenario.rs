@@ -672,14 +672,12 @@ impl Scenario {
                         "must be a positive number (half-width gained per unit depth)",
                     ));
                 }
-                if self.rule.row_force_k().is_some() {
-                    if *construction == Construction::Sieved {
-                        return Err(invalid(
-                            "lattice.construction",
-                            "\"sieved\"",
-                            "Trollope's row force must run from each free surface toward the centreline; use \"poured\"",
-                        ));
-                    }
+                if self.rule.row_force_k().is_some() && *construction == Construction::Sieved {
+                    return Err(invalid(
+                        "lattice.construction",
+                        "\"sieved\"",
+                        "Trollope's row force must run from each free surface toward the centreline; use \"poured\"",
+                    ));
                 }
                 let reach = self.max_bond_reach();
                 if *surface_slope <= reach * (1.0 + 1e-9) {

@@ -1,4 +1,48 @@
-//! Trollope's rule (1968), "clastic discontinua".
+//! Trollope's rule (1968), "clastic discontinua" (seed Appendix B, last figure (d–f); PHYSICS.md
+//! item 4).
+//!
+//! # The grain
+//! Each grain has two diagonal contacts with the layer above and two with the layer below (the
+//! bonds at `±θ` of Trollope's staggered lattice, spacing `2 tan θ`) and a horizontal contact with
+//! each row neighbour. The diagonal forces `p` (down-right in own space, the *outward* diagonal of a
+//! wedge's right half) and `q` (down-left, inward) are carried straight through the grain; the
+//! grain's own load `w` is shared as `p' − p = w/[c(1+k)]`, `q' − q = wk/[c(1+k)]`, and the row force
+//! grows by `r' − r = (1−k) w t/(1+k)`. The outgoing forces depend on each incoming one separately,
+//! not on their vector sum: that is what gives three characteristics (the two diagonals and the
+//! row) and what the seed objects to (see [`super::TrollopeRectified`] for the vector-sum variant).
+//! Force balance on the grain holds exactly when `r` is passed toward own −x, i.e. away from the
+//! diagonal with the larger share.
+//!
+//! # Where the row force starts and ends
+//! - **Free surface** (the outer end of each half of a wedge): the outermost grain receives no row
+//!   force, `r = 0` beyond it. The row force grows grain by grain toward the centreline.
+//! - **Rigid side wall**: a slab's row runs from its right wall, where `r` starts at 0 (the wall
+//!   exerts no horizontal force on the row's outer end), to its left wall, which takes the row's
+//!   whole thrust (`walls.left.fx = −Σ pushes` in result.json). A periodic slab has no row end: it is
+//!   refused unless `k = 1` (no row force).
+//! - **Centreline of a wedge**: the rows of the two halves meet in the contact between the centre
+//!   grain's halves (or between the two innermost grains when no grain sits on x = 0). Action and
+//!   reaction make that contact carry one force, the mean `c` of the two rows' thrusts `r_R`,
+//!   `r_L`.
+//! - **Symmetry wall** (`symmetry = "half"`): the missing half is the mirror image, so its thrust
+//!   equals the simulated half's and the row always balances.
+//! - **A row that cannot balance** (asymmetric load, `r_R ≠ r_L`: the seed's incompatible load, a
+//!   characteristic whose two ends are over-specified): each innermost grain is then pushed
+//!   `c − r` off balance horizontally, and sends that force down its two diagonals as an equal and
+//!   opposite pair (`δp = −δq = (c − r)/(2 sin θ)`), so every grain and the whole pile balance. The
+//!   row is counted in result.json `row_balance` (`unbalanced_rows`, `max_mismatch`,
+//!   `first_layer`) and the run summary prints a warning. In Trollope's rule the row pushes depend
+//!   on the grains' own loads only, so an off-centre extra weight unbalances exactly its own row, by
+//!   its row share `(1−k) t δw/(1+k)`.
+//!
+//! # Loads
+//! A point load given as weight (the default) is shared like weight; its horizontal part `wx`
+//! (toward +x) goes into the row: `r' = r + (1−k) w t/(1+k) − wx`. A point load given with
+//! `"via": "contacts"` is added to the grain's incident `p` and `q` (with resultant equal to the
+//! load) and carried straight on; for `k < 1` the two responses differ (the seed's objection).
+//!
+//! Per-grain row forces are written to result.json `row_forces` for the layers listed in
+//! `output.row_forces`.
 
 use super::{Force, Kernel, LatticeShape};
 
