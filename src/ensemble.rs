@@ -337,6 +337,9 @@ impl NoisyPlan {
                 sampler("theta_deg", theta_deg, ANGLE_RANGE),
                 sampler("alpha", alpha, ALPHA_RANGE),
             ),
+            RuleSpec::TrollopeRectified { .. } => {
+                unreachable!("validation refuses a noisy trollope_rectified rule")
+            }
             RuleSpec::Trollope { theta_deg, k } => NoisyPlan::Trollope(
                 RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians(),
                 sampler("k", k, K_RANGE),

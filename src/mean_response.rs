@@ -41,6 +41,9 @@ fn expect2(a: &Sampler, b: &Sampler, f: &dyn Fn(f64, f64) -> LinearCoefs) -> Lin
 }
 
 /// Exact mean coefficients of the rule of each part (right part, left/mirrored part).
+///
+/// `trollope_rectified` (whose row force enters the incident sum, beyond a [`LinearCoefs`]) has
+/// fixed parameters only; it is given its own coefficients, which describe its diagonals only.
 pub fn mean_coefs(sc: &Scenario) -> [LinearCoefs; 2] {
     let sieved = matches!(
         sc.lattice,
@@ -86,6 +89,13 @@ pub fn mean_coefs(sc: &Scenario) -> [LinearCoefs; 2] {
             });
             [c, c]
         }
+        RuleSpec::TrollopeRectified { theta_deg, k } => {
+            let c = LinearCoefs::of(&crate::rules::TrollopeRectified::new(
+                RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians(),
+                RuleSpec::nominal(k, K_RANGE),
+            ));
+            [c, c]
+        }
         RuleSpec::Trollope { theta_deg, k } => {
             let t = RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians();
             let ks = sampler(k, K_RANGE);
@@ -110,6 +120,10 @@ pub fn mean_coefs(sc: &Scenario) -> [LinearCoefs; 2] {
 /// The exact ensemble-mean outcome: the engine run with the averaged coefficients.
 pub fn exact_mean(sc: &Scenario) -> Result<Outcome, PropagationError> {
     sc.validate()?;
+    if !sc.rule.is_noisy() {
+        // a fixed rule is its own mean
+        return crate::propagation::propagate(sc);
+    }
     let d = Domain::new(sc);
     let [c0, c1] = mean_coefs(sc);
     match &sc.rule {
