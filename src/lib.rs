@@ -1,6 +1,7 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
 
+pub mod coarse_graining;
 pub mod continuum;
 pub mod lattice;
 pub mod noise;

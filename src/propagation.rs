@@ -13,6 +13,7 @@
 // Hot loops index several parallel arrays at once; iterator chains would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+use crate::coarse_graining::{FieldAccumulator, LayerState, StressField};
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
 use crate::rules::{
     Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
@@ -189,6 +190,9 @@ pub struct Outcome {
     pub row_balance: Option<RowBalance>,
     /// Grain updates performed (grains visited by the kernel).
     pub grain_updates: u64,
+    /// Coarse-grained stress field: the one `output.field` asks for, else the internal sample
+    /// the comparison fits η and μ on (see `coarse_graining`).
+    pub field: Option<StressField>,
 }
 
 /// A domain: its parts and how they connect.
@@ -440,11 +444,11 @@ impl Buf {
 
 /// A load on one grain copy: layer, part, lattice index, force in own coordinates.
 #[derive(Clone, Copy, Debug)]
-struct PlacedLoad {
-    layer: usize,
-    part: usize,
-    site: i64,
-    force: Force,
+pub(crate) struct PlacedLoad {
+    pub(crate) layer: usize,
+    pub(crate) part: usize,
+    pub(crate) site: i64,
+    pub(crate) force: Force,
 }
 
 struct Engine<'a, K: Kernel> {
@@ -460,6 +464,7 @@ struct Engine<'a, K: Kernel> {
     total: ForceSum,
     row_balance: RowBalance,
     updates: u64,
+    field: Option<FieldAccumulator>,
 }
 
 /// Where the sites of a layer end up when deposits land on them.
@@ -605,6 +610,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             total: ForceSum::default(),
             row_balance: RowBalance::default(),
             updates: 0,
+            field: Some(FieldAccumulator::for_scenario(sc, d)),
         })
     }
 
@@ -641,6 +647,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             if K::ROW {
                 self.finish_rows(n, &rows, &rows_next, &row_push)?;
             }
+            self.observe_layer(n, &rows, &loads);
             self.balance_centre(&rows_next);
             std::mem::swap(&mut self.cur, &mut self.next);
             rows = rows_next;
@@ -666,7 +673,38 @@ impl<'a, K: Kernel> Engine<'a, K> {
             walls,
             row_balance,
             grain_updates: self.updates,
+            field: self.field.take().map(FieldAccumulator::finish),
         })
+    }
+
+    /// Hand the incident forces of layer `n` to the stress-field observer (coarse_graining).
+    fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
+        let Some(mut field) = self.field.take() else {
+            return;
+        };
+        if field.wants(n) {
+            let last = self.cur.len() - 1;
+            let window = |p: usize| {
+                let len = rows[p].len();
+                let (a, b) = if self.light_cone {
+                    self.cur[p].dirty
+                } else {
+                    (0, len)
+                };
+                (a.min(len), b.min(len))
+            };
+            let st = LayerState {
+                n,
+                rows,
+                fx: [&self.cur[0].fx, &self.cur[last].fx],
+                fz: [&self.cur[0].fz, &self.cur[last].fz],
+                windows: [window(0), window(last)],
+                weight: self.weight,
+                loads,
+            };
+            field.observe(self.d, &self.kernels, &st);
+        }
+        self.field = Some(field);
     }
 
     fn walls_out(&self) -> Option<Walls> {

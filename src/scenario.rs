@@ -442,6 +442,37 @@ pub struct OutputSpec {
     /// into layer `n` from above (`n = layers` is the base).
     #[serde(default)]
     pub profiles: Vec<usize>,
+    /// Coarse-grained stress field to record (see `coarse_graining`); none by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldSpec>,
+}
+
+/// Weighting of contacts in the x direction when coarse-graining the stress field.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FieldKernel {
+    /// Each contact counts fully in the bin holding its midpoint.
+    #[default]
+    Box,
+    /// Each contact is spread over the bins with Gaussian weights in x (box bins in z).
+    Gaussian,
+}
+
+/// Request for a coarse-grained stress field `output.field`: bins of `bin_layers` layers by
+/// `bin_columns` grain spacings.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FieldSpec {
+    /// Layers per bin (z extent, in layer spacings).
+    pub bin_layers: usize,
+    /// Grain spacings per bin (x extent).
+    pub bin_columns: usize,
+    /// `box` (default) or `gaussian`.
+    #[serde(default)]
+    pub kernel: FieldKernel,
+    /// Standard deviation of the Gaussian kernel in grain spacings (default `bin_columns`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_columns: Option<f64>,
 }
 
 impl Scenario {
@@ -560,6 +591,38 @@ impl Scenario {
                     p,
                     format!("profile layers run from 1 to lattice.layers = {layers}"),
                 ));
+            }
+        }
+        if let Some(f) = &self.output.field {
+            if f.bin_layers == 0 || f.bin_layers > layers {
+                return Err(invalid(
+                    "output.field.bin_layers",
+                    f.bin_layers,
+                    format!("must be between 1 and lattice.layers = {layers}"),
+                ));
+            }
+            if f.bin_columns == 0 {
+                return Err(invalid(
+                    "output.field.bin_columns",
+                    0,
+                    "must be at least 1 grain spacing",
+                ));
+            }
+            if let Some(s) = f.sigma_columns {
+                if f.kernel != FieldKernel::Gaussian {
+                    return Err(invalid(
+                        "output.field.sigma_columns",
+                        s,
+                        "only applies to kernel = \"gaussian\"",
+                    ));
+                }
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(invalid(
+                        "output.field.sigma_columns",
+                        s,
+                        "must be a positive number of grain spacings",
+                    ));
+                }
             }
         }
         if self.samples == 0 {
