@@ -1,44 +1,18 @@
 //! Pictures written next to result.json: SVG plots of what a run found.
 
-use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
 use crate::plot::{line_plot, Axis, LinePlot, PlotError, Series};
 use crate::propagation::Outcome;
-use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario};
+use crate::scenario::{LatticeSpec, Scenario};
+use crate::theory;
 use std::path::Path;
 
-/// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a closed model exists.
+/// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a continuum model applies
+/// (see [`theory::base_szz_unit_rho_g`]).
 pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
-    let LatticeSpec::Wedge {
-        layers,
-        surface_slope,
-        construction,
-        ..
-    } = &sc.lattice
-    else {
+    if !matches!(sc.lattice, LatticeSpec::Wedge { .. }) {
         return None;
-    };
-    let h = *layers as f64;
-    let chi = *surface_slope;
-    let c = match construction {
-        Construction::Sieved => CConstruction::Sieved,
-        Construction::Poured => CConstruction::Poured,
-    };
-    let model = match sc.rule.nominal_rule() {
-        NominalRule::Symmetric { theta } => OslModel::symmetric(theta),
-        NominalRule::Asymmetric { theta_l, theta_r } => OslModel::asymmetric(theta_l, theta_r),
-        NominalRule::ThreeNeighbour { theta, alpha } => OslModel::three_neighbour(theta, alpha),
-        NominalRule::Trollope { theta, k } => {
-            let m = TrollopeModel { theta, k };
-            return xs
-                .iter()
-                .map(|&x| continuum::trollope_wedge_szz(&m, chi, 1.0, x, h).ok())
-                .collect();
-        }
-        NominalRule::QModel { .. } => return None,
-    };
-    continuum::wedge_base_profile(&model, c, chi, 1.0, h, xs)
-        .ok()
-        .map(|v| v.iter().map(|s| s.szz).collect())
+    }
+    theory::base_szz_unit_rho_g(sc, xs)
 }
 
 /// Plot the base profile (σzz / ρg) with the continuum prediction overlaid, as `dir/base.svg`.

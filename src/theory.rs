@@ -1,0 +1,753 @@
+//! Continuum predictions for a scenario: the bridge between a lattice run and `continuum`.
+//!
+//! [`predict`] maps a scenario onto its continuum model and evaluates what the model says about
+//! the same pile: the OSL coefficients η, μ and the characteristic slopes (roots of
+//! `λ² − μλ − η = 0`, mirrored for `x < 0` in a poured pile), the three-neighbour rule's
+//! `c0`, ray speed and ray spreading, Trollope's three directions and shares, the q-model's
+//! drift and diffusion, the base stress profile on a given x grid (integrated along the straight
+//! characteristics, with the closed form alongside where one exists), the radial stress-field
+//! shape, and the rays of a point-load response.
+//!
+//! # Units and matching
+//! Layer spacing 1, `ρg = grain_weight / column_spacing`, σ = force per unit horizontal length.
+//! Profile `n` of a run (forces pushed onto layer `n`, i.e. the weight of `n` layers above the
+//! cut) is compared with the continuum pile of height `n`; the base (`n = layers`) with
+//! `H = layers`. A point load on layer `L` is at depth `d = n − L` above profile `n`, and it acts
+//! at the position of the grain the engine puts it on (`x_grain`, the nearest grain, or the mean
+//! of two equidistant ones), not at the requested `x`.
+//!
+//! # Which models
+//! | rule | continuum model used |
+//! |---|---|
+//! | symmetric, asymmetric | OSL, `η = tanθL tanθR`, `μ = tanθR − tanθL` (wedge by characteristics) |
+//! | three_neighbour | OSL with `η = c0²`, `μ = 0`; point response: lattice rays at `±c0` per layer with variance `a/2` columns² per layer |
+//! | trollope | three characteristics (two diagonals, the rows) integrated from the free surface |
+//! | q_model | uniform slab only; point response: a single peak with the exact drift and variance of its random walk |
+//!
+//! Where no model applies (walled slabs, overloads on wedges, q-model wedges, several point
+//! loads, Trollope point loads in a wedge, weight together with point loads) the prediction is
+//! absent and `notes` says why. Rules with noisy parameters are predicted at their nominal
+//! (mean) parameters.
+
+use crate::continuum::{
+    self, Construction as CConstruction, ContinuumError, OslModel, Stress, ThreeNeighbourLattice,
+    TrollopeModel,
+};
+use crate::lattice::Extent;
+use crate::propagation::Domain;
+use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides};
+use serde::Serialize;
+use thiserror::Error;
+
+/// Why a prediction is not available, or why the scenario cannot be predicted at all.
+#[derive(Debug, Error)]
+pub enum TheoryError {
+    /// The scenario failed validation.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The continuum model rejects the parameters (e.g. a characteristic outside the pile).
+    #[error("continuum model: {0}")]
+    Continuum(#[from] ContinuumError),
+    /// No continuum model of this kind of scene is wired up.
+    #[error("no continuum prediction for {0}")]
+    NoModel(&'static str),
+}
+
+/// The OSL model of a two-ray or three-neighbour rule.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct OslTheory {
+    /// η.
+    pub eta: f64,
+    /// μ.
+    pub mu: f64,
+    /// The closure used.
+    pub closure: &'static str,
+    /// Characteristic slopes `dx/dz` for `x > 0`: `[λ+, λ−]`, roots of `λ² − μλ − η = 0`.
+    pub slopes_x_positive: [f64; 2],
+    /// Slopes for `x < 0`: `[−λ+, −λ−]` in a poured pile (mirrored closure), else `[λ+, λ−]`.
+    pub slopes_x_negative: [f64; 2],
+    /// `μ² + 4η > 0`.
+    pub hyperbolic: bool,
+}
+
+/// Three-neighbour rule: continuum speed and the lattice's ray spreading (`PHYSICS.md`).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ThreeNeighbourTheory {
+    /// `a = α/(cos θ + α)`.
+    pub a: f64,
+    /// `c0 = tan θ √(1 − a)` (`η = c0²`).
+    pub c0: f64,
+    /// Ray speed, columns per layer: `√(1 − a)`.
+    pub ray_speed_columns: f64,
+    /// Ray variance growth, columns² per layer: `a/2`.
+    pub variance_rate_columns2: f64,
+    /// Ray speed in x per layer (`c0`).
+    pub ray_speed: f64,
+    /// Ray variance growth in x² per layer (`a/2 · tan²θ`).
+    pub variance_rate: f64,
+}
+
+/// Trollope's rule: its three characteristic directions and how a weight is shared.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct TrollopeTheory {
+    /// `T = tan θ`.
+    pub tan_theta: f64,
+    /// `k`.
+    pub k: f64,
+    /// The two diagonal directions `dx/dz`: `[+T, −T]`; the third direction is the row (dz = 0).
+    pub diagonal_slopes: [f64; 2],
+    /// Vertical share of a weight sent down the outward diagonal, `1/(1+k)`.
+    pub outward_share: f64,
+    /// Vertical share sent down the inward diagonal, `k/(1+k)`.
+    pub inward_share: f64,
+    /// Horizontal force per unit weight passed along the row, `(1−k)T/(1+k)`.
+    pub row_share: f64,
+}
+
+/// Scalar q-model: a point load's single peak drifts and diffuses (exact for fixed fractions).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct QModelTheory {
+    /// Fractions, leftmost neighbour first (means for random q).
+    pub q: Vec<f64>,
+    /// Mean horizontal drift per layer, `Σ q_j Δx_j`.
+    pub drift_per_layer: f64,
+    /// Variance growth per layer, `Σ q_j Δx_j² − drift²`.
+    pub variance_per_layer: f64,
+}
+
+/// Predicted stress on a horizontal cut.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ProfileTheory {
+    /// Depth of the cut (the continuum pile's height for a wedge).
+    pub depth: f64,
+    /// How it was computed: `characteristics` (wedges) or `uniform` (periodic slabs).
+    pub method: &'static str,
+    /// Positions.
+    pub x: Vec<f64>,
+    /// σzz.
+    pub sigma_zz: Vec<f64>,
+    /// σxz.
+    pub sigma_xz: Vec<f64>,
+    /// σxx (for Trollope including the row force).
+    pub sigma_xx: Vec<f64>,
+    /// Name of the independent closed form evaluated alongside, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closed_form: Option<&'static str>,
+    /// Largest |σzz(characteristics) − σzz(closed form)| on the grid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closed_form_max_abs_diff: Option<f64>,
+}
+
+/// Weak radial stress-field scaling: `σ(x, h) = ρg h s(x/(χh))` for every pile height.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RadialShapeTheory {
+    /// `u = x/(χh)`.
+    pub u: Vec<f64>,
+    /// `s_zz(u)`.
+    pub s_zz: Vec<f64>,
+    /// `s_xz(u)`.
+    pub s_xz: Vec<f64>,
+}
+
+/// One predicted ray of a point-load response.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct PredictedRay {
+    /// Position (centre of the ray).
+    pub x: f64,
+    /// Slope `dx/dz` of the ray (drift per layer for the q-model peak).
+    pub slope: f64,
+    /// Vertical force carried (negative: tensile).
+    pub fz: f64,
+    /// Horizontal force carried.
+    pub fx: f64,
+    /// Standard deviation of the ray's force distribution in x (0 for a sharp ray).
+    pub width: f64,
+}
+
+/// Predicted rays at one depth below the load.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RaySetTheory {
+    /// Profile layer.
+    pub layer: usize,
+    /// Depth below the loaded layer.
+    pub depth_below: f64,
+    /// Rays, ascending in x.
+    pub rays: Vec<PredictedRay>,
+    /// Trollope: horizontal force sent along the loaded row toward −x (it ends on the left wall).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub row_force: Option<f64>,
+}
+
+/// Continuum response to the scenario's point load.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PointResponseTheory {
+    /// Requested position of the load.
+    pub x_requested: f64,
+    /// Position of the grain(s) the engine loads (the source point of the prediction).
+    pub x_grain: f64,
+    /// Loaded layer.
+    pub layer: usize,
+    /// Horizontal force.
+    pub fx: f64,
+    /// Vertical force.
+    pub fz: f64,
+    /// Predicted rays at each recorded profile below the load and at the base.
+    pub depths: Vec<RaySetTheory>,
+}
+
+/// Everything the continuum says about a scenario (`theory` in result.json).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Theory {
+    /// Rule kind.
+    pub rule: &'static str,
+    /// `sieved` / `poured` for wedges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub construction: Option<&'static str>,
+    /// Grain spacing within a layer.
+    pub column_spacing: f64,
+    /// `grain_weight / column_spacing`.
+    pub rho_g: f64,
+    /// Continuum height matching the base, `layers`.
+    pub height: f64,
+    /// OSL model (two-neighbour and three-neighbour rules).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub osl: Option<OslTheory>,
+    /// Three-neighbour specifics.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub three_neighbour: Option<ThreeNeighbourTheory>,
+    /// Trollope specifics.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trollope: Option<TrollopeTheory>,
+    /// q-model specifics.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q_model: Option<QModelTheory>,
+    /// Predicted base profile on the requested x grid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_profile: Option<ProfileTheory>,
+    /// Radial shape (wedges).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radial_shape: Option<RadialShapeTheory>,
+    /// Point-load response (weightless scenarios with one point load).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_response: Option<PointResponseTheory>,
+    /// Why a prediction is missing, and caveats.
+    pub notes: Vec<String>,
+}
+
+/// The OSL model of a rule, if it has one.
+pub fn osl_model(rule: &NominalRule) -> Option<OslModel> {
+    match rule {
+        NominalRule::Symmetric { theta } => Some(OslModel::symmetric(*theta)),
+        NominalRule::Asymmetric { theta_l, theta_r } => {
+            Some(OslModel::asymmetric(*theta_l, *theta_r))
+        }
+        NominalRule::ThreeNeighbour { theta, alpha } => {
+            Some(OslModel::three_neighbour(*theta, *alpha))
+        }
+        NominalRule::Trollope { .. } | NominalRule::QModel { .. } => None,
+    }
+}
+
+/// The continuum construction of a wedge (None for slabs).
+pub fn construction(sc: &Scenario) -> Option<CConstruction> {
+    match &sc.lattice {
+        LatticeSpec::Wedge { construction, .. } => Some(match construction {
+            Construction::Sieved => CConstruction::Sieved,
+            Construction::Poured => CConstruction::Poured,
+        }),
+        LatticeSpec::Slab { .. } => None,
+    }
+}
+
+/// Grain spacing within a layer.
+pub fn column_spacing(sc: &Scenario) -> f64 {
+    Domain::new(sc).parts[0].shape.spacing
+}
+
+/// Body force per unit area, `grain_weight / column_spacing` (layer spacing 1).
+pub fn rho_g(sc: &Scenario) -> f64 {
+    sc.load.grain_weight / column_spacing(sc)
+}
+
+/// Horizontal bond reaches `Δx_b` per layer of the rule's lattice (right half's own space).
+fn bond_reaches(sc: &Scenario) -> Vec<f64> {
+    let shape = Domain::new(sc).parts[0].shape;
+    let n = match sc.rule.nominal_rule() {
+        NominalRule::ThreeNeighbour { .. } => 3,
+        NominalRule::QModel { q } => q.len(),
+        _ => 2,
+    };
+    shape.bond_dx[..n].to_vec()
+}
+
+/// Continuum stress at depth `depth` on the grid `xs`, for a scene loaded by its own weight
+/// (plus a uniform overload on a periodic slab).
+pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTheory, TheoryError> {
+    if !sc.load.point_loads.is_empty() {
+        return Err(TheoryError::NoModel(
+            "a weight profile with point loads (superpose the point response)",
+        ));
+    }
+    let w = sc.load.grain_weight;
+    let spacing = column_spacing(sc);
+    let rho_g = w / spacing;
+    let rule = sc.rule.nominal_rule();
+    match &sc.lattice {
+        LatticeSpec::Slab { sides, .. } => {
+            if *sides == Sides::Walls {
+                return Err(TheoryError::NoModel(
+                    "a walled slab (the walls' friction law is not modelled)",
+                ));
+            }
+            if w == 0.0 && sc.load.overload == 0.0 {
+                return Err(TheoryError::NoModel("an unloaded scene"));
+            }
+            let szz = rho_g * depth + sc.load.overload / spacing;
+            let eta = match &rule {
+                NominalRule::Trollope { theta, .. } => theta.tan().powi(2),
+                r => osl_model(r).map(|m| m.eta).unwrap_or(0.0),
+            };
+            Ok(ProfileTheory {
+                depth,
+                method: "uniform",
+                x: xs.to_vec(),
+                sigma_zz: vec![szz; xs.len()],
+                sigma_xz: vec![0.0; xs.len()],
+                sigma_xx: vec![eta * szz; xs.len()],
+                closed_form: None,
+                closed_form_max_abs_diff: None,
+            })
+        }
+        LatticeSpec::Wedge { surface_slope, .. } => {
+            if sc.load.overload != 0.0 {
+                return Err(TheoryError::NoModel(
+                    "a wedge with an overload on its free surface",
+                ));
+            }
+            if w == 0.0 {
+                return Err(TheoryError::NoModel("a weightless wedge without loads"));
+            }
+            let chi = *surface_slope;
+            let c = construction(sc).expect("wedge");
+            let (stress, closed): (Vec<Stress>, Option<(&'static str, Vec<f64>)>) = match &rule {
+                NominalRule::Trollope { theta, k } => {
+                    let m = TrollopeModel {
+                        theta: *theta,
+                        k: *k,
+                    };
+                    let s = continuum::trollope_wedge_base_profile(&m, chi, rho_g, depth, xs)?;
+                    let cf = xs
+                        .iter()
+                        .map(|&x| continuum::trollope_wedge_szz(&m, chi, rho_g, x, depth))
+                        .collect::<Result<Vec<f64>, _>>()?;
+                    (
+                        s.into_iter().map(|t| t.stress).collect(),
+                        Some(("trollope_wedge_szz", cf)),
+                    )
+                }
+                NominalRule::QModel { .. } => {
+                    return Err(TheoryError::NoModel(
+                        "a q-model wedge (parabolic limit; no wedge solution wired)",
+                    ))
+                }
+                r => {
+                    let m = osl_model(r).expect("OSL rule");
+                    let s = continuum::wedge_base_profile(&m, c, chi, rho_g, depth, xs)?;
+                    let cf = if m.mu == 0.0 {
+                        let c0 = m.eta.sqrt();
+                        Some((
+                            "symmetric_wedge_szz",
+                            xs.iter()
+                                .map(|&x| continuum::symmetric_wedge_szz(c0, chi, rho_g, x, depth))
+                                .collect::<Result<Vec<f64>, _>>()?,
+                        ))
+                    } else if c == CConstruction::Poured {
+                        Some((
+                            "poured_osl_wedge_szz",
+                            xs.iter()
+                                .map(|&x| continuum::poured_osl_wedge_szz(&m, chi, rho_g, x, depth))
+                                .collect::<Result<Vec<f64>, _>>()?,
+                        ))
+                    } else {
+                        None
+                    };
+                    (s, cf)
+                }
+            };
+            let diff = closed.as_ref().map(|(_, cf)| {
+                stress
+                    .iter()
+                    .zip(cf)
+                    .map(|(s, c)| (s.szz - c).abs())
+                    .fold(0.0f64, f64::max)
+            });
+            Ok(ProfileTheory {
+                depth,
+                method: "characteristics",
+                x: xs.to_vec(),
+                sigma_zz: stress.iter().map(|s| s.szz).collect(),
+                sigma_xz: stress.iter().map(|s| s.sxz).collect(),
+                sigma_xx: stress.iter().map(|s| s.sxx).collect(),
+                closed_form: closed.map(|c| c.0),
+                closed_form_max_abs_diff: diff,
+            })
+        }
+    }
+}
+
+/// Continuum base profile `σzz(x)` with `ρg = 1` at the scenario's height (None where no model
+/// applies). This is the curve the base-profile picture overlays.
+pub fn base_szz_unit_rho_g(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
+    let mut unit = sc.clone();
+    unit.load.grain_weight = column_spacing(sc);
+    let h = sc.lattice.layers() as f64;
+    stress_profile(&unit, h, xs).ok().map(|p| p.sigma_zz)
+}
+
+/// Radial shape `s(u)` of a wedge (`ρg = 1`, `h = 1`, `x = χu`) on `points` values of `u`.
+pub fn radial_shape(sc: &Scenario, points: usize) -> Result<RadialShapeTheory, TheoryError> {
+    let LatticeSpec::Wedge { surface_slope, .. } = &sc.lattice else {
+        return Err(TheoryError::NoModel("the radial shape of a slab"));
+    };
+    let chi = *surface_slope;
+    let u: Vec<f64> = (0..points)
+        .map(|i| -1.0 + 2.0 * i as f64 / (points - 1).max(1) as f64)
+        .collect();
+    let xs: Vec<f64> = u.iter().map(|u| chi * u).collect();
+    let mut unit = sc.clone();
+    unit.load.grain_weight = column_spacing(sc);
+    unit.load.overload = 0.0;
+    unit.load.point_loads.clear();
+    let p = stress_profile(&unit, 1.0, &xs)?;
+    Ok(RadialShapeTheory {
+        u,
+        s_zz: p.sigma_zz,
+        s_xz: p.sigma_xz,
+    })
+}
+
+/// Position of the grain(s) a point load at `x` on layer `layer` is put on (as the engine does:
+/// the nearest grain, or the mean of equidistant ones). None if the layer has no grain.
+pub fn loaded_grain_x(sc: &Scenario, layer: usize, x: f64) -> Option<f64> {
+    let d = Domain::new(sc);
+    let spacing = d.parts[0].shape.spacing;
+    let tol = crate::lattice::SITE_EPS * spacing;
+    let mut best: Vec<(f64, f64)> = Vec::new();
+    for part in &d.parts {
+        let row = part.row(layer);
+        let period = match part.extent {
+            Extent::Periodic { width } => Some(width as f64 * spacing),
+            _ => None,
+        };
+        for a in row.lo..row.hi {
+            let xr = part.x_real(layer, a);
+            let images: &[f64] = if d.aliased { &[1.0, -1.0] } else { &[1.0] };
+            for &m in images {
+                let xi = m * xr;
+                let mut dist = (xi - x).abs();
+                let mut at = xi;
+                if let Some(l) = period {
+                    if l - dist < dist {
+                        dist = l - dist;
+                        at = if xi > x { xi - l } else { xi + l };
+                    }
+                }
+                best.push((dist, at));
+            }
+        }
+    }
+    let m = best.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
+    let mut sel: Vec<f64> = best
+        .iter()
+        .filter(|b| b.0 <= m + tol)
+        .map(|b| b.1)
+        .collect();
+    sel.sort_by(f64::total_cmp);
+    sel.dedup_by(|a, b| (*a - *b).abs() <= tol);
+    if sel.is_empty() {
+        None
+    } else {
+        Some(sel.iter().sum::<f64>() / sel.len() as f64)
+    }
+}
+
+/// Predicted rays `depth_below` below a point force `(fx, fz)` at `x0` (the grain position).
+/// Returns the rays (ascending in x) and, for Trollope, the force sent along the row.
+pub fn point_rays(
+    sc: &Scenario,
+    x0: f64,
+    fx: f64,
+    fz: f64,
+    depth_below: f64,
+) -> Result<(Vec<PredictedRay>, Option<f64>), TheoryError> {
+    let rule = sc.rule.nominal_rule();
+    let c = construction(sc);
+    let d = depth_below;
+    let from = |r: &continuum::Ray, width: f64| PredictedRay {
+        x: x0 + r.x_offset,
+        slope: r.slope,
+        fz: r.fz,
+        fx: r.fx,
+        width,
+    };
+    let (mut rays, row) = match &rule {
+        NominalRule::Symmetric { .. } | NominalRule::Asymmetric { .. } => {
+            let m = osl_model(&rule).expect("OSL");
+            let rays: Vec<PredictedRay> = if c == Some(CConstruction::Poured) {
+                continuum::point_response_poured(&m, x0, fx, fz, d)?
+                    .iter()
+                    .map(|r| from(r, 0.0))
+                    .collect()
+            } else {
+                continuum::point_response(&m, fx, fz, d)?
+                    .iter()
+                    .map(|r| from(r, 0.0))
+                    .collect()
+            };
+            (rays, None)
+        }
+        NominalRule::ThreeNeighbour { theta, alpha } => {
+            let lat = ThreeNeighbourLattice {
+                theta: *theta,
+                alpha: *alpha,
+            };
+            let t = theta.tan();
+            let width = (lat.ray_variance_columns2(d)).max(0.0).sqrt() * t;
+            let rays = continuum::point_response(&lat.continuum(), fx, fz, d)?
+                .iter()
+                .map(|r| from(r, width))
+                .collect();
+            (rays, None)
+        }
+        NominalRule::Trollope { theta, k } => {
+            if c.is_some() {
+                return Err(TheoryError::NoModel(
+                    "a point load in a Trollope wedge (its row force meets an unloaded row at the centreline: an incompatible load)",
+                ));
+            }
+            let t = theta.tan();
+            let out = fz / (1.0 + k);
+            let inw = k * fz / (1.0 + k);
+            let rays = vec![
+                PredictedRay {
+                    x: x0 - t * d,
+                    slope: -t,
+                    fz: inw,
+                    fx: -t * inw,
+                    width: 0.0,
+                },
+                PredictedRay {
+                    x: x0 + t * d,
+                    slope: t,
+                    fz: out,
+                    fx: t * out,
+                    width: 0.0,
+                },
+            ];
+            (rays, Some((1.0 - k) * t * fz / (1.0 + k) - fx))
+        }
+        NominalRule::QModel { q } => {
+            let dx = bond_reaches(sc);
+            let v: f64 = q.iter().zip(&dx).map(|(q, x)| q * x).sum();
+            let var: f64 = q.iter().zip(&dx).map(|(q, x)| q * x * x).sum::<f64>() - v * v;
+            (
+                vec![PredictedRay {
+                    x: x0 + v * d,
+                    slope: v,
+                    fz,
+                    fx: 0.0,
+                    width: (var.max(0.0) * d).sqrt(),
+                }],
+                None,
+            )
+        }
+    };
+    rays.sort_by(|a, b| a.x.total_cmp(&b.x));
+    Ok((rays, row))
+}
+
+fn point_response(sc: &Scenario) -> Result<PointResponseTheory, TheoryError> {
+    if sc.load.grain_weight != 0.0 || sc.load.overload != 0.0 || sc.load.point_loads.len() != 1 {
+        return Err(TheoryError::NoModel(
+            "a point response unless grains are weightless with exactly one point load",
+        ));
+    }
+    let pl = &sc.load.point_loads[0];
+    let x0 = loaded_grain_x(sc, pl.layer, pl.x)
+        .ok_or(TheoryError::NoModel("a load on an empty layer"))?;
+    let mut layers: Vec<usize> = sc
+        .output
+        .profiles
+        .iter()
+        .copied()
+        .chain(std::iter::once(sc.lattice.layers()))
+        .filter(|&n| n > pl.layer)
+        .collect();
+    layers.sort_unstable();
+    layers.dedup();
+    let mut depths = Vec::new();
+    for n in layers {
+        let d = (n - pl.layer) as f64;
+        let (rays, row_force) = point_rays(sc, x0, pl.fx, pl.fz, d)?;
+        depths.push(RaySetTheory {
+            layer: n,
+            depth_below: d,
+            rays,
+            row_force,
+        });
+    }
+    Ok(PointResponseTheory {
+        x_requested: pl.x,
+        x_grain: x0,
+        layer: pl.layer,
+        fx: pl.fx,
+        fz: pl.fz,
+        depths,
+    })
+}
+
+/// Positions of the sites of layer `n` in real space, ascending, as a run's profile lists them.
+pub fn lattice_sites(sc: &Scenario, n: usize) -> Vec<f64> {
+    let d = Domain::new(sc);
+    let mut xs = Vec::new();
+    if d.parts.len() == 2 || d.aliased {
+        let (p0, p1) = (0, d.partner[0]);
+        let (r0, r1) = (d.parts[p0].row(n), d.parts[p1].row(n));
+        let skip = usize::from(r1.centre);
+        for i in (skip..r1.len()).rev() {
+            xs.push(-d.parts[p1].x_own(n, r1.lo + i as i64));
+        }
+        for i in 0..r0.len() {
+            xs.push(d.parts[p0].x_own(n, r0.lo + i as i64));
+        }
+    } else {
+        let part = d.parts[0];
+        let row = part.row(n);
+        xs = (row.lo..row.hi).map(|a| part.x_real(n, a)).collect();
+        xs.sort_by(f64::total_cmp);
+    }
+    xs
+}
+
+/// Everything the continuum predicts for `sc`; the base profile is evaluated on `base_x`
+/// (the run's base sites; [`lattice_sites`] gives them without running).
+pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
+    sc.validate()?;
+    let rule = sc.rule.nominal_rule();
+    let spacing = column_spacing(sc);
+    let c = construction(sc);
+    let mut notes = Vec::new();
+    if sc.rule.is_noisy() {
+        notes.push(
+            "rule parameters are drawn per grain: predictions are for the nominal (mean) rule"
+                .to_string(),
+        );
+    }
+    let osl = osl_model(&rule).map(|m| {
+        let (lp, lm) = m.slopes();
+        let poured = c == Some(CConstruction::Poured);
+        OslTheory {
+            eta: m.eta,
+            mu: m.mu,
+            closure: if poured {
+                "sigma_xx = eta sigma_zz + mu sign(x) sigma_xz"
+            } else {
+                "sigma_xx = eta sigma_zz + mu sigma_xz"
+            },
+            slopes_x_positive: [lp, lm],
+            slopes_x_negative: if poured { [-lp, -lm] } else { [lp, lm] },
+            hyperbolic: m.is_hyperbolic(),
+        }
+    });
+    let three_neighbour = match &rule {
+        NominalRule::ThreeNeighbour { theta, alpha } => {
+            let lat = ThreeNeighbourLattice {
+                theta: *theta,
+                alpha: *alpha,
+            };
+            let t = theta.tan();
+            Some(ThreeNeighbourTheory {
+                a: lat.a(),
+                c0: lat.c0(),
+                ray_speed_columns: lat.ray_speed_columns(),
+                variance_rate_columns2: lat.variance_rate_columns2(),
+                ray_speed: lat.ray_speed_columns() * t,
+                variance_rate: lat.variance_rate_columns2() * t * t,
+            })
+        }
+        _ => None,
+    };
+    let trollope = match &rule {
+        NominalRule::Trollope { theta, k } => {
+            let t = theta.tan();
+            Some(TrollopeTheory {
+                tan_theta: t,
+                k: *k,
+                diagonal_slopes: [t, -t],
+                outward_share: 1.0 / (1.0 + k),
+                inward_share: k / (1.0 + k),
+                row_share: (1.0 - k) * t / (1.0 + k),
+            })
+        }
+        _ => None,
+    };
+    let q_model = match &rule {
+        NominalRule::QModel { q } => {
+            let dx = bond_reaches(sc);
+            let v: f64 = q.iter().zip(&dx).map(|(q, x)| q * x).sum();
+            let m2: f64 = q.iter().zip(&dx).map(|(q, x)| q * x * x).sum();
+            Some(QModelTheory {
+                q: q.clone(),
+                drift_per_layer: v,
+                variance_per_layer: m2 - v * v,
+            })
+        }
+        _ => None,
+    };
+    let height = sc.lattice.layers() as f64;
+    let weighted = sc.load.grain_weight != 0.0 || sc.load.overload != 0.0;
+    let base_profile = if weighted {
+        match stress_profile(sc, height, base_x) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                notes.push(format!("base profile: {e}"));
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let radial_shape = match (&sc.lattice, &base_profile) {
+        (LatticeSpec::Wedge { .. }, Some(_)) => radial_shape(sc, 101).ok(),
+        _ => None,
+    };
+    let point_response = if sc.load.point_loads.is_empty() {
+        None
+    } else {
+        match point_response(sc) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                notes.push(format!("point response: {e}"));
+                None
+            }
+        }
+    };
+    Ok(Theory {
+        rule: sc.rule.kind(),
+        construction: c.map(|c| match c {
+            CConstruction::Sieved => "sieved",
+            CConstruction::Poured => "poured",
+        }),
+        column_spacing: spacing,
+        rho_g: sc.load.grain_weight / spacing,
+        height,
+        osl,
+        three_neighbour,
+        trollope,
+        q_model,
+        base_profile,
+        radial_shape,
+        point_response,
+        notes,
+    })
+}
