@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod coarse_graining;
+pub mod comparison;
 pub mod continuum;
 pub mod lattice;
 pub mod noise;

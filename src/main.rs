@@ -40,6 +40,16 @@ enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Print the continuum predictions for a scenario (JSON), without running the lattice.
+    ///
+    /// Example: forcelattice theory scenarios/poured_wedge.json --set lattice.layers=800
+    Theory {
+        /// Scenario file (JSON).
+        scenario: PathBuf,
+        /// Override a scenario value by dotted path (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
     /// Check a scenario file without running it.
     ///
     /// Example: forcelattice validate scenarios/poured_wedge.json --set rule.theta_left_deg=40
@@ -94,6 +104,14 @@ fn run() -> Result<()> {
             }
             print!("{}", doc.summary());
             println!("wrote {}", dir.join("result.json").display());
+            Ok(())
+        }
+        Command::Theory { scenario, set } => {
+            let sc = Scenario::load(&scenario, &set)?;
+            sc.validate()?;
+            let xs = forcelattice::theory::lattice_sites(&sc, sc.lattice.layers());
+            let th = forcelattice::theory::predict(&sc, &xs)?;
+            println!("{}", serde_json::to_string_pretty(&th)?);
             Ok(())
         }
         Command::Validate { scenario, set } => {

@@ -2,8 +2,11 @@
 //!
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
+use crate::coarse_graining::StressField;
+use crate::comparison::{self, Comparison};
 use crate::propagation::{ForceXZ, Outcome, Profile, RowBalance, Walls};
 use crate::scenario::Scenario;
+use crate::theory::{self, Theory};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -87,6 +90,15 @@ pub struct ResultDoc {
     pub conservation: Conservation,
     /// Timing.
     pub timing: Timing,
+    /// The coarse-grained stress field `output.field` asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<StressField>,
+    /// Continuum predictions for the scenario (base profile on the base's x grid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theory: Option<Theory>,
+    /// How close the lattice came to the continuum.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comparison: Option<Comparison>,
 }
 
 impl ResultDoc {
@@ -105,7 +117,12 @@ impl ResultDoc {
         } else {
             res[0].hypot(res[1])
         };
+        let theory = theory::predict(sc, &out.base.x).ok();
+        let comparison = theory.as_ref().map(|t| comparison::compare(sc, out, t));
         ResultDoc {
+            field: out.field.clone().filter(|f| !f.is_sampled()),
+            theory,
+            comparison,
             forcelattice_version: env!("CARGO_PKG_VERSION").to_string(),
             scenario: sc.to_value(),
             lattice: LatticeFacts {
@@ -246,6 +263,9 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
             &dir.join(format!("profile_{:06}.csv", p.layer)),
             profile_csv(p).as_bytes(),
         )?;
+    }
+    if let Some(f) = &doc.field {
+        write_atomic(&dir.join("field.csv"), f.csv().as_bytes())?;
     }
     let json = serde_json::to_vec_pretty(doc).expect("result serialises");
     write_atomic(&result, &json)

@@ -1,0 +1,615 @@
+//! How close the lattice came to the continuum: the `comparison` section of result.json.
+//!
+//! Everything measured here is read off the run's computed profiles and coarse-grained field,
+//! never from the rule's formulas, so a comparison can fail.
+//!
+//! # Profile deviations
+//! For a predicted profile `p_i` and the lattice's `l_i` on the same sites `x_i`, with cell
+//! widths `c_i` (half the distance between the neighbouring sites; the spacing at the ends) and
+//! scale `S = max_i |p_i|`:
+//! - `max_rel = max_i |l_i − p_i| / S` (and `max_at_x`, where it occurs);
+//! - `rms_rel = √(Σ c_i (l_i − p_i)² / Σ c_i) / S`;
+//! - `l1_rel = Σ c_i |l_i − p_i| / Σ c_i |p_i|` (the relative L1 error of the profile).
+//!
+//! σxz uses its own scale (σzz's when the predicted σxz vanishes identically, e.g. a slab).
+//! `max_rel` is dominated by the sites next to kinks of the continuum profile (the rays through
+//! the apex, a poured pile's centreline), where a lattice of spacing `s` differs by O(1) over a
+//! width O(s); `l1_rel` measures the overall convergence (∝ 1/depth when only such bands err).
+//!
+//! # OSL fit
+//! η and μ are fitted by least squares, `σxx = η σzz + μ s σxz` over the bins of the field
+//! (`s = sign(x)` of the bin centre in a poured pile, else 1). Bins are used when they lie fully
+//! inside the pile (`fill ≥ 0.999`); with a Gaussian kernel in a poured pile, also not within
+//! 5σ of the centreline, where the kernel mixes contacts of the two mirrored halves (box bins
+//! hold one half each, see `coarse_graining`). If the shear data do not determine μ (e.g. a
+//! uniform slab, σxz ≡ 0) only η is fitted.
+//!
+//! # Rays of a point-load response
+//! A profile is split into rays without knowing where they should be: the force profile `f_z` is
+//! smoothed with the weights (¼, ½, ¼) (which removes the three-neighbour lattice's alternating
+//! `k = π` pattern), sites with `|smoothed| > 10⁻³ max` form clusters (gaps of up to two sites
+//! are bridged), the sites between two clusters are split at the midpoint, and each ray's
+//! moments (`Σ f_z`, mean, variance of x weighted by `f_z`) are computed on the raw forces,
+//! iteratively restricted to mean ± 8 standard deviations (+2 spacings) so that the small
+//! residue between rays does not bias the variance through its lever arm. Measured rays are
+//! matched to predicted ones in order of x when the counts agree, else each predicted ray to
+//! the nearest unmatched measured one. `rates` compares, between the two deepest recorded depths,
+//! the measured speed `Δx/Δd` and variance growth `Δ(width²)/Δd` of each ray with the predicted
+//! ones.
+
+use crate::coarse_graining::StressField;
+use crate::propagation::{Outcome, Profile};
+use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario};
+use crate::theory::{self, PredictedRay, Theory};
+use serde::Serialize;
+
+/// Deviation of a lattice profile from a prediction (see the module docs for definitions).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Deviation {
+    /// `max |l − p| / S`.
+    pub max_rel: f64,
+    /// Cell-weighted RMS of `l − p`, over `S`.
+    pub rms_rel: f64,
+    /// `Σ c |l − p| / Σ c |p|`.
+    pub l1_rel: f64,
+    /// Where the largest deviation is.
+    pub max_at_x: f64,
+    /// `S = max |p|`.
+    pub scale: f64,
+}
+
+/// Lattice and continuum at the site nearest the centreline.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Centre {
+    /// Site position.
+    pub x: f64,
+    /// Lattice σzz.
+    pub lattice: f64,
+    /// Continuum σzz.
+    pub theory: f64,
+}
+
+/// One profile against its prediction.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ProfileComparison {
+    /// Profile layer (the base is `layers`).
+    pub layer: usize,
+    /// σzz deviation.
+    pub sigma_zz: Deviation,
+    /// σxz deviation.
+    pub sigma_xz: Deviation,
+    /// Centreline values (wedges).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub centre: Option<Centre>,
+}
+
+/// η and μ fitted from the coarse-grained field, next to the predicted ones.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct OslFit {
+    /// `output.field`, or `sampled` (the internal sample of single layers).
+    pub source: &'static str,
+    /// Bins used.
+    pub bins_used: usize,
+    /// Bins left out (cut by the free surface, or at the centreline of a poured pile).
+    pub bins_excluded: usize,
+    /// Fitted η.
+    pub eta: f64,
+    /// Fitted μ (None if the data do not determine it).
+    pub mu: Option<f64>,
+    /// Predicted η (OSL rules).
+    pub eta_predicted: Option<f64>,
+    /// Predicted μ (OSL rules).
+    pub mu_predicted: Option<f64>,
+    /// `√(Σ residual²) / √(Σ σxx²)` over the bins used.
+    pub residual_rel: f64,
+    /// The closure fitted.
+    pub closure: &'static str,
+}
+
+/// One ray found in a profile.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct MeasuredRay {
+    /// Mean position (weighted by f_z).
+    pub x: f64,
+    /// Standard deviation of the position.
+    pub width: f64,
+    /// Σ f_z over the ray.
+    pub fz: f64,
+    /// Σ f_x over the ray.
+    pub fx: f64,
+    /// Position of the site with the largest |f_z|.
+    pub peak_x: f64,
+    /// Sites in the final window.
+    pub sites: usize,
+}
+
+/// A predicted ray and the measured ray matched to it.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct RayMatch {
+    /// Index into `predicted`.
+    pub predicted: usize,
+    /// Index into `measured`.
+    pub measured: usize,
+    /// Measured − predicted position.
+    pub dx: f64,
+    /// Measured − predicted width.
+    pub dwidth: f64,
+    /// (measured − predicted) f_z over |predicted f_z|.
+    pub fz_rel: f64,
+}
+
+/// Rays at one depth.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RayDepth {
+    /// Profile layer.
+    pub layer: usize,
+    /// Depth below the load.
+    pub depth_below: f64,
+    /// Rays found in the profile.
+    pub measured: Vec<MeasuredRay>,
+    /// Rays predicted.
+    pub predicted: Vec<PredictedRay>,
+    /// Matches.
+    pub matches: Vec<RayMatch>,
+}
+
+/// Speed and spreading of one ray between two depths.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct RayRate {
+    /// Predicted `Δx/Δd`.
+    pub predicted_speed: f64,
+    /// Measured `Δx/Δd`.
+    pub measured_speed: f64,
+    /// Predicted `Δ(width²)/Δd`.
+    pub predicted_variance_rate: f64,
+    /// Measured `Δ(width²)/Δd`.
+    pub measured_variance_rate: f64,
+}
+
+/// Ray rates between two depths.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RayRates {
+    /// Shallower profile layer.
+    pub from_layer: usize,
+    /// Deeper profile layer.
+    pub to_layer: usize,
+    /// One entry per predicted ray, ascending in x.
+    pub rays: Vec<RayRate>,
+}
+
+/// The point-load response against its prediction.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RayComparison {
+    /// Each recorded depth below the load (profiles, then the base).
+    pub depths: Vec<RayDepth>,
+    /// Speeds and spreading between the two deepest depths.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rates: Option<RayRates>,
+    /// Largest |dx| over all matches.
+    pub max_abs_dx: f64,
+    /// Largest |fz_rel| over all matches.
+    pub max_abs_fz_rel: f64,
+    /// Whether every depth found as many rays as predicted.
+    pub counts_agree: bool,
+}
+
+/// The `comparison` section of result.json.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Comparison {
+    /// Base profile against the prediction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base: Option<ProfileComparison>,
+    /// Each recorded profile against the continuum pile of its depth.
+    pub profiles: Vec<ProfileComparison>,
+    /// Fitted η, μ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub osl_fit: Option<OslFit>,
+    /// Point-load rays.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rays: Option<RayComparison>,
+    /// Why something is missing.
+    pub notes: Vec<String>,
+}
+
+/// Cell widths of a sorted grid: half the distance between neighbours, the gap at the ends.
+fn cells(x: &[f64], spacing: f64) -> Vec<f64> {
+    let m = x.len();
+    (0..m)
+        .map(|i| {
+            if m < 2 {
+                spacing
+            } else if i == 0 {
+                x[1] - x[0]
+            } else if i + 1 == m {
+                x[m - 1] - x[m - 2]
+            } else {
+                0.5 * (x[i + 1] - x[i - 1])
+            }
+        })
+        .collect()
+}
+
+/// Deviation of `lattice` from `pred` on grid `x` with cell widths `c`; `fallback` supplies the
+/// scale and L1 norm when the prediction vanishes identically.
+pub fn deviation(
+    x: &[f64],
+    c: &[f64],
+    lattice: &[f64],
+    pred: &[f64],
+    fallback: Option<(f64, f64)>,
+) -> Deviation {
+    let mut scale = pred.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut norm1: f64 = c.iter().zip(pred).map(|(c, p)| c * p.abs()).sum();
+    if scale == 0.0 {
+        if let Some((s, n)) = fallback {
+            scale = s;
+            norm1 = n;
+        }
+    }
+    let (mut max, mut at, mut sq, mut l1, mut cw) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..x.len() {
+        let e = (lattice[i] - pred[i]).abs();
+        if e > max {
+            max = e;
+            at = x[i];
+        }
+        sq += c[i] * e * e;
+        l1 += c[i] * e;
+        cw += c[i];
+    }
+    let div = |a: f64, b: f64| if b > 0.0 { a / b } else { a };
+    Deviation {
+        max_rel: div(max, scale),
+        rms_rel: div((sq / cw.max(f64::MIN_POSITIVE)).sqrt(), scale),
+        l1_rel: div(l1, norm1),
+        max_at_x: at,
+        scale,
+    }
+}
+
+/// Compare one lattice profile with a predicted one on the same grid.
+pub fn compare_profile(
+    p: &Profile,
+    pred_zz: &[f64],
+    pred_xz: &[f64],
+    spacing: f64,
+    wedge: bool,
+) -> ProfileComparison {
+    let c = cells(&p.x, spacing);
+    let zz = deviation(&p.x, &c, &p.sigma_zz, pred_zz, None);
+    let n1: f64 = c.iter().zip(pred_zz).map(|(c, v)| c * v.abs()).sum();
+    let xz = deviation(&p.x, &c, &p.sigma_xz, pred_xz, Some((zz.scale, n1)));
+    let centre = if wedge && !p.x.is_empty() {
+        let i = (0..p.x.len())
+            .min_by(|&a, &b| p.x[a].abs().total_cmp(&p.x[b].abs()))
+            .expect("non-empty");
+        Some(Centre {
+            x: p.x[i],
+            lattice: p.sigma_zz[i],
+            theory: pred_zz[i],
+        })
+    } else {
+        None
+    };
+    ProfileComparison {
+        layer: p.layer,
+        sigma_zz: zz,
+        sigma_xz: xz,
+        centre,
+    }
+}
+
+/// Least-squares fit of `σxx = η σzz + μ s σxz` over the usable bins of a field.
+pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
+    let poured = matches!(
+        sc.lattice,
+        LatticeSpec::Wedge {
+            construction: Construction::Poured,
+            ..
+        }
+    );
+    let band = match field.kernel {
+        FieldKernel::Gaussian => 5.0 * field.sigma.unwrap_or(0.0),
+        FieldKernel::Box => 0.0,
+    };
+    let (mut a, mut b, mut cc, mut u, mut v, mut xx2) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut used, mut excluded) = (0usize, 0usize);
+    let mut rows: Vec<[f64; 3]> = Vec::new();
+    for i in 0..field.len() {
+        let (lo, hi) = field.x_range(i);
+        let zz = field.sigma_zz[i];
+        let xz = field.sigma_xz[i];
+        let xx = field.sigma_xx[i];
+        if zz == 0.0 && xz == 0.0 && xx == 0.0 {
+            continue;
+        }
+        if field.fill[i] < 0.999 || (poured && band > 0.0 && hi > -band && lo < band) {
+            excluded += 1;
+            continue;
+        }
+        let s = if poured { field.x[i].signum() } else { 1.0 };
+        let sxz = s * xz;
+        a += zz * zz;
+        b += zz * sxz;
+        cc += sxz * sxz;
+        u += xx * zz;
+        v += xx * sxz;
+        xx2 += xx * xx;
+        used += 1;
+        rows.push([zz, sxz, xx]);
+    }
+    if used == 0 || a == 0.0 {
+        return None;
+    }
+    let det = a * cc - b * b;
+    let (eta, mu) = if cc > 1e-24 * a && det > 1e-12 * a * cc {
+        ((u * cc - v * b) / det, Some((a * v - b * u) / det))
+    } else {
+        (u / a, None)
+    };
+    let res2: f64 = rows
+        .iter()
+        .map(|r| {
+            let e = r[2] - eta * r[0] - mu.unwrap_or(0.0) * r[1];
+            e * e
+        })
+        .sum();
+    let model = theory::osl_model(&sc.rule.nominal_rule());
+    Some(OslFit {
+        source: if field.is_sampled() {
+            "sampled"
+        } else {
+            "output.field"
+        },
+        bins_used: used,
+        bins_excluded: excluded,
+        eta,
+        mu,
+        eta_predicted: model.map(|m| m.eta),
+        mu_predicted: model.map(|m| m.mu),
+        residual_rel: if xx2 > 0.0 {
+            (res2 / xx2).sqrt()
+        } else {
+            res2.sqrt()
+        },
+        closure: if poured {
+            "sigma_xx = eta sigma_zz + mu sign(x) sigma_xz"
+        } else {
+            "sigma_xx = eta sigma_zz + mu sigma_xz"
+        },
+    })
+}
+
+/// Split a force profile into rays and measure each (see the module docs). `x` ascending.
+pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
+    let m = x.len();
+    if m == 0 {
+        return Vec::new();
+    }
+    let sm: Vec<f64> = (0..m)
+        .map(|i| {
+            let l = if i > 0 { fz[i - 1] } else { 0.0 };
+            let r = if i + 1 < m { fz[i + 1] } else { 0.0 };
+            0.25 * l + 0.5 * fz[i] + 0.25 * r
+        })
+        .collect();
+    let top = sm.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if top == 0.0 {
+        return Vec::new();
+    }
+    let thr = 1e-3 * top;
+    // clusters [a, b] of sites above threshold, bridging gaps of up to two sites
+    let mut clusters: Vec<(usize, usize)> = Vec::new();
+    for (i, v) in sm.iter().enumerate() {
+        if v.abs() > thr {
+            match clusters.last_mut() {
+                Some(c) if i <= c.1 + 3 => c.1 = i,
+                _ => clusters.push((i, i)),
+            }
+        }
+    }
+    let spacing = if m > 1 {
+        (x[m - 1] - x[0]) / (m - 1) as f64
+    } else {
+        1.0
+    };
+    let mut rays = Vec::new();
+    for (k, &(ca, cb)) in clusters.iter().enumerate() {
+        let lo = if k == 0 {
+            0
+        } else {
+            (clusters[k - 1].1 + ca) / 2 + 1
+        };
+        let hi = if k + 1 == clusters.len() {
+            m - 1
+        } else {
+            (cb + clusters[k + 1].0) / 2
+        };
+        let (mut a, mut b) = (lo, hi);
+        let mut ray = MeasuredRay {
+            x: 0.0,
+            width: 0.0,
+            fz: 0.0,
+            fx: 0.0,
+            peak_x: x[ca],
+            sites: 0,
+        };
+        for _ in 0..8 {
+            let (mut m0, mut m1, mut f1) = (0.0, 0.0, 0.0);
+            let mut peak = (0.0f64, x[ca]);
+            for i in a..=b {
+                m0 += fz[i];
+                m1 += fz[i] * x[i];
+                f1 += fx[i];
+                if fz[i].abs() > peak.0 {
+                    peak = (fz[i].abs(), x[i]);
+                }
+            }
+            if m0 == 0.0 {
+                break;
+            }
+            let mean = m1 / m0;
+            let var: f64 = (a..=b)
+                .map(|i| fz[i] * (x[i] - mean) * (x[i] - mean))
+                .sum::<f64>()
+                / m0;
+            let sd = var.max(0.0).sqrt();
+            ray = MeasuredRay {
+                x: mean,
+                width: sd,
+                fz: m0,
+                fx: f1,
+                peak_x: peak.1,
+                sites: b - a + 1,
+            };
+            let half = 8.0 * sd + 2.0 * spacing;
+            let na = (lo..=hi).find(|&i| x[i] >= mean - half).unwrap_or(lo);
+            let nb = (lo..=hi).rev().find(|&i| x[i] <= mean + half).unwrap_or(hi);
+            if (na, nb) == (a, b) || na > nb {
+                break;
+            }
+            (a, b) = (na, nb);
+        }
+        if ray.sites > 0 {
+            rays.push(ray);
+        }
+    }
+    rays
+}
+
+/// Match measured rays to predicted ones (both ascending in x).
+pub fn match_rays(measured: &[MeasuredRay], predicted: &[PredictedRay]) -> Vec<RayMatch> {
+    let mk = |p: usize, m: usize| {
+        let (pr, me) = (&predicted[p], &measured[m]);
+        RayMatch {
+            predicted: p,
+            measured: m,
+            dx: me.x - pr.x,
+            dwidth: me.width - pr.width,
+            fz_rel: if pr.fz != 0.0 {
+                (me.fz - pr.fz) / pr.fz.abs()
+            } else {
+                me.fz
+            },
+        }
+    };
+    if measured.len() == predicted.len() {
+        return (0..predicted.len()).map(|i| mk(i, i)).collect();
+    }
+    let mut order: Vec<usize> = (0..predicted.len()).collect();
+    order.sort_by(|&a, &b| predicted[b].fz.abs().total_cmp(&predicted[a].fz.abs()));
+    let mut taken = vec![false; measured.len()];
+    let mut out = Vec::new();
+    for p in order {
+        let best = (0..measured.len()).filter(|&m| !taken[m]).min_by(|&a, &b| {
+            (measured[a].x - predicted[p].x)
+                .abs()
+                .total_cmp(&(measured[b].x - predicted[p].x).abs())
+        });
+        if let Some(m) = best {
+            taken[m] = true;
+            out.push(mk(p, m));
+        }
+    }
+    out.sort_by_key(|m| m.predicted);
+    out
+}
+
+fn compare_rays(out: &Outcome, th: &Theory) -> Option<RayComparison> {
+    let pr = th.point_response.as_ref()?;
+    let mut depths = Vec::new();
+    for set in &pr.depths {
+        let prof = if set.layer == out.layers {
+            &out.base
+        } else {
+            out.profiles.iter().find(|p| p.layer == set.layer)?
+        };
+        let measured = measure_rays(&prof.x, &prof.force_z, &prof.force_x);
+        let matches = match_rays(&measured, &set.rays);
+        depths.push(RayDepth {
+            layer: set.layer,
+            depth_below: set.depth_below,
+            measured,
+            predicted: set.rays.clone(),
+            matches,
+        });
+    }
+    let counts_agree = depths.iter().all(|d| d.measured.len() == d.predicted.len());
+    let all = depths.iter().flat_map(|d| d.matches.iter());
+    let max_abs_dx = all.clone().fold(0.0f64, |m, r| m.max(r.dx.abs()));
+    let max_abs_fz_rel = all.fold(0.0f64, |m, r| m.max(r.fz_rel.abs()));
+    let good: Vec<&RayDepth> = depths
+        .iter()
+        .filter(|d| d.measured.len() == d.predicted.len() && !d.predicted.is_empty())
+        .collect();
+    let rates = if good.len() >= 2 {
+        let (a, b) = (good[good.len() - 2], good[good.len() - 1]);
+        if a.predicted.len() == b.predicted.len() {
+            let dd = b.depth_below - a.depth_below;
+            Some(RayRates {
+                from_layer: a.layer,
+                to_layer: b.layer,
+                rays: (0..b.predicted.len())
+                    .map(|i| RayRate {
+                        predicted_speed: (b.predicted[i].x - a.predicted[i].x) / dd,
+                        measured_speed: (b.measured[i].x - a.measured[i].x) / dd,
+                        predicted_variance_rate: (b.predicted[i].width.powi(2)
+                            - a.predicted[i].width.powi(2))
+                            / dd,
+                        measured_variance_rate: (b.measured[i].width.powi(2)
+                            - a.measured[i].width.powi(2))
+                            / dd,
+                    })
+                    .collect(),
+            })
+        } else {
+            None
+        }
+    } else {
+        None
+    };
+    Some(RayComparison {
+        depths,
+        rates,
+        max_abs_dx,
+        max_abs_fz_rel,
+        counts_agree,
+    })
+}
+
+/// The full comparison of a run with the theory of its scenario.
+pub fn compare(sc: &Scenario, out: &Outcome, th: &Theory) -> Comparison {
+    let mut notes = Vec::new();
+    let wedge = matches!(sc.lattice, LatticeSpec::Wedge { .. });
+    let spacing = out.column_spacing;
+    let base = th
+        .base_profile
+        .as_ref()
+        .map(|p| compare_profile(&out.base, &p.sigma_zz, &p.sigma_xz, spacing, wedge));
+    if base.is_none() {
+        notes.push("base: no continuum profile for this scenario (see theory.notes)".into());
+    }
+    let mut profiles = Vec::new();
+    if th.base_profile.is_some() {
+        for p in &out.profiles {
+            match theory::stress_profile(sc, p.layer as f64, &p.x) {
+                Ok(t) => {
+                    profiles.push(compare_profile(p, &t.sigma_zz, &t.sigma_xz, spacing, wedge))
+                }
+                Err(e) => notes.push(format!("profile {}: {e}", p.layer)),
+            }
+        }
+    }
+    let osl_fit = out.field.as_ref().and_then(|f| fit_osl(sc, f));
+    if osl_fit.is_none() {
+        notes.push("osl_fit: no usable field bins".into());
+    }
+    let rays = compare_rays(out, th);
+    Comparison {
+        base,
+        profiles,
+        osl_fit,
+        rays,
+        notes,
+    }
+}
