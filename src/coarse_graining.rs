@@ -187,6 +187,9 @@ pub struct FieldAccumulator {
     out: StressField,
 }
 
+/// The Gaussian kernel is cut off at 5 standard deviations: (5σ)² = 12.5 · 2σ².
+const CUTOFF2: f64 = 12.5;
+
 /// Layers and bins of the internal sample used when no field is requested.
 const SAMPLED_LAYERS: usize = 32;
 const SAMPLED_BINS: usize = 256;
@@ -356,6 +359,9 @@ impl FieldAccumulator {
             Some(g) => {
                 for j in jc - g.reach..=jc + g.reach {
                     let d = (j as f64 + 0.5) * self.width - xm;
+                    if d * d > CUTOFF2 * g.two_var {
+                        continue;
+                    }
                     let w = g.norm * (-d * d / g.two_var).exp();
                     let s = &mut self.sums[(j - self.j0) as usize];
                     s[0] += w * v[0];
