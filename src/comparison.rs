@@ -9,7 +9,11 @@
 //! scale `S = max_i |p_i|`:
 //! - `max_rel = max_i |l_i − p_i| / S` (and `max_at_x`, where it occurs);
 //! - `rms_rel = √(Σ c_i (l_i − p_i)² / Σ c_i) / S`;
-//! - `l1_rel = Σ c_i |l_i − p_i| / Σ c_i |p_i|` (the relative L1 error of the profile).
+//! - `l1_rel = Σ c_i |l_i − p_i| / Σ c_i |p_i|` (the relative L1 error of the profile);
+//! - `l1_rel_binned`: the same after averaging both over 100 equal bins across the profile
+//!   (x = 0 a bin edge; each site's value spread over its cell), i.e. the L1 error of the
+//!   coarse-grained profile. Site-scale lattice patterns of zero mean (the three-neighbour
+//!   rule's alternating mode, the modulated fan a poured pile's centreline feeds) drop out.
 //!
 //! σxz uses its own scale (σzz's when the predicted σxz vanishes identically, e.g. a slab).
 //! `max_rel` is dominated by the sites next to kinks of the continuum profile (the rays through
@@ -28,7 +32,9 @@
 //! A profile is split into rays without knowing where they should be: the force profile `f_z` is
 //! smoothed with the weights (¼, ½, ¼) (which removes the three-neighbour lattice's alternating
 //! `k = π` pattern), sites with `|smoothed| > 10⁻³ max` form clusters (gaps of up to two sites
-//! are bridged), the sites between two clusters are split at the midpoint, and each ray's
+//! are bridged), the sites between two clusters are split at the midpoint in x (a site on it
+//! counts half to each side, so a mirror-symmetric profile gives mirror-symmetric rays), and each
+//! ray's
 //! moments (`Σ f_z`, mean, variance of x weighted by `f_z`) are computed on the raw forces,
 //! iteratively restricted to mean ± 8 standard deviations (+2 spacings) so that the small
 //! residue between rays does not bias the variance through its lever arm. Measured rays are
@@ -38,6 +44,7 @@
 //! ones.
 
 use crate::coarse_graining::StressField;
+use crate::continuum;
 use crate::propagation::{Outcome, Profile};
 use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario};
 use crate::theory::{self, PredictedRay, Theory};
@@ -52,6 +59,9 @@ pub struct Deviation {
     pub rms_rel: f64,
     /// `Σ c |l − p| / Σ c |p|`.
     pub l1_rel: f64,
+    /// The same L1 error after averaging both profiles over [`BINS`] equal bins spanning the
+    /// profile (x = 0 a bin edge): `Σ_bins |∫(l − p)| / ∫|p|`.
+    pub l1_rel_binned: f64,
     /// Where the largest deviation is.
     pub max_at_x: f64,
     /// `S = max |p|`.
@@ -193,6 +203,69 @@ pub struct RayComparison {
     pub counts_agree: bool,
 }
 
+/// L1 deviation of one component of the coarse-grained field from the continuum field.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct FieldDeviation {
+    /// `Σ_bins |σ_lattice − σ_continuum| / Σ_bins |σ_continuum|`.
+    pub l1_rel: f64,
+    /// `max_bins |σ_lattice − σ_continuum| / max_bins |σ_continuum|`.
+    pub max_rel: f64,
+}
+
+/// The coarse-grained field against the continuum stress at the bin centres.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FieldComparison {
+    /// `output.field` or `sampled`.
+    pub source: &'static str,
+    /// Bins compared (those fully inside the pile).
+    pub bins: usize,
+    /// σzz.
+    pub sigma_zz: FieldDeviation,
+    /// σxx (for Trollope's rule including the row forces).
+    pub sigma_xx: FieldDeviation,
+    /// σxz.
+    pub sigma_xz: FieldDeviation,
+}
+
+/// Compare a field's full bins with the continuum stress at their centres (wedges under their
+/// own weight). Contacts are booked at their grain, so a bin centred at depth `z` holds bonds
+/// spanning `z ± L/2`: the comparison point is the bin centre.
+pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparison> {
+    let idx: Vec<usize> = (0..field.len())
+        .filter(|&i| field.fill[i] >= 0.999)
+        .collect();
+    if idx.is_empty() {
+        return None;
+    }
+    let pts: Vec<(f64, f64)> = idx.iter().map(|&i| (field.x[i], field.z[i])).collect();
+    let pred = theory::stress_field(sc, &pts).ok()?;
+    let dev = |lat: &dyn Fn(usize) -> f64, th: &dyn Fn(&continuum::Stress) -> f64| {
+        let (mut num, mut den, mut max, mut scale) = (0.0, 0.0, 0.0f64, 0.0f64);
+        for (k, &i) in idx.iter().enumerate() {
+            let e = (lat(i) - th(&pred[k])).abs();
+            num += e;
+            den += th(&pred[k]).abs();
+            max = max.max(e);
+            scale = scale.max(th(&pred[k]).abs());
+        }
+        FieldDeviation {
+            l1_rel: if den > 0.0 { num / den } else { num },
+            max_rel: if scale > 0.0 { max / scale } else { max },
+        }
+    };
+    Some(FieldComparison {
+        source: if field.is_sampled() {
+            "sampled"
+        } else {
+            "output.field"
+        },
+        bins: idx.len(),
+        sigma_zz: dev(&|i| field.sigma_zz[i], &|s| s.szz),
+        sigma_xx: dev(&|i| field.sigma_xx[i], &|s| s.sxx),
+        sigma_xz: dev(&|i| field.sigma_xz[i], &|s| s.sxz),
+    })
+}
+
 /// The `comparison` section of result.json.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Comparison {
@@ -204,11 +277,45 @@ pub struct Comparison {
     /// Fitted η, μ.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub osl_fit: Option<OslFit>,
+    /// The coarse-grained field against the continuum field (wedges under their own weight).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldComparison>,
     /// Point-load rays.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rays: Option<RayComparison>,
     /// Why something is missing.
     pub notes: Vec<String>,
+}
+
+/// Number of equal bins across a profile for [`Deviation::l1_rel_binned`].
+pub const BINS: usize = 100;
+
+/// `Σ_bins |∫_bin d| / norm` for the site values `d` spread uniformly over their cells `c`, with
+/// [`BINS`] equal bins over `[−E, E]`, `E = max |x| + max c/2`.
+fn binned_l1(x: &[f64], c: &[f64], d: &[f64], norm: f64) -> f64 {
+    let cmax = c.iter().cloned().fold(0.0f64, f64::max);
+    let e = x.iter().fold(0.0f64, |m, v| m.max(v.abs())) + 0.5 * cmax;
+    if e <= 0.0 || norm <= 0.0 {
+        return 0.0;
+    }
+    let w = 2.0 * e / BINS as f64;
+    let mut bins = vec![0.0; BINS];
+    for i in 0..x.len() {
+        let (lo, hi) = (x[i] - 0.5 * c[i], x[i] + 0.5 * c[i]);
+        if hi <= lo {
+            continue;
+        }
+        let j0 = (((lo + e) / w).floor().max(0.0) as usize).min(BINS - 1);
+        let j1 = (((hi + e) / w).floor().max(0.0) as usize).min(BINS - 1);
+        for (j, bin) in bins.iter_mut().enumerate().take(j1 + 1).skip(j0) {
+            let b0 = -e + j as f64 * w;
+            let ov = hi.min(b0 + w) - lo.max(b0);
+            if ov > 0.0 {
+                *bin += d[i] * ov;
+            }
+        }
+    }
+    bins.iter().map(|b| b.abs()).sum::<f64>() / norm
 }
 
 /// Cell widths of a sorted grid: half the distance between neighbours, the gap at the ends.
@@ -258,10 +365,17 @@ pub fn deviation(
         cw += c[i];
     }
     let div = |a: f64, b: f64| if b > 0.0 { a / b } else { a };
+    let diff: Vec<f64> = lattice.iter().zip(pred).map(|(l, p)| l - p).collect();
+    let binned = if norm1 > 0.0 {
+        binned_l1(x, c, &diff, norm1)
+    } else {
+        binned_l1(x, c, &diff, 1.0)
+    };
     Deviation {
         max_rel: div(max, scale),
         rms_rel: div((sq / cw.max(f64::MIN_POSITIVE)).sqrt(), scale),
         l1_rel: div(l1, norm1),
+        l1_rel_binned: binned,
         max_at_x: at,
         scale,
     }
@@ -413,19 +527,31 @@ pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
     } else {
         1.0
     };
+    let tol = 1e-9 * spacing;
+    // Domain boundaries: midway between consecutive clusters; a site on a boundary is shared.
+    let mut bounds = vec![f64::NEG_INFINITY];
+    for w in clusters.windows(2) {
+        bounds.push(0.5 * (x[w[0].1] + x[w[1].0]));
+    }
+    bounds.push(f64::INFINITY);
     let mut rays = Vec::new();
-    for (k, &(ca, cb)) in clusters.iter().enumerate() {
-        let lo = if k == 0 {
-            0
-        } else {
-            (clusters[k - 1].1 + ca) / 2 + 1
+    for (k, &(ca, _)) in clusters.iter().enumerate() {
+        let (xl, xr) = (bounds[k], bounds[k + 1]);
+        let weight = |i: usize, wl: f64, wr: f64| -> f64 {
+            let v = x[i];
+            let lo = wl.max(xl);
+            let hi = wr.min(xr);
+            if v < lo - tol || v > hi + tol {
+                0.0
+            } else if (v - xl).abs() <= tol || (v - xr).abs() <= tol {
+                0.5
+            } else {
+                1.0
+            }
         };
-        let hi = if k + 1 == clusters.len() {
-            m - 1
-        } else {
-            (cb + clusters[k + 1].0) / 2
-        };
-        let (mut a, mut b) = (lo, hi);
+        let i0 = x.partition_point(|&v| v < xl - tol);
+        let i1 = x.partition_point(|&v| v <= xr + tol);
+        let (mut wl, mut wr) = (xl, xr);
         let mut ray = MeasuredRay {
             x: 0.0,
             width: 0.0,
@@ -435,12 +561,17 @@ pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
             sites: 0,
         };
         for _ in 0..8 {
-            let (mut m0, mut m1, mut f1) = (0.0, 0.0, 0.0);
+            let (mut m0, mut m1, mut f1, mut sites) = (0.0, 0.0, 0.0, 0);
             let mut peak = (0.0f64, x[ca]);
-            for i in a..=b {
-                m0 += fz[i];
-                m1 += fz[i] * x[i];
-                f1 += fx[i];
+            for i in i0..i1 {
+                let w = weight(i, wl, wr);
+                if w == 0.0 {
+                    continue;
+                }
+                sites += 1;
+                m0 += w * fz[i];
+                m1 += w * fz[i] * x[i];
+                f1 += w * fx[i];
                 if fz[i].abs() > peak.0 {
                     peak = (fz[i].abs(), x[i]);
                 }
@@ -449,8 +580,8 @@ pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
                 break;
             }
             let mean = m1 / m0;
-            let var: f64 = (a..=b)
-                .map(|i| fz[i] * (x[i] - mean) * (x[i] - mean))
+            let var: f64 = (i0..i1)
+                .map(|i| weight(i, wl, wr) * fz[i] * (x[i] - mean) * (x[i] - mean))
                 .sum::<f64>()
                 / m0;
             let sd = var.max(0.0).sqrt();
@@ -460,15 +591,14 @@ pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
                 fz: m0,
                 fx: f1,
                 peak_x: peak.1,
-                sites: b - a + 1,
+                sites,
             };
             let half = 8.0 * sd + 2.0 * spacing;
-            let na = (lo..=hi).find(|&i| x[i] >= mean - half).unwrap_or(lo);
-            let nb = (lo..=hi).rev().find(|&i| x[i] <= mean + half).unwrap_or(hi);
-            if (na, nb) == (a, b) || na > nb {
+            let (nl, nr) = (mean - half, mean + half);
+            if (nl - wl).abs() <= tol && (nr - wr).abs() <= tol {
                 break;
             }
-            (a, b) = (na, nb);
+            (wl, wr) = (nl, nr);
         }
         if ray.sites > 0 {
             rays.push(ray);
@@ -604,11 +734,17 @@ pub fn compare(sc: &Scenario, out: &Outcome, th: &Theory) -> Comparison {
     if osl_fit.is_none() {
         notes.push("osl_fit: no usable field bins".into());
     }
+    let field = if th.base_profile.is_some() {
+        out.field.as_ref().and_then(|f| compare_field(sc, f))
+    } else {
+        None
+    };
     let rays = compare_rays(out, th);
     Comparison {
         base,
         profiles,
         osl_fit,
+        field,
         rays,
         notes,
     }

@@ -199,6 +199,9 @@ impl ResultDoc {
                 w.left.fx, w.left.fz, w.right.fx, w.right.fz
             );
         }
+        if let Some(c) = &self.comparison {
+            s += &comparison_summary(c);
+        }
         if let Some(r) = &self.row_balance {
             if r.unbalanced_rows > 0 {
                 s += &format!(
@@ -211,6 +214,47 @@ impl ResultDoc {
         }
         s
     }
+}
+
+/// The comparison's headline numbers, one line each.
+fn comparison_summary(c: &Comparison) -> String {
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let mut s = String::new();
+    if let Some(b) = &c.base {
+        s += &format!(
+            "continuum: base sigma_zz L1 {:.3}% (binned {:.3}%), RMS {:.3}%, max {:.2}% of max at x = {:.4}\n",
+            100.0 * b.sigma_zz.l1_rel,
+            100.0 * b.sigma_zz.l1_rel_binned,
+            100.0 * b.sigma_zz.rms_rel,
+            100.0 * b.sigma_zz.max_rel,
+            b.sigma_zz.max_at_x
+        );
+    }
+    if let Some(f) = &c.osl_fit {
+        s += &format!(
+            "OSL fit ({}, {} bins): eta = {:.6} (predicted {}), mu = {} (predicted {}), residual {:.1e}\n",
+            f.source,
+            f.bins_used,
+            f.eta,
+            opt(f.eta_predicted),
+            opt(f.mu),
+            opt(f.mu_predicted),
+            f.residual_rel
+        );
+    }
+    if let Some(r) = &c.rays {
+        if let Some(d) = r.depths.last() {
+            s += &format!(
+                "rays at layer {}: {} found, {} predicted; max |dx| = {:.3e}, max |dfz|/|fz| = {:.3e}\n",
+                d.layer,
+                d.measured.len(),
+                d.predicted.len(),
+                r.max_abs_dx,
+                r.max_abs_fz_rel
+            );
+        }
+    }
+    s
 }
 
 /// Write `bytes` to `path` atomically: a temporary file in the same directory, then a rename.

@@ -280,6 +280,39 @@ fn bond_reaches(sc: &Scenario) -> Vec<f64> {
     shape.bond_dx[..n].to_vec()
 }
 
+/// Continuum stress at the points `(x, z)` of a wedge loaded by its own weight (the whole
+/// stress field, not only a cut); for Trollope's rule σxx includes the row force.
+pub fn stress_field(sc: &Scenario, points: &[(f64, f64)]) -> Result<Vec<Stress>, TheoryError> {
+    if !sc.load.point_loads.is_empty() || sc.load.overload != 0.0 || sc.load.grain_weight == 0.0 {
+        return Err(TheoryError::NoModel(
+            "a stress field unless the pile carries only its own weight",
+        ));
+    }
+    let LatticeSpec::Wedge { surface_slope, .. } = &sc.lattice else {
+        return Err(TheoryError::NoModel("the stress field of a slab"));
+    };
+    let chi = *surface_slope;
+    let rho_g = rho_g(sc);
+    match sc.rule.nominal_rule() {
+        NominalRule::Trollope { theta, k } => {
+            let m = TrollopeModel { theta, k };
+            points
+                .iter()
+                .map(|&(x, z)| Ok(continuum::trollope_wedge_stress(&m, chi, rho_g, x, z)?.stress))
+                .collect()
+        }
+        NominalRule::QModel { .. } => Err(TheoryError::NoModel("a q-model wedge")),
+        r => {
+            let m = osl_model(&r).expect("OSL rule");
+            let c = construction(sc).expect("wedge");
+            points
+                .iter()
+                .map(|&(x, z)| Ok(continuum::wedge_stress(&m, c, chi, rho_g, x, z)?))
+                .collect()
+        }
+    }
+}
+
 /// Continuum stress at depth `depth` on the grid `xs`, for a scene loaded by its own weight
 /// (plus a uniform overload on a periodic slab).
 pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTheory, TheoryError> {
