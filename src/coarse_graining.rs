@@ -54,7 +54,10 @@
 //! per layer with that layer's incident forces (before they are overwritten) and the
 //! accumulator recomputes each grain's bond forces with the rule's own kernel. A finished row of
 //! bins is appended to the output; nothing of the lattice is kept. The hot propagation loop is
-//! untouched; a field run costs about twice a plain run.
+//! untouched. With box bins each bin's grains are summed first and booked once; a field run
+//! costs 2-5 times a plain run (10⁴-layer poured wedge, 1.4·10⁸ grains: 0.4-0.5 s plain, 1.0 s
+//! with 100 × 100 bins, 1.8 s with 100 × 3), a Gaussian kernel about 10 times. A requested
+//! field is limited to [`MAX_BINS`] bins (estimated before the run).
 //!
 //! When a scenario does not ask for a field, the engine still records a *sampled* field (32
 //! single layers spread over the lower three quarters of the pile, about 256 bins across) from
@@ -68,6 +71,23 @@ use crate::propagation::{Domain, PlacedLoad};
 use crate::rules::{Force, Kernel};
 use crate::scenario::{FieldKernel, Scenario};
 use serde::Serialize;
+use thiserror::Error;
+
+/// Largest number of bins a requested field may have (it is held in memory and written out).
+pub const MAX_BINS: usize = 10_000_000;
+
+/// Errors of the coarse-graining.
+#[derive(Debug, Error)]
+pub enum FieldError {
+    /// The requested field would be too large to hold and write.
+    #[error("output.field would have about {bins} bins (limit {limit}); use larger bin_layers / bin_columns")]
+    TooLarge {
+        /// Estimated number of bins.
+        bins: usize,
+        /// The limit, [`MAX_BINS`].
+        limit: usize,
+    },
+}
 
 /// A coarse-grained stress field: one entry per bin, row by row from the top.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -166,13 +186,29 @@ pub(crate) struct LayerState<'s> {
 struct Gauss {
     two_var: f64,
     norm: f64,
+    /// Bins either side of a grain's own bin that can get weight.
     reach: i64,
+}
+
+/// How the grains of the row being observed are booked: grain `i` (local index) sits at own
+/// position `x0 + i·s`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Book {
+    x0: f64,
+    s: f64,
+    mirrored: bool,
+    image: bool,
+    periodic: bool,
+    /// Own x is clamped at 0 (parts that start at the centreline), so that a centre grain is
+    /// booked on its own half's side whatever the rounding of its position.
+    clamp: bool,
 }
 
 /// Streaming accumulator of a [`StressField`].
 #[derive(Clone, Debug)]
 pub struct FieldAccumulator {
     bin_layers: usize,
+    bin_columns: usize,
     width: f64,
     inv_width: f64,
     layers: usize,
@@ -184,6 +220,13 @@ pub struct FieldAccumulator {
     /// Per bin of the current row: Σ fz ℓz, Σ fx ℓx, Σ fx ℓz, covered length × layers.
     sums: Vec<[f64; 4]>,
     push: Vec<f64>,
+    book: Book,
+    /// Box kernel: the own bin of the grains being summed and their sum.
+    run: (i64, [f64; 3]),
+    /// Gaussian kernel: for grain `k` of each group of `bin_columns` (local index mod
+    /// `bin_columns`), its own bin at `i < bin_columns` and its `2·reach + 1` weights.
+    gbase: Vec<i64>,
+    gtab: Vec<f64>,
     out: StressField,
 }
 
@@ -196,10 +239,25 @@ const SAMPLED_BINS: usize = 256;
 
 impl FieldAccumulator {
     /// The accumulator a scenario asks for, or the internal sample (see the module docs).
-    pub(crate) fn for_scenario(sc: &Scenario, d: &Domain) -> FieldAccumulator {
+    pub(crate) fn for_scenario(sc: &Scenario, d: &Domain) -> Result<FieldAccumulator, FieldError> {
         let spacing = d.parts[0].shape.spacing;
-        match &sc.output.field {
+        let sites = |n: usize| {
+            d.parts.iter().map(|p| p.row(n).len()).sum::<usize>() * if d.aliased { 2 } else { 1 }
+        };
+        let widest = |_: &Domain| sites(0).max(sites(d.layers));
+        Ok(match &sc.output.field {
             Some(f) => {
+                let rows = d.layers.div_ceil(f.bin_layers);
+                // rows grow linearly with depth in a wedge, so their mean width is the mean of
+                // the top and bottom rows'
+                let mean = (sites(0) + sites(d.layers)) / 2;
+                let bins = rows.saturating_mul(mean / f.bin_columns + 6);
+                if bins > MAX_BINS {
+                    return Err(FieldError::TooLarge {
+                        bins,
+                        limit: MAX_BINS,
+                    });
+                }
                 let sigma = match f.kernel {
                     FieldKernel::Box => None,
                     FieldKernel::Gaussian => {
@@ -210,9 +268,7 @@ impl FieldAccumulator {
             }
             None => {
                 let l = d.layers;
-                let base_sites: usize = d.parts.iter().map(|p| p.row(l).len()).sum::<usize>()
-                    * if d.aliased { 2 } else { 1 };
-                let cols = base_sites.div_ceil(SAMPLED_BINS).max(4);
+                let cols = widest(d).div_ceil(SAMPLED_BINS).max(4);
                 let first = l / 4;
                 let last = l.saturating_sub(1);
                 let mut sample: Vec<usize> = (0..SAMPLED_LAYERS)
@@ -225,7 +281,7 @@ impl FieldAccumulator {
                 sample.dedup();
                 FieldAccumulator::new(d, 1, cols, FieldKernel::Box, None, Some(sample))
             }
-        }
+        })
     }
 
     fn new(
@@ -250,6 +306,7 @@ impl FieldAccumulator {
         };
         FieldAccumulator {
             bin_layers,
+            bin_columns,
             width,
             inv_width: 1.0 / width,
             layers: d.layers,
@@ -260,6 +317,10 @@ impl FieldAccumulator {
             j0: 0,
             sums: Vec::new(),
             push: Vec::new(),
+            book: Book::default(),
+            run: (i64::MIN, [0.0; 3]),
+            gbase: Vec::new(),
+            gtab: Vec::new(),
             out: StressField {
                 bin_layers,
                 bin_columns,
@@ -345,53 +406,125 @@ impl FieldAccumulator {
         (x * self.inv_width).floor() as i64
     }
 
-    /// Add one contact's `(f_z ℓ_z, f_x ℓ_x, f_x ℓ_z)` to bin `jc` (box) or around real
-    /// position `xm` (Gaussian).
+    /// Add own-space sums `v = (Σ f_z ℓ_z, Σ f_x ℓ_x, Σ f_x ℓ_z)` to own bin `j` of the row's
+    /// part (own bin `j` of a mirrored part is real bin `−1 − j`), and its mirror image.
     #[inline]
-    fn add(&mut self, jc: i64, xm: f64, v: [f64; 3]) {
+    fn put(&mut self, j: i64, v: [f64; 3]) {
+        let (j, xz) = if self.book.mirrored {
+            (-1 - j, -v[2])
+        } else {
+            (j, v[2])
+        };
+        let s = &mut self.sums[(j - self.j0) as usize];
+        s[0] += v[0];
+        s[1] += v[1];
+        s[2] += xz;
+        if self.book.image {
+            let s = &mut self.sums[(-1 - j - self.j0) as usize];
+            s[0] += v[0];
+            s[1] += v[1];
+            s[2] -= xz;
+        }
+    }
+
+    /// Start booking the grains of a row whose local grain 0 sits at own position `x0`.
+    fn begin_row(&mut self, part: &Part, x0: f64, image: bool) {
+        let s = part.shape.spacing;
+        self.book = Book {
+            x0,
+            s,
+            mirrored: part.mirrored,
+            image,
+            periodic: self.periodic_len.is_some(),
+            clamp: part.low == LowEnd::Centre,
+        };
+        self.run = (i64::MIN, [0.0; 3]);
+        if let (Some(g), false) = (self.gauss, self.book.periodic) {
+            // Grain i = q·C + k sits at x0 + k·s + q·w: its own bin and weights are those of
+            // grain k shifted by q bins, so one table of C grains serves the whole row.
+            let c = self.bin_columns;
+            let taps = (2 * g.reach + 1) as usize;
+            self.gbase.clear();
+            self.gtab.clear();
+            for k in 0..c {
+                let x = self.own_x(k);
+                let jb = self.bin(x);
+                self.gbase.push(jb);
+                for m in -g.reach..=g.reach {
+                    let d = (jb + m) as f64 * self.width + 0.5 * self.width - x;
+                    let w = if d * d > CUTOFF2 * g.two_var {
+                        0.0
+                    } else {
+                        g.norm * (-d * d / g.two_var).exp()
+                    };
+                    self.gtab.push(w);
+                }
+            }
+            debug_assert_eq!(self.gtab.len(), c * taps);
+        }
+    }
+
+    #[inline]
+    fn own_x(&self, i: usize) -> f64 {
+        let x = self.book.x0 + i as f64 * self.book.s;
+        if self.book.clamp {
+            x.max(0.0)
+        } else {
+            x
+        }
+    }
+
+    /// Book the own-space contact sums `v` of the row's grain `i`.
+    #[inline]
+    fn grain(&mut self, i: usize, v: [f64; 3]) {
         match self.gauss {
             None => {
-                let s = &mut self.sums[(jc - self.j0) as usize];
-                s[0] += v[0];
-                s[1] += v[1];
-                s[2] += v[2];
+                let x = self.own_x(i);
+                let j = self.bin(if self.book.periodic { self.wrap(x) } else { x });
+                if j == self.run.0 {
+                    let r = &mut self.run.1;
+                    r[0] += v[0];
+                    r[1] += v[1];
+                    r[2] += v[2];
+                } else {
+                    self.end_run();
+                    self.run = (j, v);
+                }
             }
-            Some(g) => {
+            Some(g) if self.book.periodic => {
+                let x = self.wrap(self.own_x(i));
+                let jc = self.bin(x);
                 for j in jc - g.reach..=jc + g.reach {
-                    let d = (j as f64 + 0.5) * self.width - xm;
+                    let d = (j as f64 + 0.5) * self.width - x;
                     if d * d > CUTOFF2 * g.two_var {
                         continue;
                     }
                     let w = g.norm * (-d * d / g.two_var).exp();
-                    let s = &mut self.sums[(j - self.j0) as usize];
-                    s[0] += w * v[0];
-                    s[1] += w * v[1];
-                    s[2] += w * v[2];
+                    self.put(j, [w * v[0], w * v[1], w * v[2]]);
+                }
+            }
+            Some(g) => {
+                let c = self.bin_columns;
+                let (q, k) = (i / c, i % c);
+                let taps = (2 * g.reach + 1) as usize;
+                let base = self.gbase[k] + q as i64 - g.reach;
+                for m in 0..taps {
+                    let w = self.gtab[k * taps + m];
+                    if w != 0.0 {
+                        self.put(base + m as i64, [w * v[0], w * v[1], w * v[2]]);
+                    }
                 }
             }
         }
     }
 
-    /// A contact through which the grain at own position `xg` of part `part` pushes force `f`
-    /// along branch `l` (own space); `image`: also add its mirror image (half domains).
-    ///
-    /// The bin is the grain's, found in the part's own coordinates: own bin `j` of a mirrored part
-    /// is real bin `−1 − j`, so each half of a wedge (and each half of a shared centre grain)
-    /// fills the bins on its own side of x = 0.
+    /// Book the pending run of grains (box kernel).
     #[inline]
-    fn contact(&mut self, part: &Part, image: bool, xg: f64, f: Force, l: [f64; 2]) {
-        let zz = f[1] * l[1];
-        let xx = f[0] * l[0];
-        let xz = f[0] * l[1];
-        let (x, j, xz) = if part.mirrored {
-            (-xg, -1 - self.bin(xg), -xz)
-        } else {
-            let x = self.wrap(xg);
-            (x, self.bin(x), xz)
-        };
-        self.add(j, x, [zz, xx, xz]);
-        if image {
-            self.add(-1 - j, -x, [zz, xx, -xz]);
+    fn end_run(&mut self) {
+        if self.run.0 != i64::MIN {
+            let (j, v) = self.run;
+            self.put(j, v);
+            self.run.0 = i64::MIN;
         }
     }
 
@@ -421,7 +554,7 @@ impl FieldAccumulator {
         }
     }
 
-    /// Accumulate the contacts leaving layer `st.n`.
+    /// Accumulate the contacts of the grains of layer `st.n`.
     pub(crate) fn observe<K: Kernel>(&mut self, d: &Domain, kernels: &[K; 2], st: &LayerState) {
         let n = st.n;
         let k = n / self.bin_layers;
@@ -440,7 +573,6 @@ impl FieldAccumulator {
                 continue;
             }
             let s = part.shape.spacing;
-            let reach = part.shape.drift.abs().max((part.shape.drift - s).abs()) + s;
             let x_lo = part.x_own(n, row.lo);
             let x_hi = part.x_own(n, row.hi - 1);
             let (cell_lo, cell_hi) = match part.extent {
@@ -465,7 +597,7 @@ impl FieldAccumulator {
                     (0.0, hi)
                 }
             };
-            // Range of source grains whose contacts are visited.
+            // Range of grains whose contacts are booked.
             let (w0, w1) = st.windows[p];
             let mut a = if w0 < w1 {
                 part.x_own(n, row.lo + w0 as i64)
@@ -483,20 +615,20 @@ impl FieldAccumulator {
                 b = b.max(x);
             }
             if K::ROW && a <= b {
-                // row forces run to the low end of the row (and on to a wall)
-                a = a.min(cell_lo).min(x_lo);
+                // row forces run to the low end of the row
+                a = a.min(x_lo);
             }
             if a <= b {
                 let (ra, rb) = if let Some(l) = self.periodic_len {
                     // periodic slabs are never mirrored; wrap unless the window wraps itself
-                    let (xa, xb) = (self.wrap(a - reach), self.wrap(b + reach));
-                    if b - a + 2.0 * reach >= l || xa > xb {
+                    let (xa, xb) = (self.wrap(a - s), self.wrap(b + s));
+                    if b - a + 2.0 * s >= l || xa > xb {
                         (cell_lo, cell_hi)
                     } else {
                         (xa, xb)
                     }
                 } else {
-                    Self::real_interval(part, a - reach, b + reach)
+                    Self::real_interval(part, a - s, b + s)
                 };
                 let (mut jlo, mut jhi) = (self.bin(ra) - margin_bins, self.bin(rb) + margin_bins);
                 if image {
@@ -511,7 +643,7 @@ impl FieldAccumulator {
                 self.cover(-cb, -ca);
             }
         }
-        // Bond contacts.
+        // Bond contacts, booked at their upper grain.
         for p in 0..np {
             let part = d.parts[p];
             let row = st.rows[p];
@@ -524,26 +656,53 @@ impl FieldAccumulator {
             let dx: [f64; 3] = std::array::from_fn(|b| part.shape.drift + K::OFFSETS[b] as f64 * s);
             let (w0, w1) = st.windows[p];
             let (fx, fz) = (st.fx[p], st.fz[p]);
-            for i in w0..w1.min(len) {
-                let own = if row.centre && i == 0 {
-                    [0.0, 0.5 * st.weight]
-                } else {
-                    [0.0, st.weight]
-                };
-                let out = kern.split(i, [fx[i], fz[i]], own);
-                let x = part.x_own(n, row.lo + i as i64);
+            self.begin_row(&part, part.x_own(n, row.lo), image);
+            let sum = |out: [Force; 3]| {
+                let mut v = [0.0; 3];
                 for b in 0..K::BONDS {
-                    self.contact(&part, image, x, out[b], [dx[b], 1.0]);
+                    v[0] += out[b][1];
+                    v[1] += out[b][0] * dx[b];
+                    v[2] += out[b][0];
+                }
+                v
+            };
+            let w1 = w1.min(len);
+            let own = [0.0, st.weight];
+            let mut i = w0;
+            if row.centre && i == 0 && i < w1 {
+                self.grain(
+                    0,
+                    sum(kern.split(0, [fx[0], fz[0]], [0.0, 0.5 * st.weight])),
+                );
+                i = 1;
+            }
+            if self.gauss.is_none() && !self.book.periodic {
+                // Box bins: sum the grains of each bin, then book the bin once.
+                let (x0, inv_s) = (self.book.x0, 1.0 / s);
+                while i < w1 {
+                    let j = self.bin(self.own_x(i));
+                    let edge = (j + 1) as f64 * self.width;
+                    let end = (((edge - x0) * inv_s).ceil().max(0.0) as usize).clamp(i + 1, w1);
+                    let mut v = [0.0; 3];
+                    for ii in i..end {
+                        let g = sum(kern.split(ii, [fx[ii], fz[ii]], own));
+                        v[0] += g[0];
+                        v[1] += g[1];
+                        v[2] += g[2];
+                    }
+                    self.grain(i, v);
+                    i = end;
+                }
+            } else {
+                for i in i..w1 {
+                    self.grain(i, sum(kern.split(i, [fx[i], fz[i]], own)));
                 }
             }
             for l in st.loads.iter().filter(|l| l.part == p) {
                 let li = (l.site - row.lo) as usize;
-                let out = kern.split(li, [0.0, 0.0], l.force);
-                let x = part.x_own(n, l.site);
-                for b in 0..K::BONDS {
-                    self.contact(&part, image, x, out[b], [dx[b], 1.0]);
-                }
+                self.grain(li, sum(kern.split(li, [0.0, 0.0], l.force)));
             }
+            self.end_run();
         }
         if K::ROW && self.periodic_len.is_none() {
             self.row_contacts(d, kernels, st);
@@ -581,15 +740,17 @@ impl FieldAccumulator {
                 let li = (l.site - row.lo) as usize;
                 push[li] += kern.row_push(li, l.force);
             }
-            // The contact between grains i and i − 1 carries everything pushed from i upward.
+            // The contact from grain i to grain i − 1 carries everything pushed from i upward:
+            // f = (−r, 0), ℓ = (−s, 0), so it adds r·s to Σ f_x ℓ_x only.
+            self.begin_row(&part, part.x_own(n, row.lo), image);
             let mut r = 0.0;
             for i in (1..len).rev() {
                 r += push[i];
                 if r != 0.0 {
-                    let x = part.x_own(n, row.lo + i as i64);
-                    self.contact(&part, image, x, [-r, 0.0], [-s, 0.0]);
+                    self.grain(i, [0.0, r * s, 0.0]);
                 }
             }
+            self.end_run();
             total[p] = r + push[0];
             self.push = push;
         }
@@ -600,37 +761,44 @@ impl FieldAccumulator {
                 continue;
             }
             let x_lo = part.x_own(n, row.lo);
+            self.begin_row(&part, x_lo, image);
             match (part.low, part.extent) {
                 (LowEnd::Wall, Extent::Box { xmin, .. }) => {
+                    // the end grain pushes the wall with its row force, branch to the wall
                     let r = total[p];
                     if r != 0.0 {
-                        let l = x_lo - xmin;
-                        self.contact(&part, image, x_lo, [-r, 0.0], [-l, 0.0]);
+                        self.grain(0, [0.0, r * (x_lo - xmin), 0.0]);
                     }
                 }
                 (LowEnd::Centre, _) => {
                     let q = d.partner[p];
                     let c = 0.5 * (total[p] + total[q]);
                     let hx = c - total[p];
+                    let mut v = [0.0; 3];
                     if hx != 0.0 {
                         let kern = &kernels[p.min(1)];
                         let s = part.shape.spacing;
                         let out = kern.horizontal_correction(0, hx);
                         for b in 0..K::BONDS {
                             let dx = part.shape.drift + K::OFFSETS[b] as f64 * s;
-                            self.contact(&part, image, x_lo, out[b], [dx, 1.0]);
+                            v[0] += out[b][1];
+                            v[1] += out[b][0] * dx;
+                            v[2] += out[b][0];
                         }
                     }
                     if !row.centre && c != 0.0 {
                         // The contact across the centreline (its own mirror image): half of it
                         // in each end grain's bin, once per part (an aliased part adds its image).
                         let y = d.parts[q].x_own(n, st.rows[q].lo);
-                        let f = [-0.5 * c, 0.0];
-                        self.contact(&part, image, x_lo, f, [-(x_lo + y), 0.0]);
+                        v[1] += 0.5 * c * (x_lo + y);
+                    }
+                    if v != [0.0; 3] {
+                        self.grain(0, v);
                     }
                 }
                 _ => {}
             }
+            self.end_run();
         }
     }
 }

@@ -13,7 +13,7 @@
 // Hot loops index several parallel arrays at once; iterator chains would obscure them.
 #![allow(clippy::needless_range_loop)]
 
-use crate::coarse_graining::{FieldAccumulator, LayerState, StressField};
+use crate::coarse_graining::{FieldAccumulator, FieldError, LayerState, StressField};
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
 use crate::rules::{
     Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
@@ -38,6 +38,9 @@ pub enum PropagationError {
         /// Where the bond would have ended.
         x: f64,
     },
+    /// The requested stress field cannot be recorded.
+    #[error(transparent)]
+    Field(#[from] FieldError),
     /// A noisy rule was given to the deterministic engine.
     #[error("rule parameters drawn per grain need the ensemble engine (forcelattice::ensemble); propagate() runs fixed rules only")]
     NoisyRule,
@@ -610,7 +613,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             total: ForceSum::default(),
             row_balance: RowBalance::default(),
             updates: 0,
-            field: Some(FieldAccumulator::for_scenario(sc, d)),
+            field: Some(FieldAccumulator::for_scenario(sc, d)?),
         })
     }
 

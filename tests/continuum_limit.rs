@@ -1074,3 +1074,17 @@ fn every_run_reports_theory_and_comparison() {
         );
     }
 }
+
+#[test]
+fn oversized_fields_are_refused_before_running() {
+    let sc = scenario_with(
+        wedge(20000, 3f64.sqrt(), "poured"),
+        json!({"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}),
+        json!({}),
+        json!({"field": {"bin_layers": 1, "bin_columns": 1}}),
+    );
+    let t0 = std::time::Instant::now();
+    let e = propagate(&sc).unwrap_err();
+    assert!(e.to_string().contains("bin_layers"), "{e}");
+    assert!(t0.elapsed().as_secs_f64() < 1.0);
+}
