@@ -26,7 +26,9 @@
 //! inside the pile (`fill ≥ 0.999`); with a Gaussian kernel in a poured pile, also not within
 //! 5σ of the centreline, where the kernel mixes contacts of the two mirrored halves (box bins
 //! hold one half each, see `coarse_graining`). If the shear data do not determine μ (e.g. a
-//! uniform slab, σxz ≡ 0) only η is fitted.
+//! uniform slab, σxz ≡ 0) only η is fitted; if every bin sees one stress direction (a point
+//! response whose rays all have the same |slope|, e.g. in a poured wedge once the inward ray has
+//! been refracted at the centreline) neither is, and `note` says so.
 //!
 //! # Rays of a point-load response
 //! A profile is split into rays without knowing where they should be: the force profile `f_z` is
@@ -102,9 +104,9 @@ pub struct OslFit {
     pub bins_used: usize,
     /// Bins left out (cut by the free surface, or at the centreline of a poured pile).
     pub bins_excluded: usize,
-    /// Fitted η.
-    pub eta: f64,
-    /// Fitted μ (None if the data do not determine it).
+    /// Fitted η (None if the bins do not determine it, see `note`).
+    pub eta: Option<f64>,
+    /// Fitted μ (None if the bins do not determine it).
     pub mu: Option<f64>,
     /// Predicted η (OSL rules).
     pub eta_predicted: Option<f64>,
@@ -114,6 +116,9 @@ pub struct OslFit {
     pub residual_rel: f64,
     /// The closure fitted.
     pub closure: &'static str,
+    /// Why η or μ is undetermined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<&'static str>,
 }
 
 /// One ray found in a profile.
@@ -414,6 +419,11 @@ pub fn compare_profile(
 }
 
 /// Least-squares fit of `σxx = η σzz + μ s σxz` over the usable bins of a field.
+///
+/// Solved by modified Gram–Schmidt on the columns `(σzz, s σxz)` (stable when they are nearly
+/// parallel). When every bin used sees the same stress direction (`s σxz = λ σzz` in all of
+/// them, e.g. a point response whose rays all have slope ±λ) only `η + λμ` is determined and
+/// both are reported as undetermined; when σxz vanishes (a uniform slab) only η is fitted.
 pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
     let poured = matches!(
         sc.lattice,
@@ -426,8 +436,7 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
         FieldKernel::Gaussian => 5.0 * field.sigma.unwrap_or(0.0),
         FieldKernel::Box => 0.0,
     };
-    let (mut a, mut b, mut cc, mut u, mut v, mut xx2) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    let (mut used, mut excluded) = (0usize, 0usize);
+    let mut excluded = 0usize;
     let mut rows: Vec<[f64; 3]> = Vec::new();
     for i in 0..field.len() {
         let (lo, hi) = field.x_range(i);
@@ -442,32 +451,56 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
             continue;
         }
         let s = if poured { field.x[i].signum() } else { 1.0 };
-        let sxz = s * xz;
-        a += zz * zz;
-        b += zz * sxz;
-        cc += sxz * sxz;
-        u += xx * zz;
-        v += xx * sxz;
-        xx2 += xx * xx;
-        used += 1;
-        rows.push([zz, sxz, xx]);
+        rows.push([zz, s * xz, xx]);
     }
-    if used == 0 || a == 0.0 {
+    let dot = |a: &dyn Fn(&[f64; 3]) -> f64, b: &dyn Fn(&[f64; 3]) -> f64| -> f64 {
+        rows.iter().map(|r| a(r) * b(r)).sum()
+    };
+    let r11 = dot(&|r| r[0], &|r| r[0]).sqrt();
+    if rows.is_empty() || r11 == 0.0 {
         return None;
     }
-    let det = a * cc - b * b;
-    let (eta, mu) = if cc > 1e-24 * a && det > 1e-12 * a * cc {
-        ((u * cc - v * b) / det, Some((a * v - b * u) / det))
+    let norm2 = dot(&|r| r[1], &|r| r[1]).sqrt();
+    let r12 = dot(&|r| r[0] / r11, &|r| r[1]);
+    // second column orthogonalised against the first
+    let q2 = |r: &[f64; 3]| r[1] - r12 * r[0] / r11;
+    let r22 = dot(&q2, &q2).sqrt();
+    let c1 = dot(&|r| r[0] / r11, &|r| r[2]);
+    let xx2 = dot(&|r| r[2], &|r| r[2]);
+    let (eta, mu, note) = if norm2 <= 1e-12 * r11 {
+        (
+            Some(c1 / r11),
+            None,
+            Some("sigma_xz vanishes in every bin: mu is undetermined"),
+        )
+    } else if r22 <= 1e-9 * norm2 {
+        (
+            None,
+            None,
+            Some("every bin sees one stress direction (s sigma_xz = lambda sigma_zz): only eta + lambda mu is determined"),
+        )
     } else {
-        (u / a, None)
+        let c2 = dot(&|r| q2(r) / r22, &|r| r[2] - c1 * r[0] / r11);
+        let mu = c2 / r22;
+        (Some((c1 - r12 * mu) / r11), Some(mu), None)
     };
-    let res2: f64 = rows
-        .iter()
-        .map(|r| {
-            let e = r[2] - eta * r[0] - mu.unwrap_or(0.0) * r[1];
-            e * e
-        })
-        .sum();
+    let res2: f64 = match eta {
+        Some(e) => rows
+            .iter()
+            .map(|r| {
+                let d = r[2] - e * r[0] - mu.unwrap_or(0.0) * r[1];
+                d * d
+            })
+            .sum(),
+        None => rows
+            .iter()
+            .map(|r| {
+                // the determined combination: σxx = (η + λμ) σzz
+                let d = r[2] - (c1 / r11) * r[0];
+                d * d
+            })
+            .sum(),
+    };
     let model = theory::osl_model(&sc.rule.nominal_rule());
     Some(OslFit {
         source: if field.is_sampled() {
@@ -475,7 +508,7 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
         } else {
             "output.field"
         },
-        bins_used: used,
+        bins_used: rows.len(),
         bins_excluded: excluded,
         eta,
         mu,
@@ -491,6 +524,7 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
         } else {
             "sigma_xx = eta sigma_zz + mu sigma_xz"
         },
+        note,
     })
 }
 

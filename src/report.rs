@@ -232,10 +232,10 @@ fn comparison_summary(c: &Comparison) -> String {
     }
     if let Some(f) = &c.osl_fit {
         s += &format!(
-            "OSL fit ({}, {} bins): eta = {:.6} (predicted {}), mu = {} (predicted {}), residual {:.1e}\n",
+            "OSL fit ({}, {} bins): eta = {} (predicted {}), mu = {} (predicted {}), residual {:.1e}\n",
             f.source,
             f.bins_used,
-            f.eta,
+            opt(f.eta),
             opt(f.eta_predicted),
             opt(f.mu),
             opt(f.mu_predicted),

@@ -235,7 +235,7 @@ fn three_neighbour_rule_has_sigma_xx_equal_c0_squared_sigma_zz() {
                 "{lattice}: sigma_xx != c0^2 sigma_zz ({worst:e})"
             );
             let fit = r.cmp.osl_fit.as_ref().unwrap();
-            assert!((fit.eta - c0 * c0).abs() < 1e-12, "{fit:?}");
+            assert!((fit.eta.unwrap() - c0 * c0).abs() < 1e-12, "{fit:?}");
         }
     }
 }
@@ -374,7 +374,10 @@ fn fitted_eta_and_mu_match_the_rule_and_can_fail() {
         let fit = r.cmp.osl_fit.as_ref().expect("fit");
         println!("{rule}: {fit:?}");
         let (eta, mu) = (fit.eta_predicted.unwrap(), fit.mu_predicted.unwrap());
-        assert!((fit.eta - eta).abs() < 1e-10 * eta.max(1.0), "{fit:?}");
+        assert!(
+            (fit.eta.unwrap() - eta).abs() < 1e-10 * eta.max(1.0),
+            "{fit:?}"
+        );
         assert!((fit.mu.unwrap() - mu).abs() < 1e-10, "{fit:?}");
         assert!(fit.residual_rel < 1e-12, "{fit:?}");
         assert!(fit.bins_used > 100);
@@ -388,8 +391,37 @@ fn fitted_eta_and_mu_match_the_rule_and_can_fail() {
     );
     let fit = r.cmp.osl_fit.unwrap();
     assert!(
-        (fit.eta - 1.0).abs() < 1e-10
+        (fit.eta.unwrap() - 1.0).abs() < 1e-10
             && (fit.mu.unwrap() + 2.0 * (FPA_PHI * DEG).tan()).abs() < 1e-10
+    );
+    // A load on the centreline of a poured pile goes onto the two outward rays ±λ+ only: every
+    // bin sees the same direction and the fit must say that η and μ are not determined.
+    let r = run_full(
+        wedge(200, 3f64.sqrt(), "poured"),
+        json!({"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}),
+        json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 10, "fz": 1.0}]}),
+        json!({}),
+    );
+    let fit = r.cmp.osl_fit.unwrap();
+    assert!(
+        fit.eta.is_none() && fit.mu.is_none() && fit.note.is_some(),
+        "{fit:?}"
+    );
+    // off the centreline the inward ray gives the second direction
+    let r = run_full(
+        wedge(200, 3f64.sqrt(), "poured"),
+        json!({"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}),
+        json!({"grain_weight": 0.0, "point_loads": [{"x": 30.0, "layer": 40, "fx": 0.2, "fz": 1.0}]}),
+        json!({}),
+    );
+    let fit = r.cmp.osl_fit.unwrap();
+    assert!(
+        (fit.eta.unwrap() - fit.eta_predicted.unwrap()).abs() < 1e-10,
+        "{fit:?}"
+    );
+    assert!(
+        (fit.mu.unwrap() - fit.mu_predicted.unwrap()).abs() < 1e-10,
+        "{fit:?}"
     );
     // Trollope's rule is not OSL: its row forces add to σxx beyond any η σzz + μ sign(x) σxz.
     let r = run_full(
