@@ -211,6 +211,9 @@ pub struct FieldAccumulator {
     bin_columns: usize,
     width: f64,
     inv_width: f64,
+    /// A grain within `SITE_EPS` spacings of a bin edge belongs to the bin above the edge
+    /// (lattices often put grains exactly on edges; rounding must not decide).
+    edge_eps: f64,
     layers: usize,
     sample: Option<Vec<usize>>,
     gauss: Option<Gauss>,
@@ -309,6 +312,7 @@ impl FieldAccumulator {
             bin_columns,
             width,
             inv_width: 1.0 / width,
+            edge_eps: crate::lattice::SITE_EPS / bin_columns as f64,
             layers: d.layers,
             sample: sample.clone(),
             gauss,
@@ -403,7 +407,7 @@ impl FieldAccumulator {
 
     #[inline]
     fn bin(&self, x: f64) -> i64 {
-        (x * self.inv_width).floor() as i64
+        (x * self.inv_width + self.edge_eps).floor() as i64
     }
 
     /// Add own-space sums `v = (Σ f_z ℓ_z, Σ f_x ℓ_x, Σ f_x ℓ_z)` to own bin `j` of the row's
@@ -681,7 +685,7 @@ impl FieldAccumulator {
                 let (x0, inv_s) = (self.book.x0, 1.0 / s);
                 while i < w1 {
                     let j = self.bin(self.own_x(i));
-                    let edge = (j + 1) as f64 * self.width;
+                    let edge = ((j + 1) as f64 - self.edge_eps) * self.width;
                     let end = (((edge - x0) * inv_s).ceil().max(0.0) as usize).clamp(i + 1, w1);
                     let mut v = [0.0; 3];
                     for ii in i..end {

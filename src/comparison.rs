@@ -217,7 +217,7 @@ pub struct FieldDeviation {
     pub max_rel: f64,
 }
 
-/// The coarse-grained field against the continuum stress at the bin centres.
+/// The coarse-grained field against the continuum stress averaged over the same bins.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct FieldComparison {
     /// `output.field` or `sampled`.
@@ -232,18 +232,45 @@ pub struct FieldComparison {
     pub sigma_xz: FieldDeviation,
 }
 
-/// Compare a field's full bins with the continuum stress at their centres (wedges under their
-/// own weight). Contacts are booked at their grain, so a bin centred at depth `z` holds bonds
-/// spanning `z ± L/2`: the comparison point is the bin centre.
+/// Compare a field's full box bins with the continuum stress averaged over the same bins
+/// (wedges under their own weight). A bin of layers `kL … kL + L_k − 1` holds the bonds leaving
+/// those layers, i.e. the depths `kL … kL + L_k`; the continuum is averaged over that rectangle
+/// by the midpoint rule on `m × m` points (`m ≤ 16`, fewer for very large fields; the continuum
+/// field is piecewise linear, so only cells cut by a ray through the apex err). Gaussian fields
+/// are not compared (their x smoothing would have to be applied to the continuum too).
 pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparison> {
+    if field.kernel == FieldKernel::Gaussian {
+        return None;
+    }
     let idx: Vec<usize> = (0..field.len())
         .filter(|&i| field.fill[i] >= 0.999)
         .collect();
     if idx.is_empty() {
         return None;
     }
-    let pts: Vec<(f64, f64)> = idx.iter().map(|&i| (field.x[i], field.z[i])).collect();
-    let pred = theory::stress_field(sc, &pts).ok()?;
+    let m = ((5e6 / idx.len() as f64).sqrt().floor() as usize).clamp(1, 16);
+    let lb = field.bin_layers as f64;
+    let layers = sc.lattice.layers() as f64;
+    let mut pred = Vec::with_capacity(idx.len());
+    for &i in &idx {
+        let (x0, x1) = field.x_range(i);
+        // the bin's layers: z = kL + L_k/2 is its centre, L_k = min(L, layers − kL)
+        let z_top = ((field.z[i] / lb).floor() * lb).min(layers);
+        let lk = 2.0 * (field.z[i] - z_top);
+        let pts: Vec<(f64, f64)> = (0..m * m)
+            .map(|q| {
+                let (a, b) = ((q % m) as f64 + 0.5, (q / m) as f64 + 0.5);
+                (x0 + (x1 - x0) * a / m as f64, z_top + lk * b / m as f64)
+            })
+            .collect();
+        let st = theory::stress_field(sc, &pts).ok()?;
+        let n = st.len() as f64;
+        pred.push(continuum::Stress {
+            szz: st.iter().map(|s| s.szz).sum::<f64>() / n,
+            sxz: st.iter().map(|s| s.sxz).sum::<f64>() / n,
+            sxx: st.iter().map(|s| s.sxx).sum::<f64>() / n,
+        });
+    }
     let dev = |lat: &dyn Fn(usize) -> f64, th: &dyn Fn(&continuum::Stress) -> f64| {
         let (mut num, mut den, mut max, mut scale) = (0.0, 0.0, 0.0f64, 0.0f64);
         for (k, &i) in idx.iter().enumerate() {
@@ -282,7 +309,8 @@ pub struct Comparison {
     /// Fitted η, μ.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub osl_fit: Option<OslFit>,
-    /// The coarse-grained field against the continuum field (wedges under their own weight).
+    /// The coarse-grained field against the continuum field averaged over the same bins (box
+    /// fields of wedges under their own weight).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub field: Option<FieldComparison>,
     /// Point-load rays.

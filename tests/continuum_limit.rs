@@ -656,10 +656,13 @@ fn poured_fpa_wedge_converges_to_the_characteristics_solution() {
 
 #[test]
 fn coarse_grained_field_converges_to_the_continuum_field() {
-    // Bins of H/20 × H/20 spacings, compared with the continuum stress at the bin centres; for
-    // Trollope's rule σxx includes the row forces (continuum: T² σzz + r). Measured L1 at
-    // H = 100, 200, 400, 800 (σzz, σxx, σxz): FPA 0.64/0.46/3.6 % → 0.10/0.07/0.56 %;
-    // Trollope k = 0.3: 3.7/4.0/3.9 % → 0.47/0.50/0.52 %.
+    // Bins of H/20 × H/20 spacings, compared with the continuum stress averaged over the same
+    // bins; for Trollope's rule σxx includes the row forces (continuum: T² σzz + r). Measured L1
+    // at H = 100, 200, 400, 800 (σzz, σxx, σxz): FPA 0.67/0.48/3.6 % → 0.078/0.055/0.45 %;
+    // Trollope k = 0.3: 0.32/1.0/0.29 % → 0.035/0.12/0.028 %. (Comparing with the value at the
+    // bin centre instead leaves a height-independent floor from the bins the apex rays cross;
+    // booking a grain on a bin edge by rounding, rather than always to the bin above, made
+    // Trollope's bins, whose grains fall exactly on edges, err by 4-7 %.)
     for (rule, chi) in [
         (fpa_rule(), fpa_chi()),
         (json!({"kind": "trollope", "theta_deg": 30, "k": 0.3}), 2.0),
@@ -681,10 +684,10 @@ fn coarse_grained_field_converges_to_the_continuum_field() {
         println!("{rule}: field L1 (zz, xx, xz) at H = 100..800: {errs:?}");
         for w in errs.windows(2) {
             for (next, prev) in w[1].iter().zip(&w[0]) {
-                assert!(*next < 0.65 * prev, "{rule}: {errs:?}");
+                assert!(*next < 0.6 * prev, "{rule}: {errs:?}");
             }
         }
-        assert!(errs[3].iter().all(|&e| e < 0.01), "{rule}: {errs:?}");
+        assert!(errs[3].iter().all(|&e| e < 0.005), "{rule}: {errs:?}");
     }
 }
 
