@@ -23,7 +23,9 @@
 //! the grain passing a row force on): a grain's contacts are never split between bins, so a
 //! relation that holds grain by grain holds bin by bin. Each half of a wedge books its grains
 //! in its own coordinates, so the bins on either side of x = 0 only hold contacts of their own
-//! half (the two halves of a shared centre grain go to the two sides). `σxz` is `Σ f_x ℓ_z / A`, the traction on
+//! half (the two halves of a shared centre grain go to the two sides). A grain within
+//! `SITE_EPS` spacings of a bin edge belongs to the bin above the edge (many lattices put grains
+//! exactly on edges; rounding must not decide). `σxz` is `Σ f_x ℓ_z / A`, the traction on
 //! horizontal cuts (the same quantity as a profile's `sigma_xz`); for central forces (every rule
 //! but the scalar q-model) it equals `Σ f_z ℓ_x / A`. For the q-model, whose forces are vertical
 //! on slanted bonds, `σxx = σxz = 0`.
@@ -42,15 +44,16 @@
 //! # Bins
 //! Bin `(k, j)` covers the contacts of the grains of layers `k·L ≤ n < (k+1)·L`
 //! (`L = bin_layers`) at `j·w ≤ x < (j+1)·w` (`w = bin_columns × spacing`; x = 0 is a bin
-//! edge, so on a wedge no bin straddles the centreline). Its reported centre is `((j + ½)w, kL + L_k/2)`
-//! and its area `w·L_k` (`L_k = L`, or fewer layers in the last bin). The **Gaussian** kernel
-//! keeps the z bins but spreads each contact over the x bins with weights
-//! `exp(−(x_j − x_g)²/2s²)/(√(2π) s)` (`x_g` the grain) (`s = sigma_columns × spacing`, truncated at 5 s), i.e. it
+//! edge, so on a wedge no bin straddles the centreline). Its bonds span the depths
+//! `kL … kL + L_k` (`L_k = L`, or fewer layers in the last bin): the reported centre is
+//! `((j + ½)w, kL + L_k/2)` and the area `w·L_k`. The **Gaussian** kernel keeps the z bins but
+//! spreads each grain's contacts over the x bins with weights `exp(−(x_j − x_g)²/2s²)/(√(2π) s)`
+//! (`x_g` the grain, `x_j` the bin centre, `s = sigma_columns × spacing`, cut off at 5s), i.e. it
 //! samples a kernel-smoothed field at the bin centres. `fill` is the fraction of the bin's area
 //! covered by the grains' cells (1 inside the pile, less in bins cut by the free surface).
 //!
 //! # Streaming
-//! Only the current row of z bins is held: the engine calls [`FieldAccumulator::observe`] once
+//! Only the current row of z bins is held: the engine calls `FieldAccumulator::observe` once
 //! per layer with that layer's incident forces (before they are overwritten) and the
 //! accumulator recomputes each grain's bond forces with the rule's own kernel. A finished row of
 //! bins is appended to the output; nothing of the lattice is kept. The hot propagation loop is
