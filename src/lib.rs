@@ -1,6 +1,8 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
 
+pub mod coarse_graining;
+pub mod comparison;
 pub mod continuum;
 pub mod ensemble;
 pub mod lattice;
@@ -13,3 +15,4 @@ pub mod report;
 pub mod rng;
 pub mod rules;
 pub mod scenario;
+pub mod theory;

@@ -62,6 +62,16 @@ enum Command {
         #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
         checkpoint_every: f64,
     },
+    /// Print the continuum predictions for a scenario (JSON), without running the lattice.
+    ///
+    /// Example: forcelattice theory scenarios/poured_wedge.json --set lattice.layers=800
+    Theory {
+        /// Scenario file (JSON).
+        scenario: PathBuf,
+        /// Override a scenario value by dotted path (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
     /// Check a scenario file without running it.
     ///
     /// Example: forcelattice validate scenarios/poured_wedge.json --set rule.theta_left_deg=40
@@ -264,6 +274,14 @@ fn run() -> Result<()> {
             resume,
             checkpoint_every,
         ),
+        Command::Theory { scenario, set } => {
+            let sc = Scenario::load(&scenario, &set)?;
+            sc.validate()?;
+            let xs = forcelattice::theory::lattice_sites(&sc, sc.lattice.layers());
+            let th = forcelattice::theory::predict(&sc, &xs)?;
+            println!("{}", serde_json::to_string_pretty(&th)?);
+            Ok(())
+        }
         Command::Validate { scenario, set } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;

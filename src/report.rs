@@ -2,8 +2,11 @@
 //!
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
+use crate::coarse_graining::StressField;
+use crate::comparison::{self, Comparison};
 use crate::propagation::{ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::scenario::Scenario;
+use crate::theory::{self, Theory};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -103,6 +106,15 @@ pub struct ResultDoc {
     /// Noisy point-load responses: mean rays, predicted and measured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_response: Option<MeanResponseDoc>,
+    /// The coarse-grained stress field `output.field` asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<StressField>,
+    /// Continuum predictions for the scenario (base profile on the base's x grid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theory: Option<Theory>,
+    /// How close the lattice came to the continuum.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comparison: Option<Comparison>,
 }
 
 /// A ray's speed and diffusion constant measured from the Monte Carlo mean, with standard errors.
@@ -217,7 +229,12 @@ impl ResultDoc {
         } else {
             res[0].hypot(res[1])
         };
+        let theory = theory::predict(sc, &out.base.x).ok();
+        let comparison = theory.as_ref().map(|t| comparison::compare(sc, out, t));
         ResultDoc {
+            field: out.field.clone().filter(|f| !f.is_sampled()),
+            theory,
+            comparison,
             forcelattice_version: env!("CARGO_PKG_VERSION").to_string(),
             scenario: sc.to_value(),
             lattice: LatticeFacts {
@@ -386,6 +403,9 @@ impl ResultDoc {
                 w.left.fx, w.left.fz, w.right.fx, w.right.fz
             );
         }
+        if let Some(c) = &self.comparison {
+            s += &comparison_summary(c);
+        }
         if let Some(r) = &self.row_balance {
             if r.unbalanced_rows > 0 {
                 s += &format!(
@@ -398,6 +418,47 @@ impl ResultDoc {
         }
         s
     }
+}
+
+/// The comparison's headline numbers, one line each.
+fn comparison_summary(c: &Comparison) -> String {
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let mut s = String::new();
+    if let Some(b) = &c.base {
+        s += &format!(
+            "continuum: base sigma_zz L1 {:.3}% (binned {:.3}%), RMS {:.3}%, max {:.2}% of max at x = {:.4}\n",
+            100.0 * b.sigma_zz.l1_rel,
+            100.0 * b.sigma_zz.l1_rel_binned,
+            100.0 * b.sigma_zz.rms_rel,
+            100.0 * b.sigma_zz.max_rel,
+            b.sigma_zz.max_at_x
+        );
+    }
+    if let Some(f) = &c.osl_fit {
+        s += &format!(
+            "OSL fit ({}, {} bins): eta = {} (predicted {}), mu = {} (predicted {}), residual {:.1e}\n",
+            f.source,
+            f.bins_used,
+            opt(f.eta),
+            opt(f.eta_predicted),
+            opt(f.mu),
+            opt(f.mu_predicted),
+            f.residual_rel
+        );
+    }
+    if let Some(r) = &c.rays {
+        if let Some(d) = r.depths.last() {
+            s += &format!(
+                "rays at layer {}: {} found, {} predicted; max |dx| = {:.3e}, max |dfz|/|fz| = {:.3e}\n",
+                d.layer,
+                d.measured.len(),
+                d.predicted.len(),
+                r.max_abs_dx,
+                r.max_abs_fz_rel
+            );
+        }
+    }
+    s
 }
 
 /// Write `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
@@ -487,6 +548,9 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
             );
         }
         write_atomic(&dir.join("force_histogram.csv"), s.as_bytes())?;
+    }
+    if let Some(f) = &doc.field {
+        write_atomic(&dir.join("field.csv"), f.csv().as_bytes())?;
     }
     let json = serde_json::to_vec_pretty(doc).expect("result serialises");
     write_atomic(&result, &json)
