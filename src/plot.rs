@@ -1,19 +1,43 @@
-//! Self-contained SVG plotting for simulation output.
+//! SVG plotting for simulation output, drawn with `plotters` (SVG backend).
 //!
 //! Three kinds of figure are produced, each written atomically (a temporary
 //! file in the destination directory, then a rename):
 //!
 //! * [`line_plot`]: named series drawn as lines, points or shaded bands
-//!   (e.g. mean ± standard error), with optional logarithmic axes;
+//!   (e.g. mean ± standard error), with optional logarithmic axes (log-log
+//!   plots such as error against run time are first-class);
 //! * [`heatmap`]: a depth × x map of a scalar field with a colour bar and
 //!   overlaid straight rays (e.g. the propagation directions of a model);
 //! * [`histogram_plot`]: a normalised distribution drawn as bars, with
 //!   optional theory curves.
 //!
-//! The SVG is written directly by this module (no font backend, no system
-//! fonts): labels are plain SVG `<text>` elements with
-//! `font-family="sans-serif"`, so any SVG viewer renders them with its own
-//! fonts.
+//! # How the figures are drawn
+//!
+//! Every figure is drawn by `plotters` into a `String` through its
+//! `SVGBackend`: a `ChartBuilder` coordinate system per plot, `plotters`'
+//! mesh for the axes, ticks, grid and axis titles, and `plotters` elements
+//! (`PathElement`, `DashedPathElement`, `Circle`, `Polygon`, `Rectangle`,
+//! `Text`) for the data, rays, legend and colour bar. What this module adds:
+//!
+//! * **Ticks.** Tick positions and labels (1-2-5 steps, decades with minor
+//!   ticks on log axes, labels `10⁻³` written with Unicode superscripts) are
+//!   computed here and handed to `plotters` through a small custom
+//!   coordinate type; data on a logarithmic axis are drawn in log10 space.
+//! * **Clipping.** `plotters` clamps points that fall outside the plotting
+//!   area onto its edge, which bends lines; lines and rays are therefore
+//!   clipped here (Liang–Barsky) before they are drawn.
+//! * **Tagging.** `plotters` has no SVG groups. While drawing, a one-pixel
+//!   marker `<text>` is placed where a group opens or closes; after
+//!   rendering, each marker element is replaced by the raw tag (see
+//!   `Splices`). Heat-map cells of one colour along a row are merged into one
+//!   rectangle to keep files small.
+//!
+//! **Fonts.** `plotters` is built with `default-features = false` and without
+//! its `ttf`/`ab_glyph` features, so it uses its built-in "naive" text
+//! metrics (a width estimate per character) and needs no font files and no
+//! system font library. Text is written as plain SVG `<text>` elements with
+//! `font-family="sans-serif"`; any SVG viewer renders them with its own
+//! fonts. Layout (margins, legend width) uses the same kind of estimate.
 //!
 //! # Tagging
 //!
@@ -21,10 +45,23 @@
 //! data-name="NAME">` and every ray in `<g class="ray" id="ray-N-SLUG"
 //! data-name="NAME">`, where `N` is the index in the input, `SLUG` is the
 //! name reduced to `[A-Za-z0-9_-]` and `NAME` is the full (XML-escaped)
-//! name. The legend repeats each name as text. [`svg_series_names`] and
+//! name. The legend repeats each name as text, inside
+//! `<g class="legend-entry" data-name="NAME">`. [`svg_series_names`] and
 //! [`svg_ray_names`] recover the names, in input order, from an SVG string.
+//! Heat maps also carry `<g class="heatmap-cells" data-cells="NXxNZ">` and
+//! `<g class="colorbar" data-colormap="viridis|diverging">`.
 
-use std::fmt::Write as _;
+use plotters::backend::SVGBackend;
+use plotters::chart::{ChartBuilder, ChartContext};
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
+use plotters::coord::Shift;
+use plotters::drawing::{DrawingArea, IntoDrawingArea};
+use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{
+    Color, FontStyle, FontTransform, IntoFont, RGBColor, ShapeStyle, TextStyle, BLACK, WHITE,
+};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -90,6 +127,9 @@ pub enum PlotError {
     /// A parameter (size, range, number of bins, ...) is unusable.
     #[error("invalid plot parameter: {0}")]
     InvalidParameter(String),
+    /// The drawing library reported an error while rendering.
+    #[error("cannot render the plot: {0}")]
+    Render(String),
     /// Writing the output file failed.
     #[error("cannot write plot to {}: {source}", path.display())]
     Io {
@@ -171,7 +211,8 @@ const RAY_COLORS: [Rgb; 5] = [
     Rgb(0xff, 0xa5, 0x00),
     Rgb(0x7f, 0xff, 0x00),
 ];
-const RAY_DASHES: [&str; 4] = ["10 5", "4 4", "12 4 3 4", "2 4"];
+/// Dash and gap lengths of rays, pixels (cycled).
+const RAY_DASHES: [(u32, u32); 4] = [(10, 5), (4, 4), (16, 4), (2, 4)];
 
 fn sample_map(anchors: &[Rgb], t: f64) -> Rgb {
     let t = if t.is_finite() {
@@ -379,7 +420,8 @@ pub enum ColorScale {
 /// A ray starts at the source `(x0, z0)` and runs downwards (increasing
 /// depth) as `x = x0 + slope·(z − z0)` to the bottom of the map. A slope of
 /// ±infinity (see [`Ray::horizontal`]) means a horizontal line `z = z0`
-/// across the whole width of the map.
+/// across the whole width of the map, or from `x0` to `x_end` when that is
+/// set (see [`Ray::horizontal_to`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ray {
     /// Name shown in the legend and in the SVG tag.
@@ -390,6 +432,9 @@ pub struct Ray {
     pub z0: f64,
     /// dx/dz; infinite for a horizontal ray.
     pub slope: f64,
+    /// For a horizontal ray: where it ends (`None`: across the whole map).
+    /// Ignored for other rays.
+    pub x_end: Option<f64>,
 }
 
 impl Ray {
@@ -400,12 +445,22 @@ impl Ray {
             x0,
             z0,
             slope,
+            x_end: None,
         }
     }
 
     /// A horizontal line at depth `z0` through `x0` (slope = +∞).
     pub fn horizontal(name: impl Into<String>, x0: f64, z0: f64) -> Self {
         Ray::new(name, x0, z0, f64::INFINITY)
+    }
+
+    /// A horizontal line at depth `z0` from `x0` to `x_end` only (e.g. a row
+    /// force passed from a loaded grain to one end of its row).
+    pub fn horizontal_to(name: impl Into<String>, x0: f64, z0: f64, x_end: f64) -> Self {
+        Ray {
+            x_end: Some(x_end),
+            ..Ray::horizontal(name, x0, z0)
+        }
     }
 
     /// Whether the ray is horizontal.
@@ -806,39 +861,6 @@ fn axis_range(axis: &Axis, data: (f64, f64), pad: bool) -> Result<(f64, f64), Pl
 // ---------------------------------------------------------------------------
 // Scales and ticks
 
-#[derive(Debug, Clone, Copy)]
-struct Scale {
-    log: bool,
-    a: f64,
-    b: f64,
-    p0: f64,
-    p1: f64,
-}
-
-impl Scale {
-    /// Maps data `[lo, hi]` to pixels `[p0, p1]` (p1 may be < p0).
-    fn new(log: bool, lo: f64, hi: f64, p0: f64, p1: f64) -> Self {
-        let (a, b) = if log {
-            (lo.log10(), hi.log10())
-        } else {
-            (lo, hi)
-        };
-        Scale { log, a, b, p0, p1 }
-    }
-
-    fn map(&self, v: f64) -> f64 {
-        let t = if self.log { v.log10() } else { v };
-        let p = self.p0 + (t - self.a) / (self.b - self.a) * (self.p1 - self.p0);
-        if p.is_finite() {
-            p.clamp(-1e6, 1e6)
-        } else if p > 0.0 {
-            1e6
-        } else {
-            -1e6
-        }
-    }
-}
-
 #[derive(Debug, Clone, PartialEq)]
 enum Label {
     Plain(String),
@@ -846,6 +868,33 @@ enum Label {
 }
 
 impl Label {
+    /// The label as text; powers of ten with Unicode superscripts (`10⁻³`).
+    fn text(&self) -> String {
+        match self {
+            Label::Plain(s) => s.clone(),
+            Label::Pow10(k) => {
+                let sup: String = k
+                    .to_string()
+                    .chars()
+                    .map(|c| match c {
+                        '-' => '⁻',
+                        '0' => '⁰',
+                        '1' => '¹',
+                        '2' => '²',
+                        '3' => '³',
+                        '4' => '⁴',
+                        '5' => '⁵',
+                        '6' => '⁶',
+                        '7' => '⁷',
+                        '8' => '⁸',
+                        _ => '⁹',
+                    })
+                    .collect();
+                format!("10{sup}")
+            }
+        }
+    }
+
     fn chars(&self) -> usize {
         match self {
             Label::Plain(s) => s.chars().count(),
@@ -1000,11 +1049,15 @@ fn max_label_chars(ticks: &[Tick]) -> usize {
 }
 
 // ---------------------------------------------------------------------------
-// SVG writer
+// Drawing with plotters
 
+/// Tick-label font size, SVG pixels.
 const FONT_TICK: f64 = 12.0;
+/// Axis-title font size, SVG pixels.
 const FONT_LABEL: f64 = 14.0;
+/// Figure-title font size, SVG pixels.
 const FONT_TITLE: f64 = 17.0;
+/// Legend font size, SVG pixels.
 const FONT_LEGEND: f64 = 13.0;
 
 /// Rough text width for layout (sans-serif averages ~0.6 em per glyph).
@@ -1037,6 +1090,14 @@ fn xml_unescape(s: &str) -> String {
         .replace("&amp;", "&")
 }
 
+/// Text as plotters' SVG backend writes it: XML-escaped, control characters
+/// (which XML 1.0 forbids) replaced by spaces before plotters sees them.
+fn plain_text(s: &str) -> String {
+    s.chars()
+        .map(|c| if (c as u32) < 0x20 { ' ' } else { c })
+        .collect()
+}
+
 fn slug(s: &str) -> String {
     let out: String = s
         .chars()
@@ -1055,82 +1116,164 @@ fn slug(s: &str) -> String {
     }
 }
 
-struct Svg {
-    buf: String,
+type Area<'b> = DrawingArea<SVGBackend<'b>, Shift>;
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<TickAxis, TickAxis>>;
+
+fn render_err(e: impl std::fmt::Display) -> PlotError {
+    PlotError::Render(e.to_string())
 }
 
-impl Svg {
-    fn new(width: u32, height: u32) -> Self {
-        let mut buf = String::with_capacity(64 * 1024);
-        let _ = write!(
-            buf,
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"{width}\" \
-             height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\">\n\
-             <rect x=\"0\" y=\"0\" width=\"{width}\" height=\"{height}\" fill=\"#ffffff\"/>\n"
-        );
-        Svg { buf }
+fn color(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// A plotters text style of `px` SVG pixels (plotters' SVG backend writes
+/// `font-size = size / 1.24`).
+fn font(px: f64) -> TextStyle<'static> {
+    TextStyle::from(("sans-serif", px * 1.24).into_font())
+}
+
+fn px(v: f64) -> i32 {
+    v.round().clamp(-1e6, 1e6) as i32
+}
+
+/// Marker text that [`Splices::apply`] replaces by raw SVG.
+const MARK: &str = "@@forcelattice-splice@@";
+
+/// Raw SVG snippets (group tags, attributes) spliced into plotters' output.
+///
+/// plotters has no notion of SVG groups. Each snippet is represented while
+/// drawing by a one-pixel marker `<text>` element at its place in the
+/// document; after rendering, [`Splices::apply`] replaces every marker
+/// element by its snippet.
+#[derive(Default)]
+struct Splices(Vec<String>);
+
+impl Splices {
+    fn put(&mut self, area: &Area<'_>, raw: impl Into<String>) -> Result<(), PlotError> {
+        let marker = format!("{MARK}{}{MARK}", self.0.len());
+        self.0.push(raw.into());
+        area.draw(&Text::new(marker, (0, 0), font(1.0)))
+            .map_err(render_err)
     }
 
-    fn finish(mut self) -> String {
-        self.buf.push_str("</svg>\n");
-        self.buf
+    fn open_group(
+        &mut self,
+        area: &Area<'_>,
+        class: &str,
+        index: usize,
+        name: &str,
+        extra: &str,
+    ) -> Result<(), PlotError> {
+        self.put(
+            area,
+            format!(
+                "<g class=\"{class}\" id=\"{class}-{index}-{}\" data-name=\"{}\"{extra}>",
+                slug(name),
+                xml_escape(name)
+            ),
+        )
     }
 
-    fn raw(&mut self, s: &str) {
-        self.buf.push_str(s);
+    fn close_group(&mut self, area: &Area<'_>) -> Result<(), PlotError> {
+        self.put(area, "</g>")
     }
 
-    /// `<text>`; `content` is escaped here.
-    fn text(&mut self, x: f64, y: f64, size: f64, anchor: &str, attrs: &str, content: &str) {
-        let _ = writeln!(
-            self.buf,
-            "<text x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{size}\" text-anchor=\"{anchor}\"{attrs}>{}</text>",
-            xml_escape(content)
-        );
+    fn apply(&self, svg: &str) -> Result<String, PlotError> {
+        let mut out = String::with_capacity(svg.len());
+        let mut rest = svg;
+        for (i, raw) in self.0.iter().enumerate() {
+            let needle = format!(">\n{MARK}{i}{MARK}\n</text>\n");
+            let lost = || PlotError::Render(format!("SVG marker {i} not found"));
+            let pos = rest.find(&needle).ok_or_else(lost)?;
+            let start = rest[..pos].rfind("<text").ok_or_else(lost)?;
+            out.push_str(&rest[..start]);
+            out.push_str(raw);
+            out.push('\n');
+            rest = &rest[pos + needle.len()..];
+        }
+        out.push_str(rest);
+        Ok(out)
     }
+}
 
-    fn label(&mut self, x: f64, y: f64, anchor: &str, label: &Label) {
-        match label {
-            Label::Plain(s) => self.text(x, y, FONT_TICK, anchor, "", s),
-            Label::Pow10(k) => {
-                let _ = writeln!(
-                    self.buf,
-                    "<text x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{FONT_TICK}\" text-anchor=\"{anchor}\">10<tspan dy=\"-0.5em\" font-size=\"{:.1}\">{k}</tspan></text>",
-                    FONT_TICK * 0.75
-                );
+/// A plotters coordinate: linear over already transformed values (log10 for
+/// a logarithmic axis), with explicit ticks and labels.
+#[derive(Debug, Clone)]
+struct TickAxis {
+    lo: f64,
+    hi: f64,
+    /// Maps `lo` to the far end (depth increasing downwards).
+    reversed: bool,
+    /// Labelled ticks: position, label.
+    major: Vec<(f64, String)>,
+    /// Unlabelled ticks (light grid lines).
+    minor: Vec<f64>,
+}
+
+impl TickAxis {
+    fn new(lo: f64, hi: f64, ticks: &[Tick], t: impl Fn(f64) -> f64, reversed: bool) -> Self {
+        let eps = 1e-9 * (hi - lo).abs();
+        let inside = |v: f64| v >= lo - eps && v <= hi + eps;
+        let mut major = Vec::new();
+        let mut minor = Vec::new();
+        for tk in ticks {
+            let v = t(tk.value);
+            if !inside(v) {
+                continue;
             }
+            match &tk.label {
+                Some(l) => major.push((v, l.text())),
+                None => minor.push(v),
+            }
+        }
+        TickAxis {
+            lo,
+            hi,
+            reversed,
+            major,
+            minor,
+        }
+    }
+}
+
+impl Ranged for TickAxis {
+    type ValueType = f64;
+    type FormatOption = NoDefaultFormatting;
+
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let mut f = (v - self.lo) / (self.hi - self.lo);
+        if self.reversed {
+            f = 1.0 - f;
+        }
+        let p = limit.0 as f64 + f * (limit.1 - limit.0) as f64;
+        if p.is_nan() {
+            limit.0
+        } else {
+            px(p)
         }
     }
 
-    fn line(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, attrs: &str) {
-        let _ = writeln!(
-            self.buf,
-            "<line x1=\"{x1:.2}\" y1=\"{y1:.2}\" x2=\"{x2:.2}\" y2=\"{y2:.2}\" {attrs}/>"
-        );
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.minor.clone()
+        } else {
+            self.major.iter().map(|m| m.0).collect()
+        }
     }
 
-    fn open_group(&mut self, class: &str, index: usize, name: &str, extra: &str) {
-        let _ = writeln!(
-            self.buf,
-            "<g class=\"{class}\" id=\"{class}-{index}-{}\" data-name=\"{}\"{extra}>",
-            slug(name),
-            xml_escape(name)
-        );
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
     }
+}
 
-    fn close_group(&mut self) {
-        self.buf.push_str("</g>\n");
-    }
-
-    fn clip_rect(&mut self, id: &str, f: &Frame) {
-        let _ = writeln!(
-            self.buf,
-            "<defs><clipPath id=\"{id}\"><rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\"/></clipPath></defs>",
-            f.left,
-            f.top,
-            f.right - f.left,
-            f.bottom - f.top
-        );
+impl ValueFormatter<f64> for TickAxis {
+    fn format_ext(&self, v: &f64) -> String {
+        self.major
+            .iter()
+            .min_by(|a, b| (a.0 - v).abs().total_cmp(&(b.0 - v).abs()))
+            .map(|m| m.1.clone())
+            .unwrap_or_default()
     }
 }
 
@@ -1143,111 +1286,78 @@ struct Frame {
     bottom: f64,
 }
 
-fn draw_title(svg: &mut Svg, width: u32, title: &str) {
-    if !title.is_empty() {
-        svg.text(
-            width as f64 / 2.0,
-            28.0,
-            FONT_TITLE,
-            "middle",
-            " font-weight=\"bold\" class=\"title\"",
-            title,
-        );
-    }
+/// Builds a chart whose plotting area is exactly `f` inside `root`.
+fn chart_in<'a, 'b>(
+    root: &'a Area<'b>,
+    f: &Frame,
+    x: TickAxis,
+    y: TickAxis,
+) -> Result<Chart<'a, 'b>, PlotError> {
+    let (w, h) = root.dim_in_pixel();
+    ChartBuilder::on(root)
+        .margin_top(px(f.top).max(0) as u32)
+        .margin_right((w as i32 - px(f.right)).max(0) as u32)
+        .margin_left(0)
+        .margin_bottom(0)
+        .x_label_area_size((h as i32 - px(f.bottom)).max(0) as u32)
+        .y_label_area_size(px(f.left).max(0) as u32)
+        .build_cartesian_2d(x, y)
+        .map_err(render_err)
 }
 
-/// Draws grid lines (optional), the frame, ticks, tick labels and axis
-/// titles.
-#[allow(clippy::too_many_arguments)]
-fn draw_axes(
-    svg: &mut Svg,
-    f: &Frame,
-    xs: &Scale,
-    ys: &Scale,
-    xticks: &[Tick],
-    yticks: &[Tick],
+/// Grid lines (optional), axes, ticks, tick labels and axis titles.
+fn draw_mesh(
+    chart: &mut Chart<'_, '_>,
     x_title: &str,
     y_title: &str,
     grid: bool,
-) {
-    svg.raw("<g class=\"axes\">\n");
-    let inside_x = |p: f64| p >= f.left - 0.5 && p <= f.right + 0.5;
-    let inside_y = |p: f64| p >= f.top - 0.5 && p <= f.bottom + 0.5;
-    if grid {
-        for t in xticks.iter().filter(|t| t.label.is_some()) {
-            let p = xs.map(t.value);
-            if inside_x(p) {
-                svg.line(
-                    p,
-                    f.top,
-                    p,
-                    f.bottom,
-                    "stroke=\"#e0e0e0\" stroke-width=\"1\"",
-                );
-            }
-        }
-        for t in yticks.iter().filter(|t| t.label.is_some()) {
-            let p = ys.map(t.value);
-            if inside_y(p) {
-                svg.line(
-                    f.left,
-                    p,
-                    f.right,
-                    p,
-                    "stroke=\"#e0e0e0\" stroke-width=\"1\"",
-                );
-            }
-        }
+) -> Result<(), PlotError> {
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(plain_text(x_title))
+        .y_desc(plain_text(y_title))
+        .label_style(font(FONT_TICK))
+        .axis_desc_style(font(FONT_LABEL))
+        .bold_line_style(RGBColor(0xdc, 0xdc, 0xdc))
+        .light_line_style(RGBColor(0xf0, 0xf0, 0xf0))
+        .axis_style(BLACK)
+        .set_all_tick_mark_size(6)
+        .x_label_offset(0)
+        .y_label_offset(0);
+    if !grid {
+        mesh.disable_mesh();
     }
-    for t in xticks {
-        let p = xs.map(t.value);
-        if !inside_x(p) {
-            continue;
-        }
-        let len = if t.label.is_some() { 6.0 } else { 3.0 };
-        svg.line(p, f.bottom, p, f.bottom + len, "stroke=\"#000000\"");
-        if let Some(l) = &t.label {
-            svg.label(p, f.bottom + 8.0 + FONT_TICK, "middle", l);
-        }
+    mesh.draw().map_err(render_err)
+}
+
+/// A black frame around the plotting area.
+fn draw_frame(chart: &Chart<'_, '_>) -> Result<(), PlotError> {
+    let xr = chart.x_range();
+    let yr = chart.y_range();
+    chart
+        .plotting_area()
+        .draw(&Rectangle::new(
+            [(xr.start, yr.start), (xr.end, yr.end)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(render_err)
+}
+
+fn draw_title(root: &Area<'_>, width: u32, title: &str) -> Result<(), PlotError> {
+    if title.is_empty() {
+        return Ok(());
     }
-    for t in yticks {
-        let p = ys.map(t.value);
-        if !inside_y(p) {
-            continue;
-        }
-        let len = if t.label.is_some() { 6.0 } else { 3.0 };
-        svg.line(f.left - len, p, f.left, p, "stroke=\"#000000\"");
-        if let Some(l) = &t.label {
-            svg.label(f.left - 9.0, p + FONT_TICK * 0.35, "end", l);
-        }
-    }
-    let _ = writeln!(
-        svg.buf,
-        "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"none\" stroke=\"#000000\" stroke-width=\"1\"/>",
-        f.left,
-        f.top,
-        f.right - f.left,
-        f.bottom - f.top
-    );
-    svg.text(
-        (f.left + f.right) / 2.0,
-        f.bottom + 12.0 + FONT_TICK + 10.0 + FONT_LABEL,
-        FONT_LABEL,
-        "middle",
-        " class=\"axis-label\"",
-        x_title,
-    );
-    let yl_x = f.left - 14.0 - text_width(max_label_chars(yticks), FONT_TICK) - 6.0;
-    let yl_y = (f.top + f.bottom) / 2.0;
-    svg.text(
-        yl_x,
-        yl_y,
-        FONT_LABEL,
-        "middle",
-        &format!(" class=\"axis-label\" transform=\"rotate(-90 {yl_x:.1} {yl_y:.1})\""),
-        y_title,
-    );
-    svg.raw("</g>\n");
+    let style = TextStyle::from(
+        ("sans-serif", FONT_TITLE * 1.24)
+            .into_font()
+            .style(FontStyle::Bold),
+    )
+    .pos(Pos::new(HPos::Center, VPos::Center));
+    root.draw(&Text::new(
+        plain_text(title),
+        (px(width as f64 / 2.0), 26),
+        style,
+    ))
+    .map_err(render_err)
 }
 
 fn left_margin(yticks: &[Tick]) -> f64 {
@@ -1263,10 +1373,12 @@ enum Sample {
     Points { color: Rgb },
     Band { color: Rgb, dashed: bool },
     Bar { color: Rgb },
-    Ray { color: Rgb, dash: &'static str },
+    Ray { color: Rgb, dash: (u32, u32) },
 }
 
 const LEGEND_ROW: f64 = 20.0;
+/// Dash and gap of dashed series, pixels.
+const SERIES_DASH: (u32, u32) = (7, 4);
 
 fn legend_width(entries: &[(String, Sample)]) -> f64 {
     let chars = entries
@@ -1277,171 +1389,211 @@ fn legend_width(entries: &[(String, Sample)]) -> f64 {
     10.0 + 28.0 + 8.0 + text_width(chars, FONT_LEGEND) + 10.0
 }
 
-fn draw_legend(svg: &mut Svg, x: f64, y: f64, entries: &[(String, Sample)], bg: &str) {
+/// A pixel-space line, solid or dashed, on the root area.
+fn pixel_line(
+    root: &Area<'_>,
+    a: (i32, i32),
+    b: (i32, i32),
+    style: ShapeStyle,
+    dash: Option<(u32, u32)>,
+) -> Result<(), PlotError> {
+    match dash {
+        Some((d, g)) => root.draw(&DashedPathElement::new(
+            vec![a, b].into_iter(),
+            d as i32,
+            g as i32,
+            style,
+        )),
+        None => root.draw(&PathElement::new(vec![a, b], style)),
+    }
+    .map_err(render_err)
+}
+
+fn draw_legend(
+    root: &Area<'_>,
+    sp: &mut Splices,
+    x: f64,
+    y: f64,
+    entries: &[(String, Sample)],
+    bg: Rgb,
+) -> Result<(), PlotError> {
     if entries.is_empty() {
-        return;
+        return Ok(());
     }
     let w = legend_width(entries);
     let h = 8.0 + LEGEND_ROW * entries.len() as f64;
-    svg.raw("<g class=\"legend\">\n");
-    let _ = writeln!(
-        svg.buf,
-        "<rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" fill=\"{bg}\" stroke=\"#999999\"/>"
-    );
+    sp.put(root, "<g class=\"legend\">")?;
+    let corners = [(px(x), px(y)), (px(x + w), px(y + h))];
+    root.draw(&Rectangle::new(corners, color(bg).filled()))
+        .map_err(render_err)?;
+    root.draw(&Rectangle::new(
+        corners,
+        RGBColor(0x99, 0x99, 0x99).stroke_width(1),
+    ))
+    .map_err(render_err)?;
     for (i, (name, sample)) in entries.iter().enumerate() {
-        let cy = y + 4.0 + LEGEND_ROW * (i as f64 + 0.5);
-        let (sx0, sx1) = (x + 10.0, x + 38.0);
+        sp.put(
+            root,
+            format!(
+                "<g class=\"legend-entry\" data-name=\"{}\">",
+                xml_escape(name)
+            ),
+        )?;
+        let cy = px(y + 4.0 + LEGEND_ROW * (i as f64 + 0.5));
+        let (sx0, sx1) = (px(x + 10.0), px(x + 38.0));
+        let line = |c: Rgb, dashed: bool| {
+            pixel_line(
+                root,
+                (sx0, cy),
+                (sx1, cy),
+                color(c).stroke_width(2),
+                dashed.then_some(SERIES_DASH),
+            )
+        };
         match *sample {
-            Sample::Line { color, dashed } => {
-                let dash = if dashed {
-                    " stroke-dasharray=\"6 3\""
-                } else {
-                    ""
-                };
-                svg.line(
-                    sx0,
-                    cy,
-                    sx1,
-                    cy,
-                    &format!("stroke=\"{}\" stroke-width=\"2\"{dash}", color.hex()),
-                );
+            Sample::Line { color: c, dashed } => line(c, dashed)?,
+            Sample::Points { color: c } => root
+                .draw(&Circle::new(((sx0 + sx1) / 2, cy), 4, color(c).filled()))
+                .map_err(render_err)?,
+            Sample::Band { color: c, dashed } => {
+                root.draw(&Rectangle::new(
+                    [(sx0, cy - 6), (sx1, cy + 6)],
+                    color(c).mix(0.25).filled(),
+                ))
+                .map_err(render_err)?;
+                line(c, dashed)?;
             }
-            Sample::Points { color } => {
-                let _ = writeln!(
-                    svg.buf,
-                    "<circle cx=\"{:.1}\" cy=\"{cy:.1}\" r=\"3.5\" fill=\"{}\"/>",
-                    (sx0 + sx1) / 2.0,
-                    color.hex()
-                );
-            }
-            Sample::Band { color, dashed } => {
-                let _ = writeln!(
-                    svg.buf,
-                    "<rect x=\"{sx0:.1}\" y=\"{:.1}\" width=\"28\" height=\"10\" fill=\"{}\" fill-opacity=\"0.25\"/>",
-                    cy - 5.0,
-                    color.hex()
-                );
-                let dash = if dashed {
-                    " stroke-dasharray=\"6 3\""
-                } else {
-                    ""
-                };
-                svg.line(
-                    sx0,
-                    cy,
-                    sx1,
-                    cy,
-                    &format!("stroke=\"{}\" stroke-width=\"2\"{dash}", color.hex()),
-                );
-            }
-            Sample::Bar { color } => {
-                let _ = writeln!(
-                    svg.buf,
-                    "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"18\" height=\"12\" fill=\"{}\" fill-opacity=\"0.75\"/>",
-                    sx0 + 5.0,
-                    cy - 6.0,
-                    color.hex()
-                );
-            }
-            Sample::Ray { color, dash } => {
-                draw_ray_line(svg, sx0, cy, sx1, cy, color, dash);
+            Sample::Bar { color: c } => root
+                .draw(&Rectangle::new(
+                    [(sx0 + 5, cy - 6), (sx1 - 5, cy + 6)],
+                    color(c).mix(0.75).filled(),
+                ))
+                .map_err(render_err)?,
+            Sample::Ray { color: c, dash } => {
+                draw_ray_line(root, (sx0, cy), (sx1, cy), c, dash)?;
             }
         }
-        svg.text(
-            sx1 + 8.0,
-            cy + FONT_LEGEND * 0.35,
-            FONT_LEGEND,
-            "start",
-            " class=\"legend-text\"",
-            name,
-        );
+        root.draw(&Text::new(
+            plain_text(name),
+            (sx1 + 8, cy),
+            font(FONT_LEGEND).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(render_err)?;
+        sp.close_group(root)?;
     }
-    svg.raw("</g>\n");
+    sp.close_group(root)
 }
 
-fn draw_ray_line(svg: &mut Svg, x1: f64, y1: f64, x2: f64, y2: f64, color: Rgb, dash: &str) {
-    // A dark dashed halo under the coloured dashes keeps the ray visible on
-    // light and dark cells alike; the gaps show the data underneath.
-    svg.line(
-        x1,
-        y1,
-        x2,
-        y2,
-        &format!(
-            "stroke=\"#000000\" stroke-opacity=\"0.7\" stroke-width=\"3.5\" stroke-dasharray=\"{dash}\""
-        ),
-    );
-    svg.line(
-        x1,
-        y1,
-        x2,
-        y2,
-        &format!(
-            "stroke=\"{}\" stroke-width=\"1.8\" stroke-dasharray=\"{dash}\"",
-            color.hex()
-        ),
-    );
+/// A ray in pixel coordinates: a dark dashed halo under the coloured dashes
+/// keeps it visible on light and dark cells alike; the gaps show the data.
+fn draw_ray_line(
+    root: &Area<'_>,
+    a: (i32, i32),
+    b: (i32, i32),
+    c: Rgb,
+    dash: (u32, u32),
+) -> Result<(), PlotError> {
+    pixel_line(root, a, b, BLACK.mix(0.7).stroke_width(4), Some(dash))?;
+    pixel_line(root, a, b, color(c).stroke_width(2), Some(dash))
 }
 
-fn points_attr(xs: &Scale, ys: &Scale, x: &[f64], y: &[f64]) -> String {
-    let mut s = String::with_capacity(x.len() * 16);
-    for (&a, &b) in x.iter().zip(y) {
-        let _ = write!(s, "{:.2},{:.2} ", xs.map(a), ys.map(b));
-    }
-    s.pop();
-    s
-}
-
-/// Draws one series (without its group tags).
-fn draw_series_body(svg: &mut Svg, s: &Series<'_>, color: Rgb, xs: &Scale, ys: &Scale) {
-    let c = color.hex();
-    let dash = if s.dashed {
-        " stroke-dasharray=\"7 4\""
-    } else {
-        ""
+/// Splits a polyline into the runs that lie inside the rectangle
+/// `(xmin, xmax, ymin, ymax)`, clipping the segments that cross its edge.
+fn clip_polyline(pts: &[(f64, f64)], r: (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    let flush = |cur: &mut Vec<(f64, f64)>, runs: &mut Vec<Vec<(f64, f64)>>| {
+        if cur.len() >= 2 {
+            runs.push(std::mem::take(cur));
+        } else {
+            cur.clear();
+        }
     };
-    match s.kind {
-        SeriesKind::Line => {
-            let _ = writeln!(
-                svg.buf,
-                "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"2\" stroke-linejoin=\"round\"{dash}/>",
-                points_attr(xs, ys, s.x, s.y)
-            );
-        }
-        SeriesKind::Points => {
-            for (&a, &b) in s.x.iter().zip(s.y) {
-                let _ = writeln!(
-                    svg.buf,
-                    "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"3\" fill=\"{c}\"/>",
-                    xs.map(a),
-                    ys.map(b)
-                );
+    for w in pts.windows(2) {
+        match clip_segment(w[0], w[1], r) {
+            Some([ax, ay, bx, by]) => {
+                if cur.last() != Some(&(ax, ay)) {
+                    flush(&mut cur, &mut runs);
+                    cur.push((ax, ay));
+                }
+                cur.push((bx, by));
+                if (bx, by) != w[1] {
+                    flush(&mut cur, &mut runs);
+                }
             }
+            None => flush(&mut cur, &mut runs),
+        }
+    }
+    flush(&mut cur, &mut runs);
+    runs
+}
+
+/// A data-space polyline (already transformed), clipped to the chart.
+fn chart_polyline(
+    chart: &Chart<'_, '_>,
+    pts: &[(f64, f64)],
+    style: ShapeStyle,
+    dash: Option<(u32, u32)>,
+) -> Result<(), PlotError> {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let area = chart.plotting_area();
+    for run in clip_polyline(pts, (xr.start, xr.end, yr.start, yr.end)) {
+        match dash {
+            Some((d, g)) => area.draw(&DashedPathElement::new(
+                run.into_iter(),
+                d as i32,
+                g as i32,
+                style,
+            )),
+            None => area.draw(&PathElement::new(run, style)),
+        }
+        .map_err(render_err)?;
+    }
+    Ok(())
+}
+
+/// Draws one series (without its group tags) in transformed coordinates.
+fn draw_series_body(
+    chart: &Chart<'_, '_>,
+    s: &Series<'_>,
+    c: Rgb,
+    tx: &dyn Fn(f64) -> f64,
+    ty: &dyn Fn(f64) -> f64,
+    log_y: bool,
+) -> Result<(), PlotError> {
+    let dash = s.dashed.then_some(SERIES_DASH);
+    let pts: Vec<(f64, f64)> = s.x.iter().zip(s.y).map(|(&a, &b)| (tx(a), ty(b))).collect();
+    let style = color(c).stroke_width(2);
+    match s.kind {
+        SeriesKind::Line => chart_polyline(chart, &pts, style, dash),
+        SeriesKind::Points => {
+            let (xr, yr) = (chart.x_range(), chart.y_range());
+            let inside = |p: &&(f64, f64)| {
+                p.0 >= xr.start && p.0 <= xr.end && p.1 >= yr.start && p.1 <= yr.end
+            };
+            let area = chart.plotting_area();
+            for &p in pts.iter().filter(inside) {
+                area.draw(&Circle::new(p, 3, color(c).filled()))
+                    .map_err(render_err)?;
+            }
+            Ok(())
         }
         SeriesKind::Band { lo, hi } => {
-            // Clamp non-positive lower edges to the axis bottom on log axes.
-            let bottom = if ys.log { 10f64.powf(ys.a) } else { 0.0 };
-            let lo_c: Vec<f64> = lo
-                .iter()
-                .map(|&v| if ys.log && v <= 0.0 { bottom } else { v })
-                .collect();
-            let mut pts = String::new();
-            for (&a, &b) in s.x.iter().zip(hi) {
-                let _ = write!(pts, "{:.2},{:.2} ", xs.map(a), ys.map(b));
-            }
-            for (&a, &b) in s.x.iter().zip(&lo_c).rev() {
-                let _ = write!(pts, "{:.2},{:.2} ", xs.map(a), ys.map(b));
-            }
-            pts.pop();
-            let _ = writeln!(
-                svg.buf,
-                "<polygon points=\"{pts}\" fill=\"{c}\" fill-opacity=\"0.25\" stroke=\"none\"/>"
+            // Non-positive lower edges sit on the bottom of a log axis.
+            let bottom = chart.y_range().start;
+            let mut poly: Vec<(f64, f64)> =
+                s.x.iter().zip(hi).map(|(&a, &b)| (tx(a), ty(b))).collect();
+            poly.extend(
+                s.x.iter()
+                    .zip(lo)
+                    .rev()
+                    .map(|(&a, &b)| (tx(a), if log_y && b <= 0.0 { bottom } else { ty(b) })),
             );
-            let _ = writeln!(
-                svg.buf,
-                "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"2\" stroke-linejoin=\"round\"{dash}/>",
-                points_attr(xs, ys, s.x, s.y)
-            );
+            chart
+                .plotting_area()
+                .draw(&Polygon::new(poly, color(c).mix(0.25).filled()))
+                .map_err(render_err)?;
+            chart_polyline(chart, &pts, style, dash)
         }
     }
 }
@@ -1458,6 +1610,10 @@ fn series_sample(s: &Series<'_>, color: Rgb) -> Sample {
             dashed: s.dashed,
         },
     }
+}
+
+fn transform(log: bool) -> impl Fn(f64) -> f64 {
+    move |v: f64| if log { v.log10() } else { v }
 }
 
 // ---------------------------------------------------------------------------
@@ -1501,32 +1657,39 @@ fn render_line_plot(p: &LinePlot<'_>) -> Result<String, PlotError> {
         right: (w - 15.0 - lw - 15.0).max(left_margin(&yticks) + 60.0),
         bottom: h - BOTTOM_MARGIN,
     };
-    let xs = Scale::new(p.x_axis.log, x0, x1, f.left, f.right);
-    let ys = Scale::new(p.y_axis.log, y0, y1, f.bottom, f.top);
-
-    let mut svg = Svg::new(p.width, p.height);
-    draw_title(&mut svg, p.width, &p.title);
-    draw_axes(
-        &mut svg,
-        &f,
-        &xs,
-        &ys,
-        &xticks,
-        &yticks,
-        &p.x_axis.title(),
-        &p.y_axis.title(),
-        true,
-    );
-    svg.clip_rect("plot-area", &f);
-    svg.raw("<g class=\"data\" clip-path=\"url(#plot-area)\">\n");
-    for (i, (s, &c)) in p.series.iter().zip(&colors).enumerate() {
-        svg.open_group("series", i, &s.name, "");
-        draw_series_body(&mut svg, s, c, &xs, &ys);
-        svg.close_group();
+    let (tx, ty) = (transform(p.x_axis.log), transform(p.y_axis.log));
+    let mut buf = String::new();
+    let mut sp = Splices::default();
+    {
+        let root = SVGBackend::with_string(&mut buf, (p.width, p.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(render_err)?;
+        draw_title(&root, p.width, &p.title)?;
+        let mut chart = chart_in(
+            &root,
+            &f,
+            TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
+            TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
+        )?;
+        draw_mesh(&mut chart, &p.x_axis.title(), &p.y_axis.title(), true)?;
+        sp.put(&root, "<g class=\"data\">")?;
+        for (i, (s, &c)) in p.series.iter().zip(&colors).enumerate() {
+            sp.open_group(&root, "series", i, &s.name, "")?;
+            draw_series_body(&chart, s, c, &tx, &ty, p.y_axis.log)?;
+            sp.close_group(&root)?;
+        }
+        sp.close_group(&root)?;
+        draw_frame(&chart)?;
+        draw_legend(
+            &root,
+            &mut sp,
+            f.right + 15.0,
+            f.top,
+            &legend,
+            Rgb(255, 255, 255),
+        )?;
+        root.present().map_err(render_err)?;
     }
-    svg.raw("</g>\n");
-    draw_legend(&mut svg, f.right + 15.0, f.top, &legend, "#ffffff");
-    Ok(svg.finish())
+    sp.apply(&buf)
 }
 
 // ---------------------------------------------------------------------------
@@ -1777,12 +1940,19 @@ fn clip_segment(p0: (f64, f64), p1: (f64, f64), r: (f64, f64, f64, f64)) -> Opti
             }
         }
     }
-    Some([
-        p0.0 + t0 * dx,
-        p0.1 + t0 * dy,
-        p0.0 + t1 * dx,
-        p0.1 + t1 * dy,
-    ])
+    // Unclipped ends are returned exactly, so that consecutive segments of
+    // a polyline join up.
+    let a = if t0 == 0.0 {
+        p0
+    } else {
+        (p0.0 + t0 * dx, p0.1 + t0 * dy)
+    };
+    let b = if t1 == 1.0 {
+        p1
+    } else {
+        (p0.0 + t1 * dx, p0.1 + t1 * dy)
+    };
+    Some([a.0, a.1, b.0, b.1])
 }
 
 fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
@@ -1807,7 +1977,8 @@ fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
     check_increasing("heat-map x coordinates", m.x)?;
     check_increasing("heat-map z coordinates", m.z)?;
     for r in &m.rays {
-        if !(r.x0.is_finite() && r.z0.is_finite()) || r.slope.is_nan() {
+        let end_ok = r.x_end.is_none_or(|e| e.is_finite());
+        if !(r.x0.is_finite() && r.z0.is_finite() && end_ok) || r.slope.is_nan() {
             return Err(PlotError::NonFinite {
                 what: format!("ray `{}`", r.name),
             });
@@ -1841,7 +2012,7 @@ fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
         })
         .collect();
 
-    // Layout: [y labels | map | colour bar + labels | legend].
+    // Layout: [z labels | map | colour bar + labels | legend].
     let (w, h) = (m.width as f64, m.height as f64);
     const BAR_GAP: f64 = 18.0;
     const BAR_W: f64 = 18.0;
@@ -1859,147 +2030,168 @@ fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
         right: (w - 10.0 - legend_block - bar_block).max(left + 60.0),
         bottom: h - BOTTOM_MARGIN,
     };
-    let xs = Scale::new(false, xmin, xmax, f.left, f.right);
-    let zs = Scale::new(false, zmin, zmax, f.top, f.bottom);
+    let id = |v: f64| v;
 
-    let mut svg = Svg::new(m.width, m.height);
-    draw_title(&mut svg, m.width, &m.title);
-    svg.clip_rect("map-area", &f);
+    let mut buf = String::new();
+    let mut sp = Splices::default();
+    {
+        let root = SVGBackend::with_string(&mut buf, (m.width, m.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(render_err)?;
+        draw_title(&root, m.width, &m.title)?;
+        let mut chart = chart_in(
+            &root,
+            &f,
+            TickAxis::new(xmin, xmax, &xticks, id, false),
+            TickAxis::new(zmin, zmax, &zticks, id, true),
+        )?;
 
-    // Cells: one path per colour level, horizontal runs merged.
-    let px: Vec<f64> = grid.ex.iter().map(|&e| xs.map(e)).collect();
-    let mut paths: Vec<String> = vec![String::new(); 256];
-    for k in 0..grid.nz {
-        let (y0, y1) = (zs.map(grid.ez[k]), zs.map(grid.ez[k + 1]));
-        let row = &grid.values[k * grid.nx..(k + 1) * grid.nx];
-        let mut i = 0;
-        while i < grid.nx {
-            let level = (cmap.t(row[i]) * 255.0).round() as usize;
-            let mut j = i + 1;
-            while j < grid.nx && (cmap.t(row[j]) * 255.0).round() as usize == level {
-                j += 1;
-            }
-            let _ = write!(
-                paths[level],
-                "M{:.2} {:.2}H{:.2}V{:.2}H{:.2}Z",
-                px[i], y0, px[j], y1, px[i]
-            );
-            i = j;
-        }
-    }
-    let _ = writeln!(
-        svg.buf,
-        "<g class=\"heatmap-cells\" data-cells=\"{}x{}\" clip-path=\"url(#map-area)\" shape-rendering=\"crispEdges\">",
-        grid.nx, grid.nz
-    );
-    for (level, d) in paths.iter().enumerate() {
-        if !d.is_empty() {
-            let _ = writeln!(svg.buf, "<path d=\"{d}\" fill=\"{}\"/>", lut[level].hex());
-        }
-    }
-    svg.raw("</g>\n");
-
-    draw_axes(
-        &mut svg,
-        &f,
-        &xs,
-        &zs,
-        &xticks,
-        &zticks,
-        &m.x_axis.title(),
-        &m.z_axis.title(),
-        false,
-    );
-
-    // Rays.
-    svg.raw("<g class=\"rays\" clip-path=\"url(#map-area)\">\n");
-    for (i, (r, (_, sample))) in m.rays.iter().zip(&ray_entries).enumerate() {
-        let (color, dash) = match *sample {
-            Sample::Ray { color, dash } => (color, dash),
-            _ => unreachable!("ray entries are built as Sample::Ray"),
-        };
-        let slope_attr = if r.is_horizontal() {
-            String::from("horizontal")
-        } else {
-            format!("{}", r.slope)
-        };
-        svg.open_group(
-            "ray",
-            i,
-            &r.name,
-            &format!(
-                " data-x0=\"{}\" data-z0=\"{}\" data-slope=\"{slope_attr}\"",
-                r.x0, r.z0
+        // Cells: horizontal runs of one colour level merged into one rectangle.
+        sp.put(
+            &root,
+            format!(
+                "<g class=\"heatmap-cells\" data-cells=\"{}x{}\" shape-rendering=\"crispEdges\">",
+                grid.nx, grid.nz
             ),
-        );
-        let (p0, p1) = if r.is_horizontal() {
-            ((xmin, r.z0), (xmax, r.z0))
-        } else {
-            let zend = zmax.max(r.z0);
-            ((r.x0, r.z0), (r.x0 + r.slope * (zend - r.z0), zend))
-        };
-        if let Some([ax, az, bx, bz]) = clip_segment(p0, p1, (xmin, xmax, zmin, zmax)) {
-            draw_ray_line(
-                &mut svg,
-                xs.map(ax),
-                zs.map(az),
-                xs.map(bx),
-                zs.map(bz),
-                color,
-                dash,
-            );
+        )?;
+        let mut cells = Vec::new();
+        for k in 0..grid.nz {
+            let (z0, z1) = (grid.ez[k], grid.ez[k + 1]);
+            let row = &grid.values[k * grid.nx..(k + 1) * grid.nx];
+            let level = |v: f64| (cmap.t(v) * 255.0).round() as usize;
+            let mut i = 0;
+            while i < grid.nx {
+                let l = level(row[i]);
+                let mut j = i + 1;
+                while j < grid.nx && level(row[j]) == l {
+                    j += 1;
+                }
+                cells.push(Rectangle::new(
+                    [(grid.ex[i], z0), (grid.ex[j], z1)],
+                    color(lut[l]).filled(),
+                ));
+                i = j;
+            }
         }
-        svg.close_group();
-    }
-    svg.raw("</g>\n");
+        chart.draw_series(cells).map_err(render_err)?;
+        sp.close_group(&root)?;
 
-    // Colour bar.
-    let bx = f.right + BAR_GAP;
-    let (bt, bb) = (f.top, f.bottom);
-    let anchors = cmap.anchors();
-    svg.raw("<g class=\"colorbar\">\n<defs><linearGradient id=\"cbar\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">");
-    for (i, c) in anchors.iter().enumerate() {
-        let _ = write!(
-            svg.buf,
-            "<stop offset=\"{:.3}\" stop-color=\"{}\"/>",
-            i as f64 / (anchors.len() - 1) as f64,
-            c.hex()
-        );
-    }
-    svg.raw("</linearGradient></defs>\n");
-    let _ = writeln!(
-        svg.buf,
-        "<rect x=\"{bx:.2}\" y=\"{bt:.2}\" width=\"{BAR_W}\" height=\"{:.2}\" fill=\"url(#cbar)\" stroke=\"#000000\"/>",
-        bb - bt
-    );
-    for t in &cticks {
-        let py = bb - cmap.t(t.value) * (bb - bt);
-        let len = if t.label.is_some() { 5.0 } else { 3.0 };
-        svg.line(bx + BAR_W, py, bx + BAR_W + len, py, "stroke=\"#000000\"");
-        if let Some(l) = &t.label {
-            svg.label(bx + BAR_W + 8.0, py + FONT_TICK * 0.35, "start", l);
+        draw_mesh(&mut chart, &m.x_axis.title(), &m.z_axis.title(), false)?;
+        draw_frame(&chart)?;
+
+        // Rays, clipped to the map.
+        sp.put(&root, "<g class=\"rays\">")?;
+        for (i, (r, (_, sample))) in m.rays.iter().zip(&ray_entries).enumerate() {
+            let Sample::Ray { color: c, dash } = *sample else {
+                continue;
+            };
+            let slope_attr = if r.is_horizontal() {
+                String::from("horizontal")
+            } else {
+                format!("{}", r.slope)
+            };
+            let end_attr = r
+                .x_end
+                .map(|e| format!(" data-x-end=\"{e}\""))
+                .unwrap_or_default();
+            sp.open_group(
+                &root,
+                "ray",
+                i,
+                &r.name,
+                &format!(
+                    " data-x0=\"{}\" data-z0=\"{}\" data-slope=\"{slope_attr}\"{end_attr}",
+                    r.x0, r.z0
+                ),
+            )?;
+            let (p0, p1) = if r.is_horizontal() {
+                match r.x_end {
+                    Some(e) => ((r.x0, r.z0), (e, r.z0)),
+                    None => ((xmin, r.z0), (xmax, r.z0)),
+                }
+            } else {
+                let zend = zmax.max(r.z0);
+                ((r.x0, r.z0), (r.x0 + r.slope * (zend - r.z0), zend))
+            };
+            if let Some([ax, az, bx, bz]) = clip_segment(p0, p1, (xmin, xmax, zmin, zmax)) {
+                let a = chart.backend_coord(&(ax, az));
+                let b = chart.backend_coord(&(bx, bz));
+                draw_ray_line(&root, a, b, c, dash)?;
+            }
+            sp.close_group(&root)?;
         }
-    }
-    let lx = bx + BAR_W + 8.0 + bar_labels + 10.0 + FONT_LABEL * 0.5;
-    let ly = (bt + bb) / 2.0;
-    svg.text(
-        lx,
-        ly,
-        FONT_LABEL,
-        "middle",
-        &format!(" class=\"colorbar-label\" transform=\"rotate(-90 {lx:.1} {ly:.1})\""),
-        &m.value_label,
-    );
-    svg.raw("</g>\n");
+        sp.close_group(&root)?;
 
-    draw_legend(
-        &mut svg,
-        f.right + bar_block + 6.0,
-        f.top,
-        &ray_entries,
-        "#e6e6e6",
-    );
-    Ok(svg.finish())
+        // Colour bar: strips of the colour map, ticks and labels.
+        let bx = f.right + BAR_GAP;
+        let (bt, bb) = (f.top, f.bottom);
+        let anchors = cmap.anchors();
+        let list: Vec<String> = anchors.iter().map(|c| c.hex()).collect();
+        sp.put(
+            &root,
+            format!(
+                "<g class=\"colorbar\" data-colormap=\"{}\" data-anchors=\"{}\" shape-rendering=\"crispEdges\">",
+                if cmap.diverging { "diverging" } else { "viridis" },
+                list.join(",")
+            ),
+        )?;
+        const STRIPS: usize = 128;
+        for s in 0..STRIPS {
+            let ya = bb - (s + 1) as f64 / STRIPS as f64 * (bb - bt);
+            let yb = bb - s as f64 / STRIPS as f64 * (bb - bt);
+            let c = sample_map(anchors, (s as f64 + 0.5) / STRIPS as f64);
+            root.draw(&Rectangle::new(
+                [(px(bx), px(ya)), (px(bx + BAR_W), px(yb))],
+                color(c).filled(),
+            ))
+            .map_err(render_err)?;
+        }
+        root.draw(&Rectangle::new(
+            [(px(bx), px(bt)), (px(bx + BAR_W), px(bb))],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(render_err)?;
+        for t in &cticks {
+            let py = bb - cmap.t(t.value) * (bb - bt);
+            let len = if t.label.is_some() { 5.0 } else { 3.0 };
+            pixel_line(
+                &root,
+                (px(bx + BAR_W), px(py)),
+                (px(bx + BAR_W + len), px(py)),
+                BLACK.stroke_width(1),
+                None,
+            )?;
+            if let Some(l) = &t.label {
+                root.draw(&Text::new(
+                    l.text(),
+                    (px(bx + BAR_W + 8.0), px(py)),
+                    font(FONT_TICK).pos(Pos::new(HPos::Left, VPos::Center)),
+                ))
+                .map_err(render_err)?;
+            }
+        }
+        let lx = bx + BAR_W + 8.0 + bar_labels + 10.0 + FONT_LABEL * 0.5;
+        let ly = (bt + bb) / 2.0;
+        root.draw(&Text::new(
+            plain_text(&m.value_label),
+            (px(lx), px(ly)),
+            font(FONT_LABEL)
+                .pos(Pos::new(HPos::Center, VPos::Center))
+                .transform(FontTransform::Rotate270),
+        ))
+        .map_err(render_err)?;
+        sp.close_group(&root)?;
+
+        draw_legend(
+            &root,
+            &mut sp,
+            f.right + bar_block + 6.0,
+            f.top,
+            &ray_entries,
+            Rgb(0xe6, 0xe6, 0xe6),
+        )?;
+        root.present().map_err(render_err)?;
+    }
+    sp.apply(&buf)
 }
 
 // ---------------------------------------------------------------------------
@@ -2085,56 +2277,67 @@ fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
         right: (w - 15.0 - lw - 15.0).max(left + 60.0),
         bottom: h - BOTTOM_MARGIN,
     };
-    let xs = Scale::new(hg.x_axis.log, x0, x1, f.left, f.right);
-    let ys = Scale::new(log_y, y0, y1, f.bottom, f.top);
-
-    let mut svg = Svg::new(hg.width, hg.height);
-    draw_title(&mut svg, hg.width, &hg.title);
-    draw_axes(
-        &mut svg,
-        &f,
-        &xs,
-        &ys,
-        &xticks,
-        &yticks,
-        &hg.x_axis.title(),
-        &hg.y_axis.title(),
-        true,
-    );
-    svg.clip_rect("plot-area", &f);
-    svg.raw("<g class=\"data\" clip-path=\"url(#plot-area)\">\n");
-    svg.open_group("series", 0, &hg.name, " data-kind=\"bars\"");
-    let base = if log_y { f.bottom } else { ys.map(0.0) };
-    let narrow = (f.right - f.left) / hg.density.len() as f64 <= 4.0;
-    let stroke = if narrow {
-        ""
-    } else {
-        " stroke=\"#ffffff\" stroke-width=\"0.7\""
-    };
-    for (e, &d) in hg.bin_edges.windows(2).zip(hg.density) {
-        if log_y && d <= 0.0 {
-            continue;
+    let (tx, ty) = (transform(hg.x_axis.log), transform(log_y));
+    let mut buf = String::new();
+    let mut sp = Splices::default();
+    {
+        let root = SVGBackend::with_string(&mut buf, (hg.width, hg.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(render_err)?;
+        draw_title(&root, hg.width, &hg.title)?;
+        let mut chart = chart_in(
+            &root,
+            &f,
+            TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
+            TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
+        )?;
+        draw_mesh(&mut chart, &hg.x_axis.title(), &hg.y_axis.title(), true)?;
+        sp.put(&root, "<g class=\"data\">")?;
+        sp.open_group(&root, "series", 0, &hg.name, " data-kind=\"bars\"")?;
+        let (xr, yr) = (chart.x_range(), chart.y_range());
+        let base = if log_y { yr.start } else { 0.0 };
+        let narrow = (f.right - f.left) / hg.density.len() as f64 <= 4.0;
+        let mut bars = Vec::new();
+        for (e, &d) in hg.bin_edges.windows(2).zip(hg.density) {
+            if log_y && d <= 0.0 {
+                continue;
+            }
+            let xa = tx(e[0]).clamp(xr.start, xr.end);
+            let xb = tx(e[1]).clamp(xr.start, xr.end);
+            let top = ty(d).clamp(yr.start, yr.end);
+            if xb <= xa {
+                continue;
+            }
+            bars.push(Rectangle::new(
+                [(xa, base), (xb, top)],
+                color(bar_color).mix(0.75).filled(),
+            ));
+            if !narrow {
+                bars.push(Rectangle::new(
+                    [(xa, base), (xb, top)],
+                    WHITE.stroke_width(1),
+                ));
+            }
         }
-        let (xa, xb) = (xs.map(e[0]), xs.map(e[1]));
-        let top = ys.map(d);
-        let (ya, yb) = (top.min(base), top.max(base));
-        let _ = writeln!(
-            svg.buf,
-            "<rect x=\"{xa:.2}\" y=\"{ya:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{}\" fill-opacity=\"0.75\"{stroke}/>",
-            xb - xa,
-            yb - ya,
-            bar_color.hex()
-        );
+        chart.draw_series(bars).map_err(render_err)?;
+        sp.close_group(&root)?;
+        for (i, (s, &c)) in hg.theory.iter().zip(&colors).enumerate() {
+            sp.open_group(&root, "series", i + 1, &s.name, " data-kind=\"theory\"")?;
+            draw_series_body(&chart, s, c, &tx, &ty, log_y)?;
+            sp.close_group(&root)?;
+        }
+        sp.close_group(&root)?;
+        draw_frame(&chart)?;
+        draw_legend(
+            &root,
+            &mut sp,
+            f.right + 15.0,
+            f.top,
+            &legend,
+            Rgb(255, 255, 255),
+        )?;
+        root.present().map_err(render_err)?;
     }
-    svg.close_group();
-    for (i, (s, &c)) in hg.theory.iter().zip(&colors).enumerate() {
-        svg.open_group("series", i + 1, &s.name, " data-kind=\"theory\"");
-        draw_series_body(&mut svg, s, c, &xs, &ys);
-        svg.close_group();
-    }
-    svg.raw("</g>\n");
-    draw_legend(&mut svg, f.right + 15.0, f.top, &legend, "#ffffff");
-    Ok(svg.finish())
+    sp.apply(&buf)
 }
 
 // ---------------------------------------------------------------------------
@@ -2245,14 +2448,59 @@ mod tests {
         s
     }
 
+    /// The text shown in each legend entry (the content of its `<text>`).
     fn legend_texts(svg: &str) -> Vec<String> {
-        let needle = "class=\"legend-text\">";
+        let needle = "<g class=\"legend-entry\"";
         svg.match_indices(needle)
             .map(|(i, _)| {
-                let rest = &svg[i + needle.len()..];
-                xml_unescape(&rest[..rest.find("</text>").unwrap()])
+                let rest = &svg[i..];
+                let rest = &rest[..rest.find("</g>").unwrap()];
+                let t = rest.find("<text").unwrap();
+                let rest = &rest[t..];
+                let body = &rest[rest.find('>').unwrap() + 1..rest.find("</text>").unwrap()];
+                xml_unescape(body.trim())
             })
             .collect()
+    }
+
+    /// Fill colours of the heat-map cells.
+    fn cell_fills(svg: &str) -> Vec<Rgb> {
+        let start = svg.find("<g class=\"heatmap-cells\"").unwrap();
+        let cells = &svg[start..start + svg[start..].find("</g>").unwrap()];
+        cells
+            .match_indices("<rect ")
+            .map(|(i, _)| {
+                let tag = &cells[i..i + cells[i..].find("/>").unwrap()];
+                let hex = &tag[tag.find("fill=\"#").unwrap() + 7..][..6];
+                let c = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).unwrap();
+                Rgb(c(0), c(2), c(4))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn no_markers_left_and_fonts_are_plain_svg_text() {
+        let x = [0.0, 1.0, 2.0];
+        let plot = LinePlot::new("t", Axis::new("x"), Axis::new("y"))
+            .with_series(Series::line("a", &x, &x));
+        let svg = render_line_plot(&plot).unwrap();
+        assert!(!svg.contains(MARK));
+        assert!(svg.contains("<text") && svg.contains("font-family=\"sans-serif\""));
+        assert!(!svg.contains("<image") && !svg.contains("@font-face"));
+    }
+
+    #[test]
+    fn lines_leaving_a_fixed_range_are_clipped_not_clamped() {
+        let runs = clip_polyline(
+            &[(-1.0, 0.5), (0.5, 0.5), (1.0, 2.0), (1.5, 0.5)],
+            (0.0, 2.0, 0.0, 1.0),
+        );
+        assert_eq!(runs.len(), 2);
+        assert_eq!(runs[0][0], (0.0, 0.5));
+        assert_eq!(runs[0][1], (0.5, 0.5));
+        assert!((runs[0][2].1 - 1.0).abs() < 1e-12);
+        assert!((runs[1][0].1 - 1.0).abs() < 1e-12);
+        assert_eq!(runs[1][1], (1.5, 0.5));
     }
 
     #[test]
@@ -2294,7 +2542,9 @@ mod tests {
         assert!(svg.contains("lattice units"));
         assert!(svg.contains("σzz [mg]"));
         assert!(svg.contains("<polygon"), "band is shaded");
-        assert!(svg.contains("stroke-dasharray"), "dashed series");
+        let theory = &svg[svg.find("id=\"series-2-").unwrap()..];
+        let theory = &theory[..theory.find("</g>").unwrap()];
+        assert!(theory.matches("<polyline").count() > 5, "dashed series");
         // No temporary file left behind.
         let dir = path.parent().unwrap();
         let stem = path.file_name().unwrap().to_string_lossy().to_string();
@@ -2319,7 +2569,7 @@ mod tests {
         let svg = render_line_plot(&plot).unwrap();
         assert_well_formed(&svg);
         assert_eq!(svg_series_names(&svg), ["q-model", "OSL"]);
-        assert!(svg.contains("10<tspan"), "decade labels");
+        assert!(svg.contains("10⁻³") && svg.contains("10²"), "decade labels");
 
         let mut bad = err.clone();
         bad[3] = 0.0;
@@ -2437,7 +2687,8 @@ mod tests {
         assert!(svg.contains("data-cells=\"121x60\""));
         // Diverging map: the white midpoint is in the colour bar and both
         // blue (negative) and red (positive) cells are drawn.
-        assert!(svg.contains("stop-color=\"#f7f7f7\""));
+        assert!(svg.contains("data-colormap=\"diverging\""));
+        assert!(svg.contains("#f7f7f7"));
         assert!(svg.contains("data-slope=\"horizontal\""));
         let cmap = ColorMapping::build(ColorScale::Linear, None, &v).unwrap();
         assert!(cmap.diverging);
@@ -2446,15 +2697,7 @@ mod tests {
             cmap.t(neg) < 0.45,
             "negative values below the white midpoint"
         );
-        let fills: Vec<Rgb> = svg
-            .match_indices("<path d=\"")
-            .map(|(i, _)| {
-                let tag = &svg[i..i + svg[i..].find("/>").unwrap()];
-                let hex = &tag[tag.find("fill=\"#").unwrap() + 7..][..6];
-                let c = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).unwrap();
-                Rgb(c(0), c(2), c(4))
-            })
-            .collect();
+        let fills = cell_fills(&svg);
         assert!(
             fills.iter().any(|c| c.2 > c.0 + 40),
             "bluish (tensile) cells"
@@ -2486,7 +2729,7 @@ mod tests {
         assert_well_formed(&svg);
         assert_eq!(svg_ray_names(&svg), ["a", "b"]);
         assert!(
-            svg.contains("stop-color=\"#440154\""),
+            svg.contains("data-colormap=\"viridis\"") && svg.contains("#440154"),
             "viridis for positive data"
         );
         let bad = Heatmap {
