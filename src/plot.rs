@@ -1399,7 +1399,7 @@ fn pixel_line(
 ) -> Result<(), PlotError> {
     match dash {
         Some((d, g)) => root.draw(&DashedPathElement::new(
-            vec![a, b].into_iter(),
+            vec![a, b],
             d as i32,
             g as i32,
             style,
@@ -1540,7 +1540,7 @@ fn chart_polyline(
     for run in clip_polyline(pts, (xr.start, xr.end, yr.start, yr.end)) {
         match dash {
             Some((d, g)) => area.draw(&DashedPathElement::new(
-                run.into_iter(),
+                run,
                 d as i32,
                 g as i32,
                 style,
