@@ -3,6 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use forcelattice::ensemble::{self, EnsembleOptions, Partial, CHECKPOINT, PARTIAL};
+use forcelattice::pictures;
 use forcelattice::propagation::propagate;
 use forcelattice::report::{write_atomic, write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
@@ -137,7 +138,12 @@ fn finish_ensemble(
     write_result(dir, &doc, overwrite)
         .with_context(|| format!("writing results to {}", dir.display()))?;
     if !no_plots {
-        forcelattice::pictures::base_plot(dir, sc, &e.outcome)
+        let info = pictures::EnsembleInfo {
+            samples: e.samples,
+            histogram: doc.force_histogram.as_ref(),
+        };
+        let field = pictures::mean_field(sc);
+        pictures::write_pictures(dir, sc, &e.outcome, field.as_ref(), info)
             .with_context(|| format!("plotting into {}", dir.display()))?;
     }
     let _ = std::fs::remove_file(dir.join(CHECKPOINT));
@@ -225,14 +231,22 @@ fn run_command(
     if shard.is_some() {
         bail!("--shard splits the realisations of a noisy rule; this scenario's rule is deterministic");
     }
+    // With plots, a point-load response also records the heat map's layers (pictures only:
+    // take_field removes them again before result.json is written).
+    let run_sc = if no_plots {
+        sc.clone()
+    } else {
+        pictures::recording_scenario(&sc)
+    };
     let t0 = Instant::now();
-    let outcome = propagate(&sc)?;
+    let mut outcome = propagate(&run_sc)?;
     let secs = t0.elapsed().as_secs_f64();
+    let field = pictures::take_field(&sc, &mut outcome);
     let doc = ResultDoc::new(&sc, &outcome, secs, 1);
     write_result(&dir, &doc, overwrite)
         .with_context(|| format!("writing results to {}", dir.display()))?;
     if !no_plots {
-        forcelattice::pictures::base_plot(&dir, &sc, &outcome)
+        pictures::write_pictures(&dir, &sc, &outcome, field.as_ref(), Default::default())
             .with_context(|| format!("plotting into {}", dir.display()))?;
     }
     print!("{}", doc.summary());

@@ -1,15 +1,55 @@
-//! Pictures written next to result.json: SVG plots of what a run found.
+//! Pictures written next to result.json: SVG plots of what a run found, each beside the theory
+//! it should be compared with.
+//!
+//! | file | when | what |
+//! |---|---|---|
+//! | `base.svg` | always | base profile σzz(x); for a loaded wedge σzz/(ρg h) against x/(χh) with the continuum solution; for an ensemble the mean ± 1 standard error as a band |
+//! | `profiles.svg` | profiles requested | every recorded profile; wedges in radial scaling (σzz/(ρg z) against x/(χz): the curves collapse when the stress field is radial); ensembles with bands; noisy responses with the exact mean recursion |
+//! | `response.svg` | point-load response | depth × x heat map of σzz with the predicted characteristic rays |
+//! | `response_sigma_zz.csv` | point-load response | the heat map's data |
+//! | `force_histogram.svg` | `output.force_histogram` | P(v) with the theory curve where one exists |
+//!
+//! A *point-load response* is a scenario with weightless grains (`grain_weight = 0`), no
+//! overload and exactly one point load. Its heat map needs σzz at many depths: the run records up
+//! to [`HEATMAP_LAYERS`] extra, evenly spaced profiles ([`recording_scenario`]) which are taken
+//! out of the outcome again before result.json is written ([`take_field`]). A noisy response
+//! (an ensemble) is mapped from the exact ensemble-mean recursion
+//! ([`crate::mean_response::exact_mean`], one deterministic run), with the mean rays of the
+//! averaged layer operator ([`crate::mean_response::mean_rays`]); the Monte Carlo mean is shown,
+//! with its error band, against the same recursion in `base.svg` and `profiles.svg`.
+//!
+//! Predicted rays ([`predicted_rays`]) for a load at `(x0, z0)`:
+//! - two-ray (OSL) rules: `x = x0 + λ± (z − z0)`, λ± from [`OslModel::slopes`] of the rule
+//!   (`symmetric` ±tan θ; `asymmetric` +tan θR, −tan θL; `three_neighbour` ±c0;
+//!   `trollope_rectified` +tan θ, −tan θ/k), mirrored in the left half of a poured wedge;
+//! - `trollope`: the two diagonals ±tan θ and the load's own row (horizontal), from the load to
+//!   where its row force ends (the left wall of a slab, the centreline of a wedge);
+//! - `q_model`: one ray along the mean drift Σ q_j dx_j per layer (vertical for symmetric q).
 
 use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
-use crate::plot::{line_plot, Axis, LinePlot, PlotError, Series};
-use crate::propagation::Outcome;
-use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario};
-use std::path::Path;
+use crate::plot::{
+    heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
+    Ray, Series, PALETTE,
+};
+use crate::propagation::{Outcome, Profile};
+use crate::report::HistogramDoc;
+use crate::scenario::{Construction, LatticeSpec, NominalRule, RuleSpec, Scenario};
+use std::path::{Path, PathBuf};
+
+/// Most depths recorded for the response heat map.
+pub const HEATMAP_LAYERS: usize = 200;
 
 /// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a closed model exists.
 pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
+    continuum_wedge_szz(sc, xs, sc.lattice.layers() as f64)
+}
+
+/// Continuum σzz(x) (ρg = 1) at depth `h` below the apex of a wedge, where a closed model
+/// exists: the OSL solution along the characteristics for the two-ray rules and the rectified
+/// Trollope rule, PHYSICS.md's closed form for Trollope's rule; `None` for the q-model or a
+/// slab.
+pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>> {
     let LatticeSpec::Wedge {
-        layers,
         surface_slope,
         construction,
         ..
@@ -17,7 +57,9 @@ pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
     else {
         return None;
     };
-    let h = *layers as f64;
+    if h <= 0.0 {
+        return None;
+    }
     let chi = *surface_slope;
     let c = match construction {
         Construction::Sieved => CConstruction::Sieved,
@@ -42,30 +84,633 @@ pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
         .map(|v| v.iter().map(|s| s.szz).collect())
 }
 
-/// Plot the base profile (σzz / ρg) with the continuum prediction overlaid, as `dir/base.svg`.
-pub fn base_plot(dir: &Path, sc: &Scenario, out: &Outcome) -> Result<(), PlotError> {
-    let b = &out.base;
-    let w = sc.load.grain_weight;
-    let rho_g = w / (out.column_spacing * out.layer_spacing);
-    let (ys, ylabel): (Vec<f64>, &str) = if rho_g > 0.0 {
-        (b.sigma_zz.iter().map(|v| v / rho_g).collect(), "σzz / ρg")
-    } else {
-        (b.sigma_zz.clone(), "σzz")
-    };
-    let theory = if rho_g > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0 {
-        continuum_wedge_base(sc, &b.x)
+/// True for a point-load response: weightless grains, no overload, exactly one point load.
+pub fn is_point_response(sc: &Scenario) -> bool {
+    sc.load.grain_weight == 0.0 && sc.load.overload == 0.0 && sc.load.point_loads.len() == 1
+}
+
+/// Profile layers recorded for the response heat map: up to [`HEATMAP_LAYERS`] evenly spaced
+/// layers below the load, ending at the base. Empty unless [`is_point_response`].
+pub fn heatmap_layers(sc: &Scenario) -> Vec<usize> {
+    if !is_point_response(sc) {
+        return Vec::new();
+    }
+    let layers = sc.lattice.layers();
+    let first = sc.load.point_loads[0].layer + 1;
+    if first > layers {
+        return Vec::new();
+    }
+    let n = layers - first + 1;
+    let m = n.min(HEATMAP_LAYERS);
+    let mut v: Vec<usize> = (0..m)
+        .map(|i| {
+            if m == 1 {
+                layers
+            } else {
+                first + (i * (n - 1) + (m - 1) / 2) / (m - 1)
+            }
+        })
+        .collect();
+    v.dedup();
+    v
+}
+
+/// A copy of `sc` that also records the heat-map layers ([`heatmap_layers`]), for pictures
+/// only: run it instead of `sc`, then call [`take_field`] before writing results.
+pub fn recording_scenario(sc: &Scenario) -> Scenario {
+    let mut s = sc.clone();
+    for l in heatmap_layers(sc) {
+        if l != sc.lattice.layers() && !s.output.profiles.contains(&l) {
+            s.output.profiles.push(l);
+        }
+    }
+    s
+}
+
+/// σzz of a point-load response on a regular (depth × x) grid, for the heat map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResponseField {
+    /// Column centres (spacing: the lattice's column spacing).
+    pub x: Vec<f64>,
+    /// Depths: a few rows above and at the load's layer (zero: nothing crosses above the load),
+    /// then the recorded layers below it.
+    pub z: Vec<f64>,
+    /// σzz, row-major: `sigma_zz[k * x.len() + i]` at `(x[i], z[k])`.
+    pub sigma_zz: Vec<f64>,
+    /// Where the numbers come from, for titles (`"lattice"`, `"exact ensemble mean"`).
+    pub source: &'static str,
+}
+
+/// Build the heat-map field from an outcome of [`recording_scenario`]`(sc)` and cut the
+/// outcome's profiles back to the ones `sc` asks for. `None` unless `sc` is a point-load
+/// response.
+pub fn take_field(sc: &Scenario, out: &mut Outcome) -> Option<ResponseField> {
+    let field = if is_point_response(sc) {
+        let mut rows: Vec<&Profile> = out.profiles.iter().collect();
+        rows.push(&out.base);
+        rows.sort_by_key(|p| p.layer);
+        rows.dedup_by_key(|p| p.layer);
+        grid_field(sc, &rows, out.column_spacing, "lattice")
     } else {
         None
     };
-    let title = format!("{}: base at depth {}", sc.name, b.z);
-    let mut plot = LinePlot::new(
-        title,
-        Axis::new("x").with_unit("layer spacings"),
-        Axis::new(ylabel),
-    )
-    .with_series(Series::line("lattice", &b.x, &ys));
-    if let Some(t) = &theory {
-        plot = plot.with_series(Series::line("continuum OSL", &b.x, t).dashed());
+    out.profiles
+        .retain(|p| sc.output.profiles.contains(&p.layer));
+    field
+}
+
+/// The heat-map field of a noisy point-load response: the exact ensemble-mean recursion at the
+/// heat-map layers. `None` unless `sc` is a point-load response (or the recursion fails).
+pub fn mean_field(sc: &Scenario) -> Option<ResponseField> {
+    if !is_point_response(sc) {
+        return None;
     }
-    line_plot(dir.join("base.svg"), &plot)
+    let mut o = crate::mean_response::exact_mean(&recording_scenario(sc)).ok()?;
+    let mut f = take_field(sc, &mut o)?;
+    f.source = "exact ensemble mean";
+    Some(f)
+}
+
+fn grid_field(
+    sc: &Scenario,
+    rows: &[&Profile],
+    spacing: f64,
+    source: &'static str,
+) -> Option<ResponseField> {
+    let (lo, hi) = rows
+        .iter()
+        .flat_map(|p| p.x.iter())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    if !(lo.is_finite() && hi.is_finite() && spacing > 0.0) {
+        return None;
+    }
+    let nx = ((hi - lo) / spacing).round() as usize + 1;
+    let x: Vec<f64> = (0..nx).map(|i| lo + i as f64 * spacing).collect();
+    let z0 = sc.load.point_loads[0].layer as f64 * (rows[0].z / rows[0].layer.max(1) as f64);
+    // A few zero rows above the load keep it (and a horizontal ray through it) off the frame.
+    let dz = rows
+        .iter()
+        .map(|p| p.z - z0)
+        .find(|&d| d > 0.0)
+        .unwrap_or(1.0);
+    let pad = (rows.len() / 40).max(1);
+    let mut z: Vec<f64> = (0..=pad).rev().map(|k| z0 - k as f64 * dz).collect();
+    let mut v = vec![0.0; nx * (pad + 1)];
+    for p in rows {
+        if p.z <= z0 {
+            continue;
+        }
+        let mut sum = vec![0.0; nx];
+        let mut cnt = vec![0u32; nx];
+        for (&xx, &s) in p.x.iter().zip(&p.sigma_zz) {
+            let i = (((xx - lo) / spacing).round().max(0.0) as usize).min(nx - 1);
+            sum[i] += s;
+            cnt[i] += 1;
+        }
+        z.push(p.z);
+        v.extend(
+            sum.iter()
+                .zip(&cnt)
+                .map(|(&s, &c)| if c > 0 { s / c as f64 } else { 0.0 }),
+        );
+    }
+    if z.len() < 2 {
+        return None;
+    }
+    Some(crop_field(ResponseField {
+        x,
+        z,
+        sigma_zz: v,
+        source,
+    }))
+}
+
+/// Keep the columns where the response is not negligible (|σzz| > 1e-6 of its maximum), with a
+/// margin of 5 % of the width on either side.
+fn crop_field(f: ResponseField) -> ResponseField {
+    let nx = f.x.len();
+    let max = f.sigma_zz.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if max == 0.0 {
+        return f;
+    }
+    let mut first = nx;
+    let mut last = 0;
+    for row in f.sigma_zz.chunks_exact(nx) {
+        for (i, v) in row.iter().enumerate() {
+            if v.abs() > 1e-6 * max {
+                first = first.min(i);
+                last = last.max(i);
+            }
+        }
+    }
+    if first > last {
+        return f;
+    }
+    let margin = ((last - first + 1) / 20).max(2);
+    let a = first.saturating_sub(margin);
+    let b = (last + margin).min(nx - 1);
+    let sigma_zz = f
+        .sigma_zz
+        .chunks_exact(nx)
+        .flat_map(|row| row[a..=b].iter().copied())
+        .collect();
+    ResponseField {
+        x: f.x[a..=b].to_vec(),
+        z: f.z,
+        sigma_zz,
+        source: f.source,
+    }
+}
+
+fn fmt_slope(s: f64) -> String {
+    format!("{s:+.3}")
+}
+
+/// The characteristic rays a point-load response should follow (see the module docs), from the
+/// load `(x0, z0)`, with names that say what they are. Noisy rules get the mean rays of the
+/// averaged layer operator. Empty unless [`is_point_response`].
+pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
+    if !is_point_response(sc) {
+        return Vec::new();
+    }
+    let load = &sc.load.point_loads[0];
+    let (x0, z0) = (load.x, load.layer as f64);
+    // The left half of a poured wedge runs the mirror image of the rule.
+    let mirrored = matches!(
+        sc.lattice,
+        LatticeSpec::Wedge {
+            construction: Construction::Poured,
+            ..
+        }
+    ) && x0 < 0.0;
+    let m = |s: f64| if mirrored { -s } else { s };
+    let row_end = match &sc.lattice {
+        LatticeSpec::Wedge { .. } => Some(0.0),
+        LatticeSpec::Slab { .. } => None,
+    };
+    let mut rays = Vec::new();
+    if sc.rule.is_noisy() {
+        for (i, r) in crate::mean_response::mean_rays(sc).iter().enumerate() {
+            rays.push(Ray::new(
+                format!(
+                    "mean ray {}: dx/dz = {}, D = {:.3}",
+                    i + 1,
+                    fmt_slope(m(r.speed)),
+                    r.diffusion
+                ),
+                x0,
+                z0,
+                m(r.speed),
+            ));
+        }
+        if let RuleSpec::Trollope { .. } = sc.rule {
+            rays.push(row_ray(x0, z0, row_end, sc));
+        }
+        return rays;
+    }
+    let osl = |model: OslModel, what: [&str; 2]| -> Vec<Ray> {
+        let (lp, lm) = model.slopes();
+        [(lp, what[0]), (lm, what[1])]
+            .iter()
+            .map(|&(s, w)| Ray::new(format!("{w}: dx/dz = {}", fmt_slope(m(s))), x0, z0, m(s)))
+            .collect()
+    };
+    match sc.rule.nominal_rule() {
+        NominalRule::Symmetric { theta } => {
+            osl(OslModel::symmetric(theta), ["ray +tan θ", "ray −tan θ"])
+        }
+        NominalRule::Asymmetric { theta_l, theta_r } => osl(
+            OslModel::asymmetric(theta_l, theta_r),
+            ["ray +tan θR", "ray −tan θL"],
+        ),
+        NominalRule::ThreeNeighbour { theta, alpha } => osl(
+            OslModel::three_neighbour(theta, alpha),
+            ["ray +c0", "ray −c0"],
+        ),
+        NominalRule::TrollopeRectified { theta, k } => osl(
+            OslModel::trollope_rectified(theta, k),
+            ["outward diagonal +tan θ", "inward ray −tan θ/k"],
+        ),
+        NominalRule::Trollope { theta, k } => {
+            let t = theta.tan();
+            if load.via == crate::scenario::LoadVia::Contacts {
+                // Pushes through the upper contacts are carried straight on: two equal
+                // diagonals, no row force.
+                for s in [t, -t] {
+                    rays.push(Ray::new(
+                        format!("diagonal {}: half the load", fmt_slope(m(s))),
+                        x0,
+                        z0,
+                        m(s),
+                    ));
+                }
+                return rays;
+            }
+            // Extra weight: 1/(1+k) of it down the outward diagonal, k/(1+k) down the inward
+            // one, (1−k) tan θ/(1+k) horizontally along its row.
+            rays.push(Ray::new(
+                format!("diagonal {}: 1/(1+k) of the load", fmt_slope(m(t))),
+                x0,
+                z0,
+                m(t),
+            ));
+            rays.push(Ray::new(
+                format!("diagonal {}: k/(1+k)", fmt_slope(m(-t))),
+                x0,
+                z0,
+                m(-t),
+            ));
+            let mut row = row_ray(x0, z0, row_end, sc);
+            row.name = format!(
+                "{}: (1−k)tanθ/(1+k) = {:.3}",
+                row.name,
+                (1.0 - k) * t / (1.0 + k)
+            );
+            rays.push(row);
+            rays
+        }
+        NominalRule::QModel { q } => {
+            // Mean horizontal step per layer: Σ q_j dx_j over the bonds to the lower neighbours.
+            let shape = crate::propagation::Domain::new(sc).parts[0].shape;
+            let drift: f64 = q.iter().zip(shape.bond_dx).map(|(qj, dx)| qj * dx).sum();
+            vec![Ray::new(
+                format!("mean drift: dx/dz = {}", fmt_slope(m(drift))),
+                x0,
+                z0,
+                m(drift),
+            )]
+        }
+    }
+}
+
+fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Scenario) -> Ray {
+    match row_end {
+        // Wedge: the row force runs toward the centreline.
+        Some(c) if x0 != c => Ray::horizontal_to("row (horizontal) to the centreline", x0, z0, c),
+        Some(_) => Ray::horizontal("row (horizontal), centre grain", x0, z0),
+        // Slab: toward the left wall (the leftmost grain of the row).
+        None => {
+            let part = &crate::propagation::Domain::new(sc).parts[0];
+            let left = part.x_off + z0 * part.shape.drift;
+            Ray::horizontal_to("row (horizontal) to the left wall", x0, z0, left)
+        }
+    }
+}
+
+/// What an ensemble run adds to the pictures.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnsembleInfo<'a> {
+    /// Realisations behind the means (0 for a deterministic run).
+    pub samples: u64,
+    /// The pooled force histogram, when requested.
+    pub histogram: Option<&'a HistogramDoc>,
+}
+
+/// Write every picture of a run into `dir` (see the module docs); returns the files written.
+///
+/// `field` is the heat-map field of a point-load response ([`take_field`] for a deterministic
+/// run, [`mean_field`] for an ensemble).
+pub fn write_pictures(
+    dir: &Path,
+    sc: &Scenario,
+    out: &Outcome,
+    field: Option<&ResponseField>,
+    ens: EnsembleInfo<'_>,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let mut files = vec![base_plot_with(dir, sc, out, ens.samples)?];
+    if !out.profiles.is_empty() {
+        files.push(profiles_plot(dir, sc, out, ens.samples)?);
+    }
+    if let Some(f) = field {
+        files.push(response_plot(dir, sc, f)?);
+        files.push(write_field_csv(dir, f)?);
+    }
+    if let Some(h) = ens.histogram {
+        files.push(force_histogram_plot(dir, sc, h)?);
+    }
+    Ok(files)
+}
+
+/// How a profile is scaled for plotting.
+struct Scaling {
+    /// Wedge with weight: x/(χz), σzz/(ρg z).
+    radial: Option<(f64, f64)>,
+    /// σzz divided by this (ρg when grains have weight, else 1).
+    rho_g: f64,
+}
+
+impl Scaling {
+    fn of(sc: &Scenario, out: &Outcome) -> Scaling {
+        let rho_g = sc.load.grain_weight / (out.column_spacing * out.layer_spacing);
+        let radial = match &sc.lattice {
+            LatticeSpec::Wedge { surface_slope, .. } if rho_g > 0.0 => {
+                Some((*surface_slope, rho_g))
+            }
+            _ => None,
+        };
+        Scaling {
+            radial,
+            rho_g: if rho_g > 0.0 { rho_g } else { 1.0 },
+        }
+    }
+
+    fn x(&self, p: &Profile) -> Vec<f64> {
+        match self.radial {
+            Some((chi, _)) => p.x.iter().map(|x| x / (chi * p.z)).collect(),
+            None => p.x.clone(),
+        }
+    }
+
+    fn factor(&self, p: &Profile) -> f64 {
+        match self.radial {
+            Some((_, rg)) => 1.0 / (rg * p.z),
+            None => 1.0 / self.rho_g,
+        }
+    }
+
+    fn axes(&self, sc: &Scenario) -> (Axis, Axis) {
+        match self.radial {
+            Some(_) => (Axis::new("x / (χ z)"), Axis::new("σzz / (ρg z)")),
+            None if sc.load.grain_weight > 0.0 => (
+                Axis::new("x").with_unit("layer spacings"),
+                Axis::new("σzz / ρg").with_unit("layer spacings"),
+            ),
+            None => (
+                Axis::new("x").with_unit("layer spacings"),
+                Axis::new("σzz").with_unit("force / length"),
+            ),
+        }
+    }
+}
+
+/// Scaled lattice curve of a profile: (x, y, band lo, band hi) — the band only for ensembles.
+type Curve = (Vec<f64>, Vec<f64>, Option<(Vec<f64>, Vec<f64>)>);
+
+fn curve(s: &Scaling, p: &Profile) -> Curve {
+    let f = s.factor(p);
+    let x = s.x(p);
+    let y: Vec<f64> = p.sigma_zz.iter().map(|v| v * f).collect();
+    let band = p.sigma_zz_stderr.as_ref().map(|e| {
+        let lo = y.iter().zip(e).map(|(v, e)| v - e * f).collect();
+        let hi = y.iter().zip(e).map(|(v, e)| v + e * f).collect();
+        (lo, hi)
+    });
+    (x, y, band)
+}
+
+/// Theory to overlay on a profile: continuum for a loaded wedge, the exact mean recursion for a
+/// noisy response.
+fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>) -> Option<(String, Vec<f64>)> {
+    let pure_weight =
+        sc.load.grain_weight > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0;
+    if pure_weight {
+        let rho_g = 1.0;
+        return continuum_wedge_szz(sc, &p.x, p.z).map(|t| {
+            let name = match sc.rule {
+                RuleSpec::Trollope { .. } => "continuum (Trollope closed form)",
+                _ => "continuum OSL",
+            };
+            (name.to_string(), t.iter().map(|v| v * rho_g).collect())
+        });
+    }
+    let e = exact?;
+    let q = if e.base.layer == p.layer {
+        &e.base
+    } else {
+        e.profiles.iter().find(|q| q.layer == p.layer)?
+    };
+    (q.x.len() == p.x.len()).then(|| ("exact mean recursion".to_string(), q.sigma_zz.clone()))
+}
+
+/// The exact ensemble-mean recursion of a noisy point-load response (for overlays).
+fn exact_mean_of(sc: &Scenario, samples: u64) -> Option<Outcome> {
+    (samples > 0 && sc.rule.is_noisy() && is_point_response(sc))
+        .then(|| crate::mean_response::exact_mean(sc).ok())
+        .flatten()
+}
+
+fn band_name(samples: u64) -> String {
+    format!("lattice mean ± 1 s.e. ({samples} samples)")
+}
+
+/// Plot the base profile (σzz / ρg) with the continuum prediction overlaid, as `dir/base.svg`.
+///
+/// Kept for callers of the first version; [`write_pictures`] draws the same figure with ensemble
+/// bands.
+pub fn base_plot(dir: &Path, sc: &Scenario, out: &Outcome) -> Result<(), PlotError> {
+    base_plot_with(dir, sc, out, 0).map(|_| ())
+}
+
+fn base_plot_with(
+    dir: &Path,
+    sc: &Scenario,
+    out: &Outcome,
+    samples: u64,
+) -> Result<PathBuf, PlotError> {
+    let b = &out.base;
+    let s = Scaling::of(sc, out);
+    let (xa, ya) = s.axes(sc);
+    let (x, y, band) = curve(&s, b);
+    let exact = exact_mean_of(sc, samples);
+    let theory = theory_for(sc, b, exact.as_ref()).map(|(n, t)| {
+        let f = s.factor(b);
+        (n, t.iter().map(|v| v * f).collect::<Vec<f64>>())
+    });
+    let title = match &sc.lattice {
+        LatticeSpec::Wedge { .. } if s.radial.is_some() => {
+            format!("{}: base pressure at depth h = {}", sc.name, b.z)
+        }
+        _ => format!("{}: base at depth {}", sc.name, b.z),
+    };
+    let mut plot = LinePlot::new(title, xa, ya);
+    plot = match &band {
+        Some((lo, hi)) => plot.with_series(Series::band(band_name(samples), &x, &y, lo, hi)),
+        None => plot.with_series(Series::line("lattice", &x, &y)),
+    };
+    if let Some((n, t)) = &theory {
+        plot = plot.with_series(Series::line(n.clone(), &x, t).dashed());
+    }
+    let path = dir.join("base.svg");
+    line_plot(&path, &plot)?;
+    Ok(path)
+}
+
+fn profiles_plot(
+    dir: &Path,
+    sc: &Scenario,
+    out: &Outcome,
+    samples: u64,
+) -> Result<PathBuf, PlotError> {
+    let s = Scaling::of(sc, out);
+    let (xa, ya) = s.axes(sc);
+    let mut all: Vec<&Profile> = out.profiles.iter().collect();
+    all.push(&out.base);
+    all.sort_by_key(|p| p.layer);
+    all.dedup_by_key(|p| p.layer);
+    let exact = exact_mean_of(sc, samples);
+    let curves: Vec<(Curve, Option<(String, Vec<f64>)>)> = all
+        .iter()
+        .map(|p| {
+            let th = theory_for(sc, p, exact.as_ref()).map(|(n, t)| {
+                let f = s.factor(p);
+                (n, t.iter().map(|v| v * f).collect())
+            });
+            (curve(&s, p), th)
+        })
+        .collect();
+    let title = if s.radial.is_some() {
+        format!(
+            "{}: profiles in radial scaling (they collapse if σ = ρg z s(x/χz))",
+            sc.name
+        )
+    } else {
+        format!("{}: profiles at every recorded depth", sc.name)
+    };
+    let mut plot = LinePlot::new(title, xa, ya);
+    plot.width = 960;
+    // Radial scaling: one continuum curve serves every depth (draw the deepest).
+    let one_theory = s.radial.is_some();
+    for (i, (p, ((x, y, band), th))) in all.iter().zip(&curves).enumerate() {
+        let c = PALETTE[i % PALETTE.len()];
+        let name = format!("z = {}", p.z);
+        plot = match band {
+            Some((lo, hi)) => plot.with_series(
+                Series::band(format!("{name}: mean ± 1 s.e."), x, y, lo, hi).with_color(c),
+            ),
+            None => plot.with_series(Series::line(format!("{name}: lattice"), x, y).with_color(c)),
+        };
+        if let Some((n, t)) = th {
+            if !one_theory {
+                plot = plot.with_series(
+                    Series::line(format!("{name}: {n}"), x, t)
+                        .with_color(c)
+                        .dashed(),
+                );
+            } else if i + 1 == all.len() {
+                plot = plot.with_series(
+                    Series::line(format!("{n} (any depth)"), x, t)
+                        .with_color(crate::plot::Rgb(0, 0, 0))
+                        .dashed(),
+                );
+            }
+        }
+    }
+    let path = dir.join("profiles.svg");
+    line_plot(&path, &plot)?;
+    Ok(path)
+}
+
+fn response_plot(dir: &Path, sc: &Scenario, f: &ResponseField) -> Result<PathBuf, PlotError> {
+    let load = &sc.load.point_loads[0];
+    let title = format!(
+        "{}: σzz response to a point load at x = {}, layer {} ({}, {})",
+        sc.name,
+        load.x,
+        load.layer,
+        sc.rule.kind(),
+        f.source
+    );
+    let mut map = Heatmap {
+        x_axis: Axis::new("x").with_unit("layer spacings"),
+        z_axis: Axis::new("depth z").with_unit("layer spacings"),
+        value_label: "σzz [force / length]".into(),
+        ..Heatmap::new(title, &f.x, &f.z, &f.sigma_zz)
+    };
+    map.width = 1000;
+    map.height = 640;
+    // Sharp rays and diffusing ones differ by orders of magnitude: a logarithmic colour scale
+    // over three decades shows both (signed, on a diverging map, where σzz < 0).
+    map.scale = ColorScale::Log { decades: 3.0 };
+    for r in predicted_rays(sc) {
+        map = map.with_ray(r);
+    }
+    let path = dir.join("response.svg");
+    heatmap(&path, &map)?;
+    Ok(path)
+}
+
+fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> {
+    let mut s = String::from("z [layer spacing],x [layer spacing],sigma_zz [force/length]\n");
+    let nx = f.x.len();
+    for (k, z) in f.z.iter().enumerate() {
+        for (i, x) in f.x.iter().enumerate() {
+            s += &format!("{z},{x},{}\n", f.sigma_zz[k * nx + i]);
+        }
+    }
+    let path = dir.join("response_sigma_zz.csv");
+    crate::report::write_atomic(&path, s.as_bytes()).map_err(|e| PlotError::Io {
+        path: path.clone(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    Ok(path)
+}
+
+fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<PathBuf, PlotError> {
+    let title = format!(
+        "{}: single-grain loads at layer {} ({} values, {} above v = {}, {} negative)",
+        sc.name,
+        h.layer,
+        h.total,
+        h.overflow,
+        h.edges.last().copied().unwrap_or(0.0),
+        h.negative
+    );
+    let mut hist = Histogram {
+        x_axis: Axis::new("v = load / mean load"),
+        y_axis: Axis::new("P(v)"),
+        ..Histogram::new(title, "lattice (pooled)", &h.edges, &h.density)
+    };
+    hist.width = 960;
+    let theory_name = h
+        .theory_name
+        .as_deref()
+        .map(|n| n.split(':').next().unwrap_or(n).to_string());
+    if let (Some(t), Some(n)) = (&h.theory, &theory_name) {
+        hist = hist.with_theory(Series::line(n.clone(), &h.v, t));
+    }
+    let path = dir.join("force_histogram.svg");
+    histogram_plot(&path, &hist)?;
+    Ok(path)
 }

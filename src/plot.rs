@@ -157,8 +157,8 @@ impl Rgb {
     }
 }
 
-/// Default series colours (the "tab10" palette).
-const PALETTE: [Rgb; 10] = [
+/// Default series colours (the "tab10" palette), in the order they are used.
+pub const PALETTE: [Rgb; 10] = [
     Rgb(0x1f, 0x77, 0xb4),
     Rgb(0xff, 0x7f, 0x0e),
     Rgb(0x2c, 0xa0, 0x2c),
@@ -212,7 +212,7 @@ const RAY_COLORS: [Rgb; 5] = [
     Rgb(0x7f, 0xff, 0x00),
 ];
 /// Dash and gap lengths of rays, pixels (cycled).
-const RAY_DASHES: [(u32, u32); 4] = [(10, 5), (4, 4), (16, 4), (2, 4)];
+const RAY_DASHES: [(u32, u32); 4] = [(9, 9), (4, 8), (16, 8), (2, 6)];
 
 fn sample_map(anchors: &[Rgb], t: f64) -> Rgb {
     let t = if t.is_finite() {
@@ -399,7 +399,8 @@ impl<'a> LinePlot<'a> {
 ///
 /// Whenever the data contain negative values (tensile stress), a diverging
 /// blue–white–red map symmetric about zero is used, so negative values stay
-/// visible; otherwise a viridis-like sequential map.
+/// visible; otherwise a viridis-like sequential map. Negative values within
+/// 1e-12 of the largest magnitude count as rounding noise (zero).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ColorScale {
     /// Linear in the value. With negative values: symmetric about zero,
@@ -1539,12 +1540,7 @@ fn chart_polyline(
     let area = chart.plotting_area();
     for run in clip_polyline(pts, (xr.start, xr.end, yr.start, yr.end)) {
         match dash {
-            Some((d, g)) => area.draw(&DashedPathElement::new(
-                run,
-                d as i32,
-                g as i32,
-                style,
-            )),
+            Some((d, g)) => area.draw(&DashedPathElement::new(run, d as i32, g as i32, style)),
             None => area.draw(&PathElement::new(run, style)),
         }
         .map_err(render_err)?;
@@ -1780,6 +1776,9 @@ impl ColorMapping {
     ) -> Result<Self, PlotError> {
         let (vmin, vmax) = min_max(values);
         let maxabs = vmin.abs().max(vmax.abs());
+        // Negative values within rounding (1e-12 of the largest magnitude) of zero are noise,
+        // not tensile stress: they do not switch to the diverging map.
+        let tensile = vmin < -1e-12 * maxabs;
         match scale {
             ColorScale::Linear => {
                 let (mut lo, mut hi) = match range {
@@ -1791,7 +1790,7 @@ impl ColorMapping {
                         }
                         (a, b)
                     }
-                    None => (vmin, vmax),
+                    None => (if tensile { vmin } else { vmin.max(0.0) }, vmax),
                 };
                 if lo < 0.0 {
                     let m = lo.abs().max(hi.abs());
@@ -1831,7 +1830,7 @@ impl ColorMapping {
                 if floor >= maxabs {
                     floor = maxabs / 10.0;
                 }
-                if vmin < 0.0 {
+                if tensile {
                     Ok(ColorMapping {
                         transform: Transform::SymLog { floor, max: maxabs },
                         diverging: true,
