@@ -1,6 +1,7 @@
 //! forcelattice: discrete force-transfer lattice models of granular matter.
 #![deny(missing_docs)]
 
+pub mod catalog;
 pub mod continuum;
 pub mod ensemble;
 pub mod lattice;

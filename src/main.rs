@@ -12,11 +12,24 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-/// Discrete force-transfer lattice models of granular matter.
+/// Discrete force-transfer lattice models of granular matter: stress propagation in sand piles.
 ///
-/// Example: forcelattice run scenarios/poured_wedge.json --out out/poured
+/// A scenario file (JSON) names a lattice, a rule and the loads; `run` propagates the forces
+/// layer by layer and writes result.json, CSV tables and SVG pictures with the theory overlaid.
 #[derive(Parser)]
-#[command(name = "forcelattice", version, about, long_about = None)]
+#[command(
+    name = "forcelattice",
+    version,
+    about,
+    verbatim_doc_comment,
+    after_help = "Examples:
+  forcelattice run scenarios/poured_wedge.json            # the pressure dip: out/poured_wedge/base.svg
+  forcelattice run scenarios/response_trollope.json       # three rays: out/response_trollope/response.svg
+  forcelattice rules                                      # every rule, its parameters and continuum limit
+  forcelattice validate scenarios/sieved_wedge.json --set lattice.layers=800
+
+Run `forcelattice help <command>` for each command's flags."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -26,8 +39,13 @@ struct Cli {
 enum Command {
     /// Run a scenario and write DIR/result.json plus CSV tables and SVG plots.
     ///
+    /// Writes result.json, base.csv, profile_NNNNNN.csv per requested profile, and the pictures
+    /// base.svg (base profile with the continuum solution), profiles.svg, response.svg and
+    /// response_sigma_zz.csv (point-load responses: heat map with the predicted rays) and
+    /// force_histogram.svg/.csv (when requested).
+    ///
     /// Noisy rules (a parameter given as a distribution) run `samples` realisations in parallel
-    /// and report means with standard errors.
+    /// and report means with standard errors; a progress bar is shown on a terminal.
     ///
     /// Examples:
     ///   forcelattice run scenarios/sieved_wedge.json --set lattice.layers=800 --out out/deep
@@ -35,31 +53,34 @@ enum Command {
     ///   forcelattice run --resume out/long_ensemble
     #[command(verbatim_doc_comment)]
     Run {
-        /// Scenario file (JSON); not needed with --resume.
+        /// Scenario file (JSON); not needed with --resume. Example: scenarios/sieved_wedge.json
         scenario: Option<PathBuf>,
-        /// Output directory (default: out/<scenario name>).
-        #[arg(long)]
+        /// Output directory (default: out/<scenario name>). Example: --out out/deep
+        #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// Override a scenario value by dotted path, JSON syntax: --set rule.k=0.3 (repeatable).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
-        /// Replace an existing result in the output directory.
+        /// Replace an existing result.json (and its CSV and SVG files) in the output directory.
         #[arg(long)]
         overwrite: bool,
-        /// Do not write SVG plots.
+        /// Do not write SVG plots (result.json and the CSV tables are still written).
         #[arg(long)]
         no_plots: bool,
-        /// Worker threads for ensembles (default: all cores). Results do not depend on it.
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads for ensembles (0 = all cores). Results do not depend on it.
+        /// Example: --threads 2
+        #[arg(long, default_value_t = 0, value_name = "N")]
         threads: usize,
         /// Run only shard K of N (K = 0 .. N-1): a disjoint range of realisations, written as a
         /// partial result for `forcelattice merge`. Example: --shard 3/8
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
-        /// Continue the interrupted ensemble run whose checkpoint is in DIR.
+        /// Continue the interrupted ensemble run whose checkpoint is in DIR (give no scenario,
+        /// --set or --shard with it). Example: --resume out/long_ensemble
         #[arg(long, value_name = "DIR")]
         resume: Option<PathBuf>,
-        /// Seconds between checkpoints of an ensemble run.
+        /// Seconds between checkpoints (DIR/checkpoint.json) of an ensemble run.
+        /// Example: --checkpoint-every 300
         #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
         checkpoint_every: f64,
     },
@@ -67,26 +88,31 @@ enum Command {
     ///
     /// Example: forcelattice validate scenarios/poured_wedge.json --set rule.theta_left_deg=40
     Validate {
-        /// Scenario file (JSON).
+        /// Scenario file (JSON). Example: scenarios/poured_wedge.json
         scenario: PathBuf,
-        /// Override a scenario value by dotted path (repeatable).
+        /// Override a scenario value by dotted path, JSON syntax (repeatable).
+        /// Example: --set lattice.layers=800
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
+    /// List the rules: their parameters, valid ranges and continuum limits.
+    ///
+    /// Example: forcelattice rules
+    Rules,
     /// Combine the partial results of shards (DIR/partial.json each) into one result.
     ///
     /// Example: forcelattice merge out/s0 out/s1 out/s2 out/s3 --out out/all
     Merge {
-        /// Shard output directories.
+        /// Shard output directories, each holding a partial.json. Example: out/s0 out/s1
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output directory of the merged result.
-        #[arg(long)]
+        /// Output directory of the merged result. Example: --out out/all
+        #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Replace an existing result in the output directory.
+        /// Replace an existing result.json in the output directory.
         #[arg(long)]
         overwrite: bool,
-        /// Do not write SVG plots.
+        /// Do not write SVG plots (result.json and the CSV tables are still written).
         #[arg(long)]
         no_plots: bool,
     },
@@ -278,6 +304,10 @@ fn run() -> Result<()> {
             resume,
             checkpoint_every,
         ),
+        Command::Rules => {
+            print!("{}", forcelattice::catalog::rules_text());
+            Ok(())
+        }
         Command::Validate { scenario, set } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;

@@ -417,31 +417,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// CSV of a profile: a header row with units, then one row per site.
+/// Header of a profile CSV: plain column names with their units in brackets.
+///
+/// Lengths are in layer spacings (h = 1); forces in the units of the scenario's loads (grain
+/// weight, point loads); σ is force per unit horizontal length (the receiving site's Voronoi
+/// width), so ρg = grain_weight / (column_spacing · layer_spacing).
+pub const PROFILE_CSV_HEADER: &str = "layer,z [layer spacing],x [layer spacing],sigma_zz [force/length],sigma_xz [force/length],force_z [force],force_x [force]";
+
+/// CSV of a profile: one header row with units (no comment lines, so pandas, gnuplot and
+/// spreadsheets read it as it is), then one row per site. Ensembles add the standard errors
+/// `sigma_zz_stderr [force/length]` and `sigma_xz_stderr [force/length]`.
 pub fn profile_csv(p: &Profile) -> String {
-    let mut s = String::from(
-        "# forcelattice profile: forces pushed onto layer n from above; sigma = force per unit horizontal length (rho*g = grain_weight / (column_spacing * layer_spacing))\n",
-    );
-    s += &format!("# layer = {}, z = {}\n", p.layer, p.z);
-    match (&p.sigma_zz_stderr, &p.sigma_xz_stderr) {
-        (Some(ez), Some(ex)) => {
-            s += "x,sigma_zz,sigma_xz,force_z,force_x,sigma_zz_stderr,sigma_xz_stderr\n";
-            for i in 0..p.x.len() {
-                s += &format!(
-                    "{},{},{},{},{},{},{}\n",
-                    p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i], ez[i], ex[i]
-                );
-            }
+    let mut s = String::from(PROFILE_CSV_HEADER);
+    let errors = p.sigma_zz_stderr.as_ref().zip(p.sigma_xz_stderr.as_ref());
+    if errors.is_some() {
+        s += ",sigma_zz_stderr [force/length],sigma_xz_stderr [force/length]";
+    }
+    s.push('\n');
+    for i in 0..p.x.len() {
+        s += &format!(
+            "{},{},{},{},{},{},{}",
+            p.layer, p.z, p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i]
+        );
+        if let Some((ez, ex)) = errors {
+            s += &format!(",{},{}", ez[i], ex[i]);
         }
-        _ => {
-            s += "x,sigma_zz,sigma_xz,force_z,force_x\n";
-            for i in 0..p.x.len() {
-                s += &format!(
-                    "{},{},{},{},{}\n",
-                    p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i]
-                );
-            }
-        }
+        s.push('\n');
     }
     s
 }
@@ -465,12 +466,9 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
         )?;
     }
     if let Some(h) = &doc.force_histogram {
-        let mut s = String::from("# forcelattice force histogram: v = load / mean load of the layer's grains, pooled over the ensemble\n");
-        s += &format!(
-            "# layer = {}, total = {}, overflow = {}, negative = {}\n",
-            h.layer, h.total, h.overflow, h.negative
-        );
-        s += "v_lo,v_hi,count,density,theory\n";
+        // Plain header row; the totals repeat on every row so the file stands alone.
+        let mut s =
+            String::from("layer,v_lo,v_hi,count,density,theory_density,total,overflow,negative\n");
         for j in 0..h.counts.len() {
             let t = h
                 .theory
@@ -478,12 +476,16 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
                 .map(|t| t[j].to_string())
                 .unwrap_or_default();
             s += &format!(
-                "{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{}\n",
+                h.layer,
                 h.edges[j],
                 h.edges[j + 1],
                 h.counts[j],
                 h.density[j],
-                t
+                t,
+                h.total,
+                h.overflow,
+                h.negative
             );
         }
         write_atomic(&dir.join("force_histogram.csv"), s.as_bytes())?;

@@ -80,9 +80,10 @@ fn run_writes_result_json_with_the_documented_fields() {
     assert!((fz - total).abs() < 1e-9 * total);
     // CSVs with a header row
     let csv = std::fs::read_to_string(out.join("base.csv")).unwrap();
-    assert!(csv
-        .lines()
-        .any(|l| l == "x,sigma_zz,sigma_xz,force_z,force_x"));
+    assert_eq!(
+        csv.lines().next(),
+        Some(forcelattice::report::PROFILE_CSV_HEADER)
+    );
     assert!(out.join("profile_000030.csv").exists());
 }
 
