@@ -531,6 +531,30 @@ fn exact_mean_of(sc: &Scenario, samples: u64) -> Option<Outcome> {
         .flatten()
 }
 
+/// For a point-load response: the x range where some curve exceeds 1e-3 of the largest value,
+/// widened by 5 % on each side (the rest of a wide slab is empty).
+fn response_x_range(sc: &Scenario, curves: &[&Curve]) -> Option<(f64, f64)> {
+    if !is_point_response(sc) {
+        return None;
+    }
+    let max = curves
+        .iter()
+        .flat_map(|c| c.1.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    if max == 0.0 {
+        return None;
+    }
+    let (a, b) = curves
+        .iter()
+        .flat_map(|c| c.0.iter().zip(&c.1))
+        .filter(|(_, y)| y.abs() > 1e-3 * max)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (&x, _)| {
+            (a.min(x), b.max(x))
+        });
+    let pad = 0.05 * (b - a).max(1.0);
+    (a < b).then_some((a - pad, b + pad))
+}
+
 fn band_name(samples: u64) -> String {
     format!("lattice mean ± 1 s.e. ({samples} samples)")
 }
@@ -563,6 +587,10 @@ fn base_plot_with(
             format!("{}: base pressure at depth h = {}", sc.name, b.z)
         }
         _ => format!("{}: base at depth {}", sc.name, b.z),
+    };
+    let xa = match response_x_range(sc, &[&(x.clone(), y.clone(), None)]) {
+        Some((a, b)) => xa.with_range(a, b),
+        None => xa,
     };
     let mut plot = LinePlot::new(title, xa, ya);
     plot = match &band {
@@ -608,6 +636,10 @@ fn profiles_plot(
     } else {
         format!("{}: profiles at every recorded depth", sc.name)
     };
+    let xa = match response_x_range(sc, &curves.iter().map(|c| &c.0).collect::<Vec<_>>()) {
+        Some((a, b)) => xa.with_range(a, b),
+        None => xa,
+    };
     let mut plot = LinePlot::new(title, xa, ya);
     plot.width = 960;
     // Radial scaling: one continuum curve serves every depth (draw the deepest).
@@ -625,7 +657,7 @@ fn profiles_plot(
             if !one_theory {
                 plot = plot.with_series(
                     Series::line(format!("{name}: {n}"), x, t)
-                        .with_color(c)
+                        .with_color(crate::plot::Rgb(0, 0, 0))
                         .dashed(),
                 );
             } else if i + 1 == all.len() {
@@ -645,12 +677,8 @@ fn profiles_plot(
 fn response_plot(dir: &Path, sc: &Scenario, f: &ResponseField) -> Result<PathBuf, PlotError> {
     let load = &sc.load.point_loads[0];
     let title = format!(
-        "{}: σzz response to a point load at x = {}, layer {} ({}, {})",
-        sc.name,
-        load.x,
-        load.layer,
-        sc.rule.kind(),
-        f.source
+        "{}: σzz below a point load at x = {}, layer {} ({})",
+        sc.name, load.x, load.layer, f.source
     );
     let mut map = Heatmap {
         x_axis: Axis::new("x").with_unit("layer spacings"),
@@ -703,12 +731,30 @@ fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<P
         ..Histogram::new(title, "lattice (pooled)", &h.edges, &h.density)
     };
     hist.width = 960;
+    // The theory on a fine grid (the q-model's mean-field law), else at the bin centres.
+    let vmax = h.edges.last().copied().unwrap_or(1.0);
+    let fine: Vec<f64> = (0..=400).map(|i| vmax * i as f64 / 400.0).collect();
+    let smooth: Option<Vec<f64>> = match &sc.rule {
+        RuleSpec::QModel {
+            neighbours,
+            q: crate::noise::QParam::UniformSimplex,
+        } => Some(
+            fine.iter()
+                .map(|&v| crate::ensemble::q_model_load_density(*neighbours, v))
+                .collect(),
+        ),
+        _ => None,
+    };
     let theory_name = h
         .theory_name
         .as_deref()
-        .map(|n| n.split(':').next().unwrap_or(n).to_string());
-    if let (Some(t), Some(n)) = (&h.theory, &theory_name) {
-        hist = hist.with_theory(Series::line(n.clone(), &h.v, t));
+        .map(|n| n.rsplit(": ").next().unwrap_or(n).to_string());
+    if let Some(n) = &theory_name {
+        match (&smooth, &h.theory) {
+            (Some(t), _) => hist = hist.with_theory(Series::line(n.clone(), &fine, t)),
+            (None, Some(t)) => hist = hist.with_theory(Series::line(n.clone(), &h.v, t)),
+            _ => {}
+        }
     }
     let path = dir.join("force_histogram.svg");
     histogram_plot(&path, &hist)?;
