@@ -259,7 +259,7 @@ const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 
 pub struct MomentScales {
     /// Shifts of m0, m1, m2.
     pub m: [i32; 3],
-    /// Shifts of the products in [`PAIRS`] order.
+    /// Shifts of the products in `PAIRS` order.
     pub mm: [i32; 6],
     /// Where the response is centred (the point load's x).
     pub centre: f64,

@@ -500,13 +500,17 @@ fn curve(s: &Scaling, p: &Profile) -> Curve {
     (x, y, band)
 }
 
-/// Theory to overlay on a profile: continuum for a loaded wedge, the exact mean recursion for a
-/// noisy response.
-fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>) -> Option<(String, Vec<f64>)> {
+/// Theory to overlay on a profile, as σzz in the lattice's units: the continuum (computed for
+/// ρg = 1, times `rho_g`) for a loaded wedge, the exact mean recursion for a noisy response.
+fn theory_for(
+    sc: &Scenario,
+    p: &Profile,
+    exact: Option<&Outcome>,
+    rho_g: f64,
+) -> Option<(String, Vec<f64>)> {
     let pure_weight =
         sc.load.grain_weight > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0;
     if pure_weight {
-        let rho_g = 1.0;
         return continuum_wedge_szz(sc, &p.x, p.z).map(|t| {
             let name = match sc.rule {
                 RuleSpec::Trollope { .. } => "continuum (Trollope closed form)",
@@ -578,7 +582,7 @@ fn base_plot_with(
     let (xa, ya) = s.axes(sc);
     let (x, y, band) = curve(&s, b);
     let exact = exact_mean_of(sc, samples);
-    let theory = theory_for(sc, b, exact.as_ref()).map(|(n, t)| {
+    let theory = theory_for(sc, b, exact.as_ref(), s.rho_g).map(|(n, t)| {
         let f = s.factor(b);
         (n, t.iter().map(|v| v * f).collect::<Vec<f64>>())
     });
@@ -621,7 +625,7 @@ fn profiles_plot(
     let curves: Vec<(Curve, Option<(String, Vec<f64>)>)> = all
         .iter()
         .map(|p| {
-            let th = theory_for(sc, p, exact.as_ref()).map(|(n, t)| {
+            let th = theory_for(sc, p, exact.as_ref(), s.rho_g).map(|(n, t)| {
                 let f = s.factor(p);
                 (n, t.iter().map(|v| v * f).collect())
             });
@@ -759,4 +763,55 @@ fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<P
     let path = dir.join("force_histogram.svg");
     histogram_plot(&path, &hist)?;
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The continuum overlay is in the lattice's units: scaled the same way, the two agree.
+    #[test]
+    fn continuum_overlay_matches_the_lattice_in_the_plotted_units() {
+        for rule in [
+            r#"{"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}"#,
+            r#"{"kind": "trollope", "theta_deg": 30, "k": 0.4}"#,
+        ] {
+            let sc = Scenario::from_json_str(&format!(
+                r#"{{"lattice": {{"kind": "wedge", "layers": 120, "surface_slope": 1.7320508075688772, "construction": "poured"}}, "rule": {rule}}}"#
+            ))
+            .unwrap();
+            let out = crate::propagation::propagate(&sc).unwrap();
+            let s = Scaling::of(&sc, &out);
+            let (_, y, _) = curve(&s, &out.base);
+            let (_, t) = theory_for(&sc, &out.base, None, s.rho_g).unwrap();
+            let f = s.factor(&out.base);
+            let n = y.len() as f64;
+            let l1: f64 = y
+                .iter()
+                .zip(&t)
+                .map(|(a, b)| (a - b * f).abs())
+                .sum::<f64>()
+                / n;
+            let peak = y.iter().cloned().fold(0.0, f64::max);
+            assert!(
+                l1 < 0.03 * peak,
+                "{rule}: mean |lattice − continuum| = {l1}, peak {peak}"
+            );
+        }
+    }
+
+    #[test]
+    fn heatmap_layers_are_evenly_spaced_and_end_at_the_base() {
+        let sc = Scenario::from_json_str(
+            r#"{"lattice": {"kind": "slab", "width": 11, "layers": 1000}, "rule": {"kind": "symmetric", "theta_deg": 30},
+                "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 0, "fz": 1}]}}"#,
+        )
+        .unwrap();
+        let l = heatmap_layers(&sc);
+        assert_eq!(l.len(), HEATMAP_LAYERS);
+        assert_eq!((l[0], *l.last().unwrap()), (1, 1000));
+        assert!(l.windows(2).all(|w| w[1] > w[0]));
+        let rec = recording_scenario(&sc);
+        assert_eq!(rec.output.profiles.len(), HEATMAP_LAYERS - 1);
+    }
 }
