@@ -488,6 +488,9 @@ impl Scaling {
 /// Scaled lattice curve of a profile: (x, y, band lo, band hi) — the band only for ensembles.
 type Curve = (Vec<f64>, Vec<f64>, Option<(Vec<f64>, Vec<f64>)>);
 
+/// A named theory curve in the plotted units.
+type Theory = (String, Vec<f64>);
+
 fn curve(s: &Scaling, p: &Profile) -> Curve {
     let f = s.factor(p);
     let x = s.x(p);
@@ -502,12 +505,7 @@ fn curve(s: &Scaling, p: &Profile) -> Curve {
 
 /// Theory to overlay on a profile, as σzz in the lattice's units: the continuum (computed for
 /// ρg = 1, times `rho_g`) for a loaded wedge, the exact mean recursion for a noisy response.
-fn theory_for(
-    sc: &Scenario,
-    p: &Profile,
-    exact: Option<&Outcome>,
-    rho_g: f64,
-) -> Option<(String, Vec<f64>)> {
+fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -> Option<Theory> {
     let pure_weight =
         sc.load.grain_weight > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0;
     if pure_weight {
@@ -622,7 +620,7 @@ fn profiles_plot(
     all.sort_by_key(|p| p.layer);
     all.dedup_by_key(|p| p.layer);
     let exact = exact_mean_of(sc, samples);
-    let curves: Vec<(Curve, Option<(String, Vec<f64>)>)> = all
+    let curves: Vec<(Curve, Option<Theory>)> = all
         .iter()
         .map(|p| {
             let th = theory_for(sc, p, exact.as_ref(), s.rho_g).map(|(n, t)| {
