@@ -450,7 +450,10 @@ struct PlacedLoad {
 struct Engine<'a, K: Kernel> {
     d: &'a Domain,
     kernels: [K; 2],
+    /// Weight of a grain in engine units: 1, or 0 for weightless grains.
     weight: f64,
+    /// The engine's force unit in scenario units (see [`force_unit`]); results are scaled by it.
+    unit: f64,
     light_cone: bool,
     loads: Vec<PlacedLoad>,
     profile_layers: Vec<usize>,
@@ -525,15 +528,18 @@ impl Sink<'_> {
             if frac <= SITE_EPS {
                 return self.deposit(q, j, vq);
             }
-            self.deposit(q, j, [(1.0 - frac) * vq[0], (1.0 - frac) * vq[1]])?;
-            return self.deposit(q, j + 1, [frac * vq[0], frac * vq[1]]);
+            // the second share is the remainder, so the two add up to the force to rounding
+            let a = [(1.0 - frac) * vq[0], (1.0 - frac) * vq[1]];
+            self.deposit(q, j, a)?;
+            return self.deposit(q, j + 1, [vq[0] - a[0], vq[1] - a[1]]);
         }
         // Between our own first site (at −x_own(lo) ≤ 0 in partner coordinates) and the partner's.
         let row = self.rows[p];
         let y_own = -part.x_own(n, row.lo);
         let frac = (y - y_own) / (yq0 - y_own);
-        self.deposit(p, row.lo, [(1.0 - frac) * v[0], (1.0 - frac) * v[1]])?;
-        self.deposit(q, qrow.lo, [frac * vq[0], frac * vq[1]])
+        let a = [(1.0 - frac) * v[0], (1.0 - frac) * v[1]];
+        self.deposit(p, row.lo, a)?;
+        self.deposit(q, qrow.lo, mirror([v[0] - a[0], v[1] - a[1]]))
     }
 }
 
@@ -554,11 +560,13 @@ impl<'a, K: Kernel> Engine<'a, K> {
             .unwrap_or(0)
             + 2;
         let np = d.parts.len();
+        let unit = force_unit(sc);
         let mut loads = Vec::new();
         for (index, pl) in sc.load.point_loads.iter().enumerate() {
-            place_load(d, index, pl.layer, pl.x, [pl.fx, pl.fz], &mut loads)?;
+            let f = [pl.fx / unit, pl.fz / unit];
+            place_load(d, index, pl.layer, pl.x, f, &mut loads)?;
         }
-        let overload = sc.load.overload;
+        let overload = sc.load.overload / unit;
         if overload != 0.0 {
             for n in 0..l {
                 for (p, part) in d.parts.iter().enumerate() {
@@ -595,7 +603,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
         Ok(Engine {
             d,
             kernels,
-            weight: sc.load.grain_weight,
+            weight: if sc.load.grain_weight > 0.0 { 1.0 } else { 0.0 },
+            unit,
             light_cone: sc.load.grain_weight == 0.0 && overload == 0.0,
             loads,
             profile_layers,
@@ -654,13 +663,16 @@ impl<'a, K: Kernel> Engine<'a, K> {
             self.profile(d.layers, &rows)
         };
         let walls = self.walls_out();
-        let row_balance = K::ROW.then_some(self.row_balance);
+        let row_balance = K::ROW.then_some(RowBalance {
+            max_mismatch: self.unit * self.row_balance.max_mismatch,
+            ..self.row_balance
+        });
         Ok(Outcome {
             column_spacing: d.parts[0].shape.spacing,
             layer_spacing: 1.0,
             layers: d.layers,
             grains: d.grains(),
-            total_load: self.total.value().into(),
+            total_load: self.scaled(self.total.value()).into(),
             base,
             profiles,
             walls,
@@ -669,16 +681,21 @@ impl<'a, K: Kernel> Engine<'a, K> {
         })
     }
 
+    /// A force in scenario units.
+    fn scaled(&self, f: Force) -> Force {
+        [self.unit * f[0], self.unit * f[1]]
+    }
+
     fn walls_out(&self) -> Option<Walls> {
         let d = self.d;
         let part = &d.parts[0];
         match (part.extent, d.aliased) {
             (Extent::Box { .. }, false) => Some(Walls {
-                left: self.walls[0][0].value().into(),
-                right: self.walls[0][1].value().into(),
+                left: self.scaled(self.walls[0][0].value()).into(),
+                right: self.scaled(self.walls[0][1].value()).into(),
             }),
             (Extent::Box { .. }, true) => {
-                let r = self.walls[0][1].value();
+                let r = self.scaled(self.walls[0][1].value());
                 Some(Walls {
                     left: mirror(r).into(),
                     right: r.into(),
@@ -885,7 +902,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let d = self.d;
         let mut xs = Vec::new();
         let mut fs: Vec<Force> = Vec::new();
-        let get = |p: usize, i: usize| [self.cur[p].fx[i], self.cur[p].fz[i]];
+        let get = |p: usize, i: usize| self.scaled([self.cur[p].fx[i], self.cur[p].fz[i]]);
         let spacing = d.parts[0].shape.spacing;
         if d.parts.len() == 2 || d.aliased {
             let (p0, p1) = (0, d.partner[0]);
@@ -939,6 +956,28 @@ impl<'a, K: Kernel> Engine<'a, K> {
             sigma_zz,
             sigma_xz,
         }
+    }
+}
+
+/// The engine's internal force unit, in scenario units: the grain weight when grains have weight.
+///
+/// Internally every grain then weighs exactly 1, so the weight a column accumulates over the layers
+/// is summed without the systematic rounding that adding the same non-dyadic weight (say 0.7) to a
+/// large force causes layer after layer (a relative error growing like depth × 1e-16; see "Hard
+/// cases" in the README). Loads are divided by the unit on the way in and results multiplied by it
+/// on the way out: one rounding each, independent of depth. Falls back to 1 for weightless grains or
+/// when a scaled load would not be finite.
+pub fn force_unit(sc: &Scenario) -> f64 {
+    let w = sc.load.grain_weight;
+    if !(w.is_finite() && w > 0.0) {
+        return 1.0;
+    }
+    let ok = |f: f64| (f / w).is_finite();
+    let loads_ok = ok(sc.load.overload) && sc.load.point_loads.iter().all(|p| ok(p.fx) && ok(p.fz));
+    if loads_ok {
+        w
+    } else {
+        1.0
     }
 }
 

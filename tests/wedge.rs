@@ -170,7 +170,9 @@ fn assert_close(a: &[f64], b: &[f64], rel: f64, what: &str) {
         .iter()
         .chain(b)
         .fold(0.0f64, |m, v| m.max(v.abs()))
-        .max(1e-300);
+        // The loads here are O(1): a profile below 1e-30 is rounding noise (e.g. a point load whose
+        // rays all ended on the walls), whose digits need not agree.
+        .max(1e-30);
     for i in 0..a.len() {
         assert!(
             (a[i] - b[i]).abs() <= rel * scale,

@@ -78,7 +78,11 @@ impl Kernel for QModel2 {
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let fz = inc[1] + own[1];
-        [[0.0, self.0.q[0] * fz], [0.0, self.0.q[1] * fz], [0.0, 0.0]]
+        let a = self.0.q[0] * fz;
+        // The last share is the remainder: the shares add up to the load to rounding even though
+        // the fractions sum to 1 only within rounding (or SUM_TOLERANCE), so there is no fixed
+        // per-layer gain or loss compounding with depth (see TwoNeighbour::split).
+        [[0.0, a], [0.0, fz - a], [0.0, 0.0]]
     }
 }
 
@@ -89,10 +93,8 @@ impl Kernel for QModel3 {
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let fz = inc[1] + own[1];
-        [
-            [0.0, self.0.q[0] * fz],
-            [0.0, self.0.q[1] * fz],
-            [0.0, self.0.q[2] * fz],
-        ]
+        let (a, c) = (self.0.q[0] * fz, self.0.q[2] * fz);
+        // The middle share is the remainder (see QModel2); mirror images stay bitwise mirrored.
+        [[0.0, a], [0.0, (fz - a) - c], [0.0, c]]
     }
 }

@@ -68,11 +68,10 @@ impl Kernel for ThreeNeighbour {
         let sum = fz * self.inv_sum;
         let diff = fx * self.inv_sin;
         let f1 = 0.5 * (sum - diff);
-        let f3 = 0.5 * (sum + diff);
-        [
-            [-f1 * self.sin, f1 * self.cos],
-            [0.0, self.alpha * sum],
-            [f3 * self.sin, f3 * self.cos],
-        ]
+        let l = [-f1 * self.sin, f1 * self.cos];
+        let down = self.alpha * sum;
+        // The right diagonal takes the remainder F − l − down (≈ f3 along its bond), so the bond
+        // forces add up to F to rounding, with no fixed per-layer bias (see TwoNeighbour::split).
+        [l, [0.0, down], [fx - l[0], (fz - down) - l[1]]]
     }
 }

@@ -91,12 +91,18 @@ impl Kernel for Trollope {
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
-        let (p, q) = self.diagonals(inc);
-        let p2 = p + own[1] * self.p_share;
+        let (_, q) = self.diagonals(inc);
         let q2 = q + own[1] * self.q_share;
+        let l = [-q2 * self.sin, q2 * self.cos];
+        // The outward diagonal p' takes the remainder of the grain's balance, (Fx + w·r_share, Fz + w)
+        // minus q': the diagonals add up to it to rounding, with no fixed per-layer bias compounding
+        // with depth (see TwoNeighbour::split). Mathematically this is p' = p + w/[c(1+k)].
         [
-            [-q2 * self.sin, q2 * self.cos],
-            [p2 * self.sin, p2 * self.cos],
+            l,
+            [
+                (inc[0] + own[1] * self.r_share) - l[0],
+                (inc[1] + own[1]) - l[1],
+            ],
             [0.0, 0.0],
         ]
     }

@@ -78,11 +78,12 @@ impl Kernel for TwoNeighbour {
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
         let f = [inc[0] + own[0], inc[1] + own[1]];
-        let (fl, fr) = self.magnitudes(f);
-        [
-            [fl * self.el[0], fl * self.el[1]],
-            [fr * self.er[0], fr * self.er[1]],
-            [0.0, 0.0],
-        ]
+        let fl = self.lz * f[1] - self.lx * f[0];
+        let l = [fl * self.el[0], fl * self.el[1]];
+        // The right bond takes the remainder F − l (≈ fR eR): the two bond forces add up to F to
+        // rounding. Computing fR from its own rounded coefficients instead would give l + r =
+        // F (1 + δ) with a fixed δ ~ 1e-16 that compounds layer after layer (a relative error
+        // ~ 1e-11 at 10⁶ layers); see "Hard cases" in the README.
+        [l, [f[0] - l[0], f[1] - l[1]], [0.0, 0.0]]
     }
 }
