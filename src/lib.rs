@@ -3,6 +3,7 @@
 
 pub mod continuum;
 pub mod lattice;
+pub mod limits;
 pub mod noise;
 pub mod pictures;
 pub mod plot;

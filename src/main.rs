@@ -2,9 +2,11 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use forcelattice::propagation::propagate;
+use forcelattice::limits::{bytes, check_cost, estimate};
+use forcelattice::propagation::{check_point_loads, propagate};
 use forcelattice::report::{write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -39,6 +41,9 @@ enum Command {
         /// Do not write SVG plots.
         #[arg(long)]
         no_plots: bool,
+        /// Run even if the estimated time, memory or output size is above the limits.
+        #[arg(long)]
+        force: bool,
     },
     /// Check a scenario file without running it.
     ///
@@ -61,9 +66,14 @@ fn run() -> Result<()> {
             set,
             overwrite,
             no_plots,
+            force,
         } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;
+            if !force {
+                check_cost(&sc)?;
+            }
+            check_point_loads(&sc)?;
             let dir = out.unwrap_or_else(|| {
                 let name = if sc.name.is_empty() {
                     scenario
@@ -92,22 +102,46 @@ fn run() -> Result<()> {
                 forcelattice::pictures::base_plot(&dir, &sc, &outcome)
                     .with_context(|| format!("plotting into {}", dir.display()))?;
             }
-            print!("{}", doc.summary());
-            println!("wrote {}", dir.join("result.json").display());
+            say(&format!(
+                "{}wrote {}\n",
+                doc.summary(),
+                dir.join("result.json").display()
+            ));
             Ok(())
         }
         Command::Validate { scenario, set } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;
-            println!(
-                "{}: valid ({} layers, rule {})",
+            let cost = check_cost(&sc);
+            if cost.is_ok() {
+                check_point_loads(&sc)?;
+            }
+            let e = estimate(&sc);
+            say(&format!(
+                "{}: valid ({} layers, rule {}); estimated {:.3e} grains, {:.3e} grain updates (~{:.1} s), peak memory {}, output {}\n",
                 scenario.display(),
                 sc.lattice.layers(),
-                serde_json::to_string(&sc.rule)?
-            );
+                serde_json::to_string(&sc.rule)?,
+                e.grains,
+                e.grain_updates,
+                e.seconds,
+                bytes(e.memory_bytes),
+                bytes(e.output_bytes)
+            ));
+            if let Err(e) = cost {
+                say(&format!(
+                    "note: `run` would refuse it without --force: {e}\n"
+                ));
+            }
             Ok(())
         }
     }
+}
+
+/// Print to stdout; a closed pipe (`forcelattice run ... | head -1`) is not an error worth a panic.
+fn say(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
 }
 
 fn main() -> ExitCode {

@@ -18,7 +18,7 @@ use crate::rules::{
     Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TwoNeighbour,
 };
 use crate::scenario::{
-    Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides, Symmetry,
+    Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides, Symmetry, TensionMode,
 };
 use serde::Serialize;
 use thiserror::Error;
@@ -40,6 +40,32 @@ pub enum PropagationError {
     /// A noisy rule was given to the deterministic engine.
     #[error("rule parameters drawn per grain need the ensemble engine (forcelattice::ensemble); propagate() runs fixed rules only")]
     NoisyRule,
+    /// A force became NaN or infinite: an overflow or a singular rule, never a result.
+    #[error("a force became {what} at layer {layer}, x = {x:.6} ({detail}); stopping: this is an overflow or a degenerate rule, not a result. Check the load magnitudes (forces must stay far below 1e308) and the rule's parameters")]
+    NonFinite {
+        /// Layer of the grain where it first appeared.
+        layer: usize,
+        /// Position of that grain.
+        x: f64,
+        /// "NaN" or "infinite".
+        what: &'static str,
+        /// Which force.
+        detail: String,
+    },
+    /// `tension = "forbid"` and a contact would pull.
+    #[error("tension = \"forbid\": the grain at layer {layer}, x = {x:.6} would pull on its {contact} contact (force {force:.6e}, below -{rtol:e} times the layer's largest contact force); cohesionless grains cannot hold this load with this rule. Remove \"tension\": \"forbid\" to run anyway and count tensile contacts in diagnostics.tensile_contacts")]
+    Tension {
+        /// Layer of the grain.
+        layer: usize,
+        /// Position of the grain.
+        x: f64,
+        /// Which contact (down-left, down-right, vertical, row).
+        contact: &'static str,
+        /// The contact force magnitude (negative: pulling).
+        force: f64,
+        /// The relative tolerance ([`TENSION_RTOL`]).
+        rtol: f64,
+    },
     /// A point load does not fall on the lattice.
     #[error("load.point_loads[{index}]: x = {x} is outside layer {layer}, whose grains span [{min:.6}, {max:.6}]")]
     LoadOutside {
@@ -54,6 +80,102 @@ pub enum PropagationError {
         /// Rightmost grain.
         max: f64,
     },
+}
+
+/// A contact counts as tensile when its force is below `−TENSION_RTOL` times the largest contact
+/// force magnitude in its layer: smaller pulls are indistinguishable from rounding (a bond that
+/// should carry exactly nothing, e.g. beside a ray, carries ±1e-16 of its neighbours' forces).
+pub const TENSION_RTOL: f64 = 1e-9;
+
+/// Where a contact force was found.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct ContactAt {
+    /// Layer of the grain that pushes through the contact.
+    pub layer: usize,
+    /// Position of that grain.
+    pub x: f64,
+    /// Which contact, in real space: `down-left`, `down-right`, `vertical` or `row` (Trollope's
+    /// horizontal row force passed by the grain).
+    pub contact: &'static str,
+    /// The contact force magnitude (negative: pulling).
+    pub force: f64,
+}
+
+/// Per-run diagnostics: tension and conditioning.
+///
+/// A contact force's magnitude has the sign of its bond force's z component (bonds point down);
+/// Trollope's row force is compressive when ≥ 0.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Diagnostics {
+    /// Contact forces checked: every bond of every grain visited, plus Trollope's row forces.
+    pub contacts: u64,
+    /// Contacts that pull (see [`TENSION_RTOL`]).
+    pub tensile_contacts: u64,
+    /// Smallest contact force magnitude (negative: tensile); `None` if no contact was checked.
+    pub min_force: Option<f64>,
+    /// The first tensile contact: topmost layer, leftmost grain.
+    pub first_tensile: Option<ContactAt>,
+    /// The relative tolerance used for tension ([`TENSION_RTOL`]).
+    pub tension_rtol: f64,
+    /// Condition number of the rule's decomposition ([`crate::limits::condition_number`]).
+    pub condition_number: f64,
+}
+
+impl Default for Diagnostics {
+    fn default() -> Self {
+        Diagnostics {
+            contacts: 0,
+            tensile_contacts: 0,
+            min_force: None,
+            first_tensile: None,
+            tension_rtol: TENSION_RTOL,
+            condition_number: 1.0,
+        }
+    }
+}
+
+/// What one diagnostic pass over a row found (contact magnitudes as signed squares).
+#[derive(Clone, Copy, Debug)]
+struct Scan {
+    mn: f64,
+    mx: f64,
+    count: u64,
+    check: f64,
+}
+
+impl Default for Scan {
+    fn default() -> Self {
+        Scan {
+            mn: f64::INFINITY,
+            mx: 0.0,
+            count: 0,
+            check: 0.0,
+        }
+    }
+}
+
+impl Scan {
+    fn merge(&mut self, o: Scan) {
+        self.mn = self.mn.min(o.mn);
+        self.mx = self.mx.max(o.mx);
+        self.count += o.count;
+        self.check += o.check;
+    }
+}
+
+/// Name of bond `b` of a kernel with `bonds` bonds (`b == bonds` is Trollope's row), in real space.
+fn contact_name(bonds: usize, b: usize, mirrored: bool) -> &'static str {
+    let (left, right) = if mirrored {
+        ("down-right", "down-left")
+    } else {
+        ("down-left", "down-right")
+    };
+    match (bonds, b) {
+        (_, b) if b == bonds => "row",
+        (_, 0) => left,
+        (3, 1) => "vertical",
+        _ => right,
+    }
 }
 
 /// Neumaier-compensated sum (accurate totals over millions of grains).
@@ -189,6 +311,8 @@ pub struct Outcome {
     pub row_balance: Option<RowBalance>,
     /// Grain updates performed (grains visited by the kernel).
     pub grain_updates: u64,
+    /// Tension and conditioning diagnostics.
+    pub diagnostics: Diagnostics,
 }
 
 /// A domain: its parts and how they connect.
@@ -350,6 +474,17 @@ impl Domain {
     }
 }
 
+/// Check that every point load falls on the lattice (what [`propagate`] would refuse), without
+/// running anything. Cost: one pass over each loaded layer.
+pub fn check_point_loads(sc: &Scenario) -> Result<(), PropagationError> {
+    let domain = Domain::new(sc);
+    let mut placed = Vec::new();
+    for (index, pl) in sc.load.point_loads.iter().enumerate() {
+        place_load(&domain, index, pl.layer, pl.x, [pl.fx, pl.fz], &mut placed)?;
+    }
+    Ok(())
+}
+
 /// Run a validated scenario's deterministic propagation.
 pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
     sc.validate()?;
@@ -463,6 +598,12 @@ struct Engine<'a, K: Kernel> {
     total: ForceSum,
     row_balance: RowBalance,
     updates: u64,
+    tension: TensionMode,
+    diag: Diagnostics,
+    /// Per part: the source window of the layer being diagnosed.
+    windows: Vec<(usize, usize)>,
+    /// Per part: the horizontal correction applied to the innermost grain this layer (Trollope).
+    centre_hx: [f64; 2],
 }
 
 /// Where the sites of a layer end up when deposits land on them.
@@ -614,6 +755,13 @@ impl<'a, K: Kernel> Engine<'a, K> {
             total: ForceSum::default(),
             row_balance: RowBalance::default(),
             updates: 0,
+            tension: sc.tension,
+            diag: Diagnostics {
+                condition_number: crate::limits::condition_number(&sc.rule),
+                ..Diagnostics::default()
+            },
+            windows: vec![(0, 0); np],
+            centre_hx: [0.0; 2],
         })
     }
 
@@ -650,6 +798,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             if K::ROW {
                 self.finish_rows(n, &rows, &rows_next, &row_push)?;
             }
+            self.diagnose(n, &rows, &loads)?;
             self.balance_centre(&rows_next);
             std::mem::swap(&mut self.cur, &mut self.next);
             rows = rows_next;
@@ -662,6 +811,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         } else {
             self.profile(d.layers, &rows)
         };
+        self.check_base(&rows)?;
         let walls = self.walls_out();
         let row_balance = K::ROW.then_some(RowBalance {
             max_mismatch: self.unit * self.row_balance.max_mismatch,
@@ -678,7 +828,357 @@ impl<'a, K: Kernel> Engine<'a, K> {
             walls,
             row_balance,
             grain_updates: self.updates,
+            diagnostics: self.diag.clone(),
         })
+    }
+
+    /// The grains of part `p`'s row that may carry force: all of them, or (weightless grains) the
+    /// ones holding force or a load.
+    fn source_window(&self, p: usize, row: Row, loads: &[PlacedLoad]) -> (usize, usize) {
+        let len = row.len();
+        let (mut w0, mut w1) = if self.light_cone {
+            self.cur[p].dirty
+        } else {
+            (0, len)
+        };
+        for l in loads.iter().filter(|l| l.part == p) {
+            let i = (l.site - row.lo) as usize;
+            if w0 >= w1 {
+                (w0, w1) = (i, i + 1);
+            } else {
+                (w0, w1) = (w0.min(i), w1.max(i + 1));
+            }
+        }
+        (w0, w1.min(len))
+    }
+
+    /// The contact forces of grain `i` of part `p` in layer `n`'s row, as signed magnitudes (sign
+    /// of the bond force's z component, or of Trollope's row force `r`), with the
+    /// row force passed on to the next grain. `own` is the grain's own load, `r` the row force it
+    /// receives from its higher-index neighbour.
+    #[inline(always)]
+    fn contacts(&self, p: usize, i: usize, own: Force, r: f64) -> ([f64; 4], f64, bool) {
+        let k = &self.kernels[p.min(1)];
+        let cur = &self.cur[p];
+        let mut out = k.split(i, [cur.fx[i], cur.fz[i]], own);
+        let hx = self.centre_hx[p];
+        if i == 0 && hx != 0.0 {
+            let h = k.horizontal_correction(0, hx);
+            for b in 0..K::BONDS {
+                out[b] = [out[b][0] + h[b][0], out[b][1] + h[b][1]];
+            }
+        }
+        let mut c = [0.0; 4];
+        let mut finite = true;
+        for b in 0..K::BONDS {
+            let v = out[b];
+            finite &= (v[0] + v[1]).is_finite();
+            let m = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            c[b] = if v[1] < 0.0 { -m } else { m };
+        }
+        let mut r2 = r;
+        if K::ROW {
+            r2 = r + k.row_push(i, own);
+            finite &= r2.is_finite();
+            c[K::BONDS] = r2;
+        }
+        (c, r2, finite)
+    }
+
+    /// Visit every grain of part `p`'s diagnosis window, from the high end (where Trollope's row
+    /// force starts at zero) to the low end, with its contacts as signed magnitudes.
+    fn each_grain(
+        &self,
+        p: usize,
+        row: Row,
+        loads: &[PlacedLoad],
+        mut f: impl FnMut(usize, &[f64], bool),
+    ) {
+        let (w0, w1) = self.windows[p];
+        let nc = K::BONDS + usize::from(K::ROW);
+        let mut r = 0.0;
+        for i in (w0..w1).rev() {
+            let own = self.own_load(p, row, loads, i);
+            let (cs, r2, finite) = self.contacts(p, i, own, r);
+            r = r2;
+            f(i, &cs[..nc], finite);
+        }
+    }
+
+    /// One pass over part `p`'s diagnosis window: the smallest and largest signed contact
+    /// magnitude, the number of contacts below `limit`, and a sum that is not finite iff some force
+    /// is not. Grains with their own load, the centre grain and a corrected innermost grain go
+    /// through [`Engine::contacts`]; the others through a tight loop with the uniform weight.
+    fn scan(&self, p: usize, row: Row, loads: &[PlacedLoad], limit: f64) -> Scan {
+        let (w0, w1) = self.windows[p];
+        let mut sc = Scan::default();
+        if w0 >= w1 {
+            return sc;
+        }
+        // special grains (local indices, descending): loaded sites, the centre grain, the grain
+        // corrected by the centreline balance
+        let mut special: Vec<usize> = loads
+            .iter()
+            .filter(|l| l.part == p)
+            .map(|l| (l.site - row.lo) as usize)
+            .collect();
+        if row.centre || self.centre_hx[p] != 0.0 {
+            special.push(0);
+        }
+        special.retain(|&i| i >= w0 && i < w1);
+        special.sort_unstable_by(|a, b| b.cmp(a));
+        special.dedup();
+        let k = &self.kernels[p.min(1)];
+        let cur = &self.cur[p];
+        let own = [0.0, self.weight];
+        let mut r = 0.0;
+        let mut hi = w1;
+        for seg in special.iter().map(|&i| Some(i)).chain([None]) {
+            let lo = seg.map_or(w0, |i| i + 1);
+            // bulk grains lo..hi (from the high end for Trollope, whose row force runs that way),
+            // with independent accumulators per lane so the loop is not latency-bound
+            const L: usize = 4;
+            let (mut mn, mut mx, mut cnt, mut chk) =
+                ([f64::INFINITY; L], [0.0; L], [0u64; L], [0.0; L]);
+            let (fx, fz) = (&cur.fx[lo..hi.max(lo)], &cur.fz[lo..hi.max(lo)]);
+            let mut fold = |l: usize, q: f64, c: f64| {
+                chk[l] += c;
+                mn[l] = if q < mn[l] { q } else { mn[l] };
+                mx[l] = if q.abs() > mx[l] { q.abs() } else { mx[l] };
+                cnt[l] += u64::from(q < limit);
+            };
+            if K::ROW {
+                for j in (0..fx.len()).rev() {
+                    let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
+                    for (l, &q) in m[..K::BONDS].iter().enumerate() {
+                        fold(l, q, q);
+                    }
+                    r += k.row_push(lo + j, own);
+                    fold(L - 1, r, r);
+                }
+            } else {
+                let full = fx.len() / L * L;
+                for c0 in (0..full).step_by(L) {
+                    for l in 0..L {
+                        let j = c0 + l;
+                        let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
+                        for &q in &m[..K::BONDS] {
+                            fold(l, q, q);
+                        }
+                    }
+                }
+                for j in full..fx.len() {
+                    let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
+                    for &q in &m[..K::BONDS] {
+                        fold(0, q, q);
+                    }
+                }
+            }
+            let mut bulk = Scan::default();
+            for l in 0..L {
+                bulk.merge(Scan {
+                    mn: mn[l],
+                    mx: mx[l],
+                    count: cnt[l],
+                    check: chk[l],
+                });
+            }
+            sc.merge(bulk);
+            if let Some(i) = seg {
+                let (cs, r2, _) = self.contacts(p, i, self.own_load(p, row, loads, i), r);
+                r = r2;
+                for &q in &cs[..K::BONDS + usize::from(K::ROW)] {
+                    sc.merge(Scan {
+                        mn: q,
+                        mx: q.abs(),
+                        count: u64::from(q < limit),
+                        check: q,
+                    });
+                }
+                hi = i;
+            }
+        }
+        sc
+    }
+
+    /// The own load of grain `i` of part `p`'s row: its weight (half for the centre grain) plus the
+    /// point loads on it.
+    fn own_load(&self, p: usize, row: Row, loads: &[PlacedLoad], i: usize) -> Force {
+        let w = if row.centre && i == 0 {
+            0.5 * self.weight
+        } else {
+            self.weight
+        };
+        let a = row.lo + i as i64;
+        let mut own = [0.0, w];
+        for l in loads.iter().filter(|l| l.part == p && l.site == a) {
+            own[0] += l.force[0];
+            own[1] += l.force[1];
+        }
+        own
+    }
+
+    /// Per-layer checks on the grains of layer `n` (incident forces in `self.cur`): every contact
+    /// force is recomputed in a separate pass (the bulk loop stays as it is); NaN and infinity stop
+    /// the run where they first appear; tensile contacts are counted, or stop the run when
+    /// `tension = "forbid"`. A counting pass runs only when some contact is negative, and a pass
+    /// that locates a contact only for the first tensile one of the run, or a non-finite force.
+    fn diagnose(
+        &mut self,
+        n: usize,
+        rows: &[Row],
+        loads: &[PlacedLoad],
+    ) -> Result<(), PropagationError> {
+        let d = self.d;
+        let nb = K::BONDS;
+        let nc = nb + usize::from(K::ROW);
+        let np = d.parts.len();
+        let mut total = Scan::default();
+        for p in 0..np {
+            let row = rows[p];
+            let (mut w0, mut w1) = self.source_window(p, row, loads);
+            if self.centre_hx[p] != 0.0 && !row.is_empty() {
+                // the innermost grain took a correction from the centreline balance
+                w0 = 0;
+                w1 = w1.max(1);
+            }
+            self.windows[p] = (w0, w1);
+            self.diag.contacts += ((w1.max(w0) - w0) * nc) as u64;
+            total.merge(self.scan(p, row, loads, f64::NEG_INFINITY));
+        }
+        let at = |(p, i, b): (usize, usize, usize), q: f64| {
+            let part = d.parts[p];
+            ContactAt {
+                layer: n,
+                x: part.x_real(n, rows[p].lo + i as i64),
+                contact: contact_name(nb, b, part.mirrored),
+                force: self.unit * q,
+            }
+        };
+        if !total.check.is_finite() {
+            // locate the first grain with a non-finite force
+            for p in 0..np {
+                let mut bad = None;
+                self.each_grain(p, rows[p], loads, |i, _, finite| {
+                    if !finite {
+                        bad = Some(i);
+                    }
+                });
+                if let Some(i) = bad {
+                    let inc = self.scaled([self.cur[p].fx[i], self.cur[p].fz[i]]);
+                    let what = if inc.iter().any(|v| v.is_nan()) {
+                        "NaN"
+                    } else if inc.iter().any(|v| v.is_infinite()) {
+                        "infinite"
+                    } else {
+                        "NaN or infinite"
+                    };
+                    return Err(PropagationError::NonFinite {
+                        layer: n,
+                        x: d.parts[p].x_real(n, rows[p].lo + i as i64),
+                        what,
+                        detail: format!(
+                            "a contact force of this grain is not finite; its incident force (fx, fz) = ({:e}, {:e})",
+                            inc[0], inc[1]
+                        ),
+                    });
+                }
+            }
+        }
+        if total.mn.is_finite() {
+            let m = self.unit * total.mn;
+            if self.diag.min_force.is_none_or(|v| m < v) {
+                self.diag.min_force = Some(m);
+            }
+        }
+        if total.mn >= 0.0 {
+            return Ok(());
+        }
+        // counting pass: contacts below −TENSION_RTOL × the layer's largest magnitude
+        let limit = -TENSION_RTOL * total.mx;
+        let mut count = 0;
+        for p in 0..np {
+            count += self.scan(p, rows[p], loads, limit).count;
+        }
+        self.diag.tensile_contacts += count;
+        if count == 0 || (self.diag.first_tensile.is_some() && self.tension == TensionMode::Allow) {
+            return Ok(());
+        }
+        // locate the leftmost tensile contact of the layer
+        let mut first: Option<((usize, usize, usize), f64, f64)> = None; // (where, q, x)
+        for p in 0..np {
+            let row = rows[p];
+            let part = d.parts[p];
+            self.each_grain(p, row, loads, |i, cs, _| {
+                for (b, &q) in cs.iter().enumerate() {
+                    if q < limit {
+                        let x = part.x_real(n, row.lo + i as i64);
+                        if first.is_none_or(|f| x < f.2) {
+                            first = Some(((p, i, b), q, x));
+                        }
+                    }
+                }
+            });
+        }
+        if let Some((w, q, _)) = first {
+            let c = at(w, q);
+            self.diag.first_tensile.get_or_insert(c);
+            if self.tension == TensionMode::Forbid {
+                return Err(PropagationError::Tension {
+                    layer: c.layer,
+                    x: c.x,
+                    contact: c.contact,
+                    force: c.force,
+                    rtol: TENSION_RTOL,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// NaN or infinity in the forces arriving on the support or the walls.
+    fn check_base(&self, rows: &[Row]) -> Result<(), PropagationError> {
+        let d = self.d;
+        let n = d.layers;
+        for p in 0..d.parts.len() {
+            let row = rows[p];
+            for i in 0..row.len() {
+                let f = self.scaled([self.cur[p].fx[i], self.cur[p].fz[i]]);
+                if !(f[0].is_finite() && f[1].is_finite()) {
+                    return Err(PropagationError::NonFinite {
+                        layer: n,
+                        x: d.parts[p].x_real(n, row.lo + i as i64),
+                        what: if f[0].is_nan() || f[1].is_nan() {
+                            "NaN"
+                        } else {
+                            "infinite"
+                        },
+                        detail: format!(
+                            "force arriving on the support (fx, fz) = ({:e}, {:e})",
+                            f[0], f[1]
+                        ),
+                    });
+                }
+            }
+        }
+        for (p, w) in self.walls.iter().enumerate() {
+            for (side, s) in ["left", "right"].iter().zip(w) {
+                let f = s.value();
+                if !(f[0].is_finite() && f[1].is_finite()) {
+                    return Err(PropagationError::NonFinite {
+                        layer: n,
+                        x: if *side == "left" {
+                            f64::NEG_INFINITY
+                        } else {
+                            f64::INFINITY
+                        },
+                        what: "infinite",
+                        detail: format!("total force on the {side} wall of part {p}"),
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A force in scenario units.
@@ -721,20 +1221,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let len = row.len();
         let rn = rows_next[p];
         // Source window.
-        let (mut w0, mut w1) = if self.light_cone {
-            self.cur[p].dirty
-        } else {
-            (0, len)
-        };
-        for l in loads.iter().filter(|l| l.part == p) {
-            let i = (l.site - row.lo) as usize;
-            if w0 >= w1 {
-                (w0, w1) = (i, i + 1);
-            } else {
-                (w0, w1) = (w0.min(i), w1.max(i + 1));
-            }
-        }
-        w1 = w1.min(len);
+        let (w0, w1) = self.source_window(p, row, loads);
         if w0 >= w1 {
             return Ok(());
         }
@@ -838,6 +1325,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         };
         let mut mismatch: f64 = 0.0;
         let mut scale: f64 = 0.0;
+        self.centre_hx = [0.0; 2];
         for p in 0..np {
             let part = d.parts[p];
             if rows[p].is_empty() || matches!(part.extent, Extent::Periodic { .. }) {
@@ -849,6 +1337,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                     let q = d.partner[p];
                     let c = 0.5 * (r[p] + r[q]);
                     let hx = c - r[p];
+                    self.centre_hx[p] = hx;
                     mismatch = mismatch.max((r[p] - r[q]).abs());
                     scale = scale.max(r[p].abs()).max(r[q].abs());
                     if hx != 0.0 {

@@ -2,7 +2,7 @@
 //!
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
-use crate::propagation::{ForceXZ, Outcome, Profile, RowBalance, Walls};
+use crate::propagation::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, Walls};
 use crate::scenario::Scenario;
 use serde::Serialize;
 use std::io::Write;
@@ -85,6 +85,8 @@ pub struct ResultDoc {
     pub row_balance: Option<RowBalance>,
     /// Conservation check.
     pub conservation: Conservation,
+    /// Tension and conditioning diagnostics.
+    pub diagnostics: Diagnostics,
     /// Timing.
     pub timing: Timing,
 }
@@ -124,6 +126,7 @@ impl ResultDoc {
                 residual: res.into(),
                 relative,
             },
+            diagnostics: out.diagnostics.clone(),
             timing: Timing {
                 seconds,
                 grain_updates: out.grain_updates,
@@ -180,6 +183,19 @@ impl ResultDoc {
             s += &format!(
                 "walls: left (fx, fz) = ({:.6e}, {:.6e}), right = ({:.6e}, {:.6e})\n",
                 w.left.fx, w.left.fz, w.right.fx, w.right.fz
+            );
+        }
+        let dg = &self.diagnostics;
+        if let Some(t) = &dg.first_tensile {
+            s += &format!(
+                "warning: {} of {} contacts are tensile (pulling); the first at layer {}, x = {:.4} ({} contact, force {:.6e}); min contact force {:.6e}\n",
+                dg.tensile_contacts,
+                dg.contacts,
+                t.layer,
+                t.x,
+                t.contact,
+                t.force,
+                dg.min_force.unwrap_or(0.0)
             );
         }
         if let Some(r) = &self.row_balance {

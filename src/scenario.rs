@@ -94,6 +94,21 @@ pub struct Scenario {
     /// Number of realisations (noisy rules).
     #[serde(default = "one_u64")]
     pub samples: u64,
+    /// What to do with tensile (pulling) contact forces: count them (`"allow"`, the default) or
+    /// stop at the first one (`"forbid"`).
+    #[serde(default)]
+    pub tension: TensionMode,
+}
+
+/// How a run treats contact forces that would pull (cohesionless grains cannot).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TensionMode {
+    /// Run to the end; count tensile contacts in `diagnostics.tensile_contacts`.
+    #[default]
+    Allow,
+    /// Stop at the first grain whose contact would pull, naming its layer and x.
+    Forbid,
 }
 
 fn one_u64() -> u64 {
@@ -501,6 +516,8 @@ impl Scenario {
             p.validate(&format!("rule.{key}"), range)
                 .map_err(|e| invalid(&format!("rule.{key}"), p, e.to_string()))?;
         }
+        crate::limits::check_conditioning(&self.rule)
+            .map_err(|(key, value, allowed)| invalid(&key, value, allowed))?;
         if let RuleSpec::QModel { neighbours, q } = &self.rule {
             if *neighbours != 2 && *neighbours != 3 {
                 return Err(invalid("rule.neighbours", neighbours, "must be 2 or 3"));

@@ -39,6 +39,23 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// Entries past `BONDS` are zero.
     fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3];
 
+    /// Signed magnitudes of the contact forces [`Kernel::split`] pushes down each bond (first
+    /// `BONDS` used): positive when the bond pushes (compression), negative when it pulls. Used by
+    /// the diagnostics; the default derives them from `split` (the sign is that of each bond force's
+    /// z component, since every bond points down). Deterministic kernels override it with the
+    /// cheaper closed form.
+    #[inline(always)]
+    fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let out = self.split(i, inc, own);
+        let mut m = [0.0; 3];
+        for b in 0..Self::BONDS {
+            let v = out[b];
+            let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            m[b] = if v[1] < 0.0 { -n } else { n };
+        }
+        m
+    }
+
     /// Prepare the per-grain coefficients of one row of `len` grains (noisy rules draw them from
     /// `rng`; deterministic rules do nothing and never touch the generator).
     #[inline(always)]

@@ -84,6 +84,12 @@ impl Kernel for QModel2 {
         // per-layer gain or loss compounding with depth (see TwoNeighbour::split).
         [[0.0, a], [0.0, fz - a], [0.0, 0.0]]
     }
+
+    #[inline(always)]
+    fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let fz = inc[1] + own[1];
+        [self.0.q[0] * fz, self.0.q[1] * fz, 0.0]
+    }
 }
 
 impl Kernel for QModel3 {
@@ -96,5 +102,11 @@ impl Kernel for QModel3 {
         let (a, c) = (self.0.q[0] * fz, self.0.q[2] * fz);
         // The middle share is the remainder (see QModel2); mirror images stay bitwise mirrored.
         [[0.0, a], [0.0, (fz - a) - c], [0.0, c]]
+    }
+
+    #[inline(always)]
+    fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let fz = inc[1] + own[1];
+        [self.0.q[0] * fz, self.0.q[1] * fz, self.0.q[2] * fz]
     }
 }

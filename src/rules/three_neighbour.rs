@@ -74,4 +74,11 @@ impl Kernel for ThreeNeighbour {
         // forces add up to F to rounding, with no fixed per-layer bias (see TwoNeighbour::split).
         [l, [0.0, down], [fx - l[0], (fz - down) - l[1]]]
     }
+
+    #[inline(always)]
+    fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let sum = (inc[1] + own[1]) * self.inv_sum;
+        let diff = (inc[0] + own[0]) * self.inv_sin;
+        [0.5 * (sum - diff), self.alpha * sum, 0.5 * (sum + diff)]
+    }
 }

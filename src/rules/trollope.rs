@@ -108,6 +108,12 @@ impl Kernel for Trollope {
     }
 
     #[inline(always)]
+    fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let (p, q) = self.diagonals(inc);
+        [q + own[1] * self.q_share, p + own[1] * self.p_share, 0.0]
+    }
+
+    #[inline(always)]
     fn row_push(&self, _i: usize, own: Force) -> f64 {
         own[1] * self.r_share - own[0]
     }

@@ -86,4 +86,10 @@ impl Kernel for TwoNeighbour {
         // ~ 1e-11 at 10⁶ layers); see "Hard cases" in the README.
         [l, [f[0] - l[0], f[1] - l[1]], [0.0, 0.0]]
     }
+
+    #[inline(always)]
+    fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let (fl, fr) = self.magnitudes([inc[0] + own[0], inc[1] + own[1]]);
+        [fl, fr, 0.0]
+    }
 }
