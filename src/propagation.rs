@@ -873,7 +873,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         for b in 0..K::BONDS {
             let v = out[b];
             finite &= (v[0] + v[1]).is_finite();
-            let m = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            let m = v[0].hypot(v[1]);
             c[b] = if v[1] < 0.0 { -m } else { m };
         }
         let mut r2 = r;
@@ -1037,6 +1037,11 @@ impl<'a, K: Kernel> Engine<'a, K> {
         for p in 0..np {
             let row = rows[p];
             let (mut w0, mut w1) = self.source_window(p, row, loads);
+            let periodic = matches!(d.parts[p].extent, Extent::Periodic { .. });
+            if w0 < w1 && K::ROW && !periodic {
+                // Trollope's row force runs on from the window to the low end of the row
+                w0 = 0;
+            }
             if self.centre_hx[p] != 0.0 && !row.is_empty() {
                 // the innermost grain took a correction from the centreline balance
                 w0 = 0;
@@ -1066,9 +1071,10 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 });
                 if let Some(i) = bad {
                     let inc = self.scaled([self.cur[p].fx[i], self.cur[p].fz[i]]);
-                    let what = if inc.iter().any(|v| v.is_nan()) {
+                    let own = self.scaled(self.own_load(p, rows[p], loads, i));
+                    let what = if inc.iter().chain(&own).any(|v| v.is_nan()) {
                         "NaN"
-                    } else if inc.iter().any(|v| v.is_infinite()) {
+                    } else if inc.iter().chain(&own).any(|v| v.is_infinite()) {
                         "infinite"
                     } else {
                         "NaN or infinite"
@@ -1078,8 +1084,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
                         x: d.parts[p].x_real(n, rows[p].lo + i as i64),
                         what,
                         detail: format!(
-                            "a contact force of this grain is not finite; its incident force (fx, fz) = ({:e}, {:e})",
-                            inc[0], inc[1]
+                            "a contact force of this grain is not finite; its incident force (fx, fz) = ({:e}, {:e}), its own load = ({:e}, {:e})",
+                            inc[0], inc[1], own[0], own[1]
                         ),
                     });
                 }
@@ -1136,10 +1142,26 @@ impl<'a, K: Kernel> Engine<'a, K> {
         Ok(())
     }
 
-    /// NaN or infinity in the forces arriving on the support or the walls.
+    /// NaN or infinity in the forces arriving on the support, on the walls, or in the total load.
     fn check_base(&self, rows: &[Row]) -> Result<(), PropagationError> {
         let d = self.d;
         let n = d.layers;
+        let total = self.scaled(self.total.value());
+        if !(total[0].is_finite() && total[1].is_finite()) {
+            return Err(PropagationError::NonFinite {
+                layer: n,
+                x: 0.0,
+                what: if total.iter().any(|v| v.is_nan()) {
+                    "NaN"
+                } else {
+                    "infinite"
+                },
+                detail: format!(
+                    "the sum of all applied loads (fx, fz) = ({:e}, {:e}) overflowed",
+                    total[0], total[1]
+                ),
+            });
+        }
         for p in 0..d.parts.len() {
             let row = rows[p];
             for i in 0..row.len() {

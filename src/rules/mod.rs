@@ -50,7 +50,7 @@ pub trait Kernel: Clone + Send + Sync + 'static {
         let mut m = [0.0; 3];
         for b in 0..Self::BONDS {
             let v = out[b];
-            let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            let n = v[0].hypot(v[1]);
             m[b] = if v[1] < 0.0 { -n } else { n };
         }
         m

@@ -1,0 +1,126 @@
+//! Tension and non-finite forces: counted and located, or the run stops where they appear.
+
+mod common;
+use common::*;
+use forcelattice::propagation::{propagate, PropagationError};
+use serde_json::json;
+
+#[test]
+fn weighted_piles_have_no_tensile_contacts() {
+    for rule in all_rules() {
+        let o = run(
+            json!({"kind": "wedge", "layers": 200, "surface_slope": 2.5, "construction": "poured"}),
+            rule.clone(),
+            json!({"grain_weight": 1.0, "overload": 0.5}),
+        );
+        let d = &o.diagnostics;
+        assert_eq!(d.tensile_contacts, 0, "{rule}: {d:?}");
+        assert!(d.first_tensile.is_none());
+        assert!(d.min_force.unwrap() > 0.0, "{rule}: {d:?}");
+        assert!(d.contacts > 0);
+    }
+}
+
+#[test]
+fn three_neighbour_point_response_pulls_and_is_reported() {
+    // A grain that receives a diagonal force cannot pass it on without tension in the opposite
+    // diagonal: f3 = ½ f (cos θ/(cos θ + α) − 1) < 0 (the lattice artefact of PHYSICS.md).
+    let lattice = json!({"kind": "slab", "width": 201, "layers": 100, "sides": "periodic"});
+    let rule = json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5});
+    let load = json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 0, "fz": 1.0}]});
+    let o = run(lattice.clone(), rule.clone(), load.clone());
+    let d = &o.diagnostics;
+    assert!(d.tensile_contacts > 0);
+    let t = d.first_tensile.expect("located");
+    assert_eq!(t.layer, 1, "{t:?}");
+    assert!((t.x.abs() - 1.0).abs() < 1e-9, "{t:?}"); // spacing tan 45° = 1
+    assert!(t.x < 0.0, "leftmost first: {t:?}");
+    // f = 1/(2 cos θ + α ... ): the exact value of the pulling contact
+    let (c, a) = (45f64.to_radians().cos(), 0.5);
+    let f = 0.5 / (c + a); // diagonal force arriving at x = ±1
+    let want = 0.5 * f * (c / (c + a) - 1.0);
+    assert!((t.force - want).abs() < 1e-12, "{} vs {want}", t.force);
+    assert!(d.min_force.unwrap() <= t.force);
+
+    // tension = "forbid": the run stops at that grain
+    let mut sc = scenario(lattice, rule, load);
+    sc.tension = forcelattice::scenario::TensionMode::Forbid;
+    match propagate(&sc) {
+        Err(e @ PropagationError::Tension { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("layer 1") && m.contains("x = -1.000000"), "{m}");
+            assert!(m.contains("down-right"), "{m}");
+        }
+        other => panic!("expected a tension error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_sideways_pull_on_a_two_neighbour_grain_is_tensile() {
+    // fL = (Fz sin θ − Fx cos θ)/sin 2θ < 0 when Fx > Fz tan θ
+    let o = run(
+        json!({"kind": "slab", "width": 41, "layers": 40, "sides": "walls"}),
+        json!({"kind": "symmetric", "theta_deg": 30}),
+        json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 10, "fx": 3.0, "fz": 1.0}]}),
+    );
+    let t = o.diagnostics.first_tensile.expect("tensile");
+    assert_eq!(t.layer, 10);
+    assert!(t.x.abs() < 1e-9);
+    assert_eq!(t.contact, "down-left");
+    let th = 30f64.to_radians();
+    let want = (th.sin() - 3.0 * th.cos()) / (2.0 * th).sin();
+    assert!((t.force - want).abs() < 1e-12, "{} vs {want}", t.force);
+    // the pulling bond passes its pull on down the left ray: one tensile contact per layer
+    assert_eq!(o.diagnostics.tensile_contacts, 30);
+}
+
+#[test]
+fn trollope_row_force_pulling_is_tensile() {
+    // A horizontal load toward +x enters the row force passed toward −x with a minus sign.
+    let o = run(
+        json!({"kind": "slab", "width": 21, "layers": 30, "sides": "walls"}),
+        json!({"kind": "trollope", "theta_deg": 30, "k": 0.5}),
+        json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 4, "fx": 1.0, "fz": 0.0}]}),
+    );
+    let d = &o.diagnostics;
+    let t = d.first_tensile.expect("tensile");
+    assert_eq!((t.layer, t.contact), (4, "row"), "{t:?}");
+    assert!((t.force + 1.0).abs() < 1e-12, "{t:?}");
+    assert!(
+        d.tensile_contacts >= 10,
+        "every grain left of the load passes −1: {d:?}"
+    );
+}
+
+#[test]
+fn overflow_stops_the_run_where_it_appears() {
+    // 1e308 on one grain: its bonds carry 1e308 / (2 cos 80°) = inf
+    let sc = scenario(
+        json!({"kind": "slab", "width": 11, "layers": 20, "sides": "walls"}),
+        json!({"kind": "symmetric", "theta_deg": 80}),
+        json!({"grain_weight": 1.0, "point_loads": [{"x": 0.0, "layer": 2, "fz": 1e308}]}),
+    );
+    match propagate(&sc) {
+        Err(e @ PropagationError::NonFinite { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("layer 2") && m.contains("x = 0.000000"), "{m}");
+            assert!(m.contains("infinite") || m.contains("NaN"), "{m}");
+        }
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+    // two loads whose sum overflows: the total load is not a number, so nothing is reported
+    let sc = scenario(
+        json!({"kind": "slab", "width": 11, "layers": 20, "sides": "walls"}),
+        json!({"kind": "symmetric", "theta_deg": 30}),
+        json!({"grain_weight": 1.0, "point_loads": [
+            {"x": -2.309401076758503, "layer": 2, "fz": 1.5e308},
+            {"x": 2.309401076758503, "layer": 2, "fz": 1.5e308}
+        ]}),
+    );
+    match propagate(&sc) {
+        Err(e @ PropagationError::NonFinite { .. }) => {
+            assert!(e.to_string().contains("overflowed"), "{e}");
+        }
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+}
