@@ -214,6 +214,12 @@ impl ResultDoc {
 
 /// Write `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let tmp = write_temp(path, bytes)?;
+    commit(&tmp, path)
+}
+
+/// Write `bytes` to a temporary file beside `path` (synced to disk); [`commit`] renames it.
+fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf, ReportError> {
     let io = |e| ReportError::Io {
         path: path.to_path_buf(),
         source: e,
@@ -221,12 +227,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(bytes).map_err(io)?;
-        f.sync_all().map_err(io)?;
-    }
-    std::fs::rename(&tmp, path).map_err(io)
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(bytes).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    Ok(tmp)
+}
+
+/// Move a temporary file written by [`write_temp`] into place (atomic on one file system).
+fn commit(tmp: &Path, path: &Path) -> Result<(), ReportError> {
+    std::fs::rename(tmp, path).map_err(|e| ReportError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })
 }
 
 /// CSV of a profile: a header row with units, then one row per site.
@@ -256,13 +268,22 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
     if result.exists() && !overwrite {
         return Err(ReportError::Exists(dir.to_path_buf()));
     }
-    write_atomic(&dir.join("base.csv"), profile_csv(&doc.base).as_bytes())?;
+    // Every file is written to a temporary first and all are renamed at the end, result.json last:
+    // an interrupted run leaves the old files or the new ones (never a truncated file), and the
+    // window in which they are mixed is a few renames long. Temporaries of a killed run stay behind
+    // as hidden `.NAME.tmp.PID` files.
+    let mut staged = vec![(
+        write_temp(&dir.join("base.csv"), profile_csv(&doc.base).as_bytes())?,
+        dir.join("base.csv"),
+    )];
     for p in &doc.profiles {
-        write_atomic(
-            &dir.join(format!("profile_{:06}.csv", p.layer)),
-            profile_csv(p).as_bytes(),
-        )?;
+        let path = dir.join(format!("profile_{:06}.csv", p.layer));
+        staged.push((write_temp(&path, profile_csv(p).as_bytes())?, path));
     }
     let json = serde_json::to_vec_pretty(doc).expect("result serialises");
-    write_atomic(&result, &json)
+    staged.push((write_temp(&result, &json)?, result));
+    for (tmp, path) in &staged {
+        commit(tmp, path)?;
+    }
+    Ok(())
 }
