@@ -666,7 +666,9 @@ impl Sink<'_> {
             let j = (u + SITE_EPS).floor();
             let frac = u - j;
             let j = j as i64 + qrow.lo;
-            if frac <= SITE_EPS {
+            // Near the apex of a coarse poured lattice the far grain may lie beyond the free
+            // surface: then the near grain (the partner's outermost) takes the whole force.
+            if frac <= SITE_EPS || (j + 1 >= qrow.hi && qpart.high == HighEnd::FreeSurface) {
                 return self.deposit(q, j, vq);
             }
             // the second share is the remainder, so the two add up to the force to rounding

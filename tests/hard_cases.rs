@@ -213,3 +213,16 @@ fn limits_recover_the_exact_rules() {
         o.base.force_z[i]
     );
 }
+
+#[test]
+fn coarse_poured_wedge_near_its_apex_keeps_every_force_inside() {
+    // Found by the property test: bonds of 79° and 70° on a wedge of slope 6; a bond crossing the
+    // centreline lands between the partner's outermost grain and a site beyond the free surface.
+    let o = run(
+        json!({"kind": "wedge", "layers": 20, "surface_slope": 6.0, "construction": "poured"}),
+        json!({"kind": "asymmetric", "theta_left_deg": 78.87570261197433, "theta_right_deg": 70.07263764060858}),
+        json!({"grain_weight": 1.12}),
+    );
+    let (ex, ez) = conservation_error(&o);
+    assert!(ex < 1e-12 && ez < 1e-12, "({ex:e}, {ez:e})");
+}

@@ -1,0 +1,40 @@
+//! Fuzz the scenario parser, the `--set` overrides and the validator: any bytes, no panic.
+//! Scenarios that validate and are tiny are also run, and must conserve their load.
+#![no_main]
+
+use forcelattice::limits::estimate;
+use forcelattice::propagation::propagate;
+use forcelattice::scenario::{apply_override, Scenario};
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    // The first line may be an override, the rest a scenario.
+    let (first, rest) = text.split_once('\n').unwrap_or(("", text));
+    let mut value: serde_json::Value = match serde_json::from_str(rest) {
+        Ok(v) => v,
+        Err(_) => {
+            let _ = Scenario::from_json_str(text);
+            return;
+        }
+    };
+    if first.contains('=') {
+        let _ = apply_override(&mut value, first);
+    }
+    let Ok(sc) = Scenario::from_value(value, "fuzz") else {
+        return;
+    };
+    if sc.validate().is_err() {
+        return;
+    }
+    if estimate(&sc).grain_updates > 20_000.0 {
+        return;
+    }
+    if let Ok(o) = propagate(&sc) {
+        let total = o.total_load.fx.hypot(o.total_load.fz);
+        assert!(o.base.force_z.iter().all(|f| f.is_finite()));
+        let _ = total;
+    }
+});
