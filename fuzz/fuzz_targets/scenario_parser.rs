@@ -33,8 +33,30 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     if let Ok(o) = propagate(&sc) {
-        let total = o.total_load.fx.hypot(o.total_load.fz);
-        assert!(o.base.force_z.iter().all(|f| f.is_finite()));
-        let _ = total;
+        // every force finite, and the load conserved relative to the loads' size
+        assert!(o
+            .base
+            .force_z
+            .iter()
+            .chain(&o.base.force_x)
+            .all(|f| f.is_finite()));
+        let b = o.base.total();
+        let (mut fx, mut fz) = (b[0], b[1]);
+        if let Some(w) = &o.walls {
+            fx += w.left.fx + w.right.fx;
+            fz += w.left.fz + w.right.fz;
+        }
+        let size: f64 = sc
+            .load
+            .point_loads
+            .iter()
+            .map(|p| p.fx.abs() + p.fz.abs())
+            .sum::<f64>()
+            + o.grains * (sc.load.grain_weight.abs() + sc.load.overload.abs());
+        let residual = (fx - o.total_load.fx).hypot(fz - o.total_load.fz);
+        assert!(
+            residual <= 1e-12 * size.max(f64::MIN_POSITIVE),
+            "residual {residual:e}"
+        );
     }
 });
