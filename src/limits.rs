@@ -28,9 +28,9 @@ use thiserror::Error;
 
 /// Largest accepted condition number of a rule's decomposition.
 ///
-/// Measured (README, "Hard cases"): conservation error ≈ κ × 5e-16 relative on a walled slab with
-/// horizontal loads; κ ≤ 1000 keeps it below 1e-12.
-pub const CONDITION_MAX: f64 = 1e3;
+/// Measured (README, "Hard cases"): on a walled slab with a horizontal point load the conservation
+/// error reaches 1.3e-12 at κ ≈ 950 (Trollope, θ = 89.94°) but stays below 6e-13 for κ ≤ 500.
+pub const CONDITION_MAX: f64 = 500.0;
 
 /// Largest estimated run time without `--force`, seconds.
 pub const MAX_SECONDS: f64 = 1800.0;

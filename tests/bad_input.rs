@@ -112,7 +112,7 @@ fn every_kind_of_bad_file_and_value_is_named() {
         ("rule.theta_deg=95", &["rule.theta_deg", "95"]),
         (
             "rule.theta_deg=89.99",
-            &["rule.theta_deg", "condition number", "89.971"],
+            &["rule.theta_deg", "condition number", "89.942704"],
         ),
         (
             "rule.theta_deg={\"uniform\": [80, 95]}",

@@ -67,11 +67,11 @@ fn check(rule: Value, expect: Expect) {
 #[test]
 fn symmetric_rule_at_grazing_and_steep_angles() {
     for (theta, expect) in [
-        (0.03, Runs),                      // κ = 1/sin 0.06° = 955
-        (0.02, Refused("rule.theta_deg")), // κ = 1432
+        (0.06, Runs),                      // κ = 1/sin 0.12° = 477
+        (0.05, Refused("rule.theta_deg")), // κ = 573
         (1e-9, Refused("rule.theta_deg")),
-        (89.97, Runs),
-        (89.98, Refused("rule.theta_deg")),
+        (89.94, Runs),
+        (89.95, Refused("rule.theta_deg")),
         (89.999999, Refused("rule.theta_deg")),
         (0.0, Refused("rule.theta_deg")), // outside (0, 90)
         (90.0, Refused("rule.theta_deg")),
@@ -84,12 +84,12 @@ fn symmetric_rule_at_grazing_and_steep_angles() {
 fn asymmetric_rule_near_parallel_bonds() {
     let key = "rule.theta_left_deg + rule.theta_right_deg";
     for (l, r, expect) in [
-        (89.97, 89.97, Runs),         // θL + θR = 179.94°: κ = 955
-        (89.99, 89.99, Refused(key)), // κ = 2865
-        (89.9, 89.999, Runs),
+        (89.94, 89.94, Runs),         // θL + θR = 179.88°: κ = 477
+        (89.97, 89.97, Refused(key)), // κ = 955
+        (89.9, 89.98, Runs),
         (1e-6, 45.0, Runs), // one bond vertical, the other at 45°: well conditioned
         (89.999, 1.0, Runs), // one bond nearly horizontal: κ = 1/sin(91°)
-        (0.01, 0.02, Refused(key)), // both nearly vertical
+        (0.02, 0.05, Refused(key)), // both nearly vertical
     ] {
         check(
             json!({"kind": "asymmetric", "theta_left_deg": l, "theta_right_deg": r}),
@@ -125,8 +125,8 @@ fn trollope_k_at_both_ends_and_steep_angles() {
         (30.0, 5e-324, Runs),
         (30.0, 0.0, Refused("rule.k")),
         (30.0, 1.0000001, Refused("rule.k")),
-        (89.9, 0.5, Runs),
-        (89.99, 0.5, Refused("rule.theta_deg")),
+        (89.88, 0.5, Runs),
+        (89.9, 0.5, Refused("rule.theta_deg")),
         (0.01, 0.5, Refused("rule.theta_deg")),
     ] {
         check(
