@@ -59,6 +59,7 @@ pub mod comparison;
 pub mod continuum;
 pub mod ensemble;
 pub mod lattice;
+pub mod limits;
 pub mod mean_response;
 pub mod noise;
 pub mod pictures;

@@ -3,11 +3,12 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use forcelattice::ensemble::{self, EnsembleOptions, Partial, CHECKPOINT, PARTIAL};
+use forcelattice::limits::{bytes, check_cost, estimate};
 use forcelattice::pictures;
-use forcelattice::propagation::propagate;
+use forcelattice::propagation::{check_point_loads, propagate};
 use forcelattice::report::{write_atomic, write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -83,6 +84,10 @@ enum Command {
         /// Example: --checkpoint-every 300
         #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
         checkpoint_every: f64,
+        /// Run even if the estimated time, memory or output size is above the limits.
+        /// Example: --force
+        #[arg(long)]
+        force: bool,
     },
     /// Print the continuum predictions for a scenario (JSON), without running the lattice.
     ///
@@ -183,8 +188,11 @@ fn finish_ensemble(
             .with_context(|| format!("plotting into {}", dir.display()))?;
     }
     let _ = std::fs::remove_file(dir.join(CHECKPOINT));
-    print!("{}", doc.summary());
-    println!("wrote {}", dir.join("result.json").display());
+    say(&format!(
+        "{}wrote {}\n",
+        doc.summary(),
+        dir.join("result.json").display()
+    ));
     Ok(())
 }
 
@@ -199,6 +207,7 @@ fn run_command(
     shard: Option<String>,
     resume: Option<PathBuf>,
     checkpoint_every: f64,
+    force: bool,
 ) -> Result<()> {
     let every = Duration::from_secs_f64(checkpoint_every.max(0.0));
     if let Some(dir) = resume {
@@ -237,6 +246,10 @@ fn run_command(
     };
     let sc = Scenario::load(&path, &set)?;
     sc.validate()?;
+    if !force {
+        check_cost(&sc)?;
+    }
+    check_point_loads(&sc)?;
     let dir = out.unwrap_or_else(|| default_dir(&sc, Some(&path)));
     if dir.join("result.json").exists() && !overwrite {
         bail!(
@@ -285,8 +298,11 @@ fn run_command(
         pictures::write_pictures(&dir, &sc, &outcome, field.as_ref(), Default::default())
             .with_context(|| format!("plotting into {}", dir.display()))?;
     }
-    print!("{}", doc.summary());
-    println!("wrote {}", dir.join("result.json").display());
+    say(&format!(
+        "{}wrote {}\n",
+        doc.summary(),
+        dir.join("result.json").display()
+    ));
     Ok(())
 }
 
@@ -303,6 +319,7 @@ fn run() -> Result<()> {
             shard,
             resume,
             checkpoint_every,
+            force,
         } => run_command(
             scenario,
             out,
@@ -313,6 +330,7 @@ fn run() -> Result<()> {
             shard,
             resume,
             checkpoint_every,
+            force,
         ),
         Command::Theory { scenario, set } => {
             let sc = Scenario::load(&scenario, &set)?;
@@ -329,8 +347,13 @@ fn run() -> Result<()> {
         Command::Validate { scenario, set } => {
             let sc = Scenario::load(&scenario, &set)?;
             sc.validate()?;
-            println!(
-                "{}: valid ({} layers, rule {}{})",
+            let cost = check_cost(&sc);
+            if cost.is_ok() {
+                check_point_loads(&sc)?;
+            }
+            let e = estimate(&sc);
+            say(&format!(
+                "{}: valid ({} layers, rule {}{}); estimated {:.3e} grains, {:.3e} grain updates (~{:.1} s), peak memory {}, output {}\n",
                 scenario.display(),
                 sc.lattice.layers(),
                 serde_json::to_string(&sc.rule)?,
@@ -338,8 +361,18 @@ fn run() -> Result<()> {
                     format!(", {} realisations", sc.samples)
                 } else {
                     String::new()
-                }
-            );
+                },
+                e.grains,
+                e.grain_updates,
+                e.seconds,
+                bytes(e.memory_bytes),
+                bytes(e.output_bytes)
+            ));
+            if let Err(e) = cost {
+                say(&format!(
+                    "note: `run` would refuse it without --force: {e}\n"
+                ));
+            }
             Ok(())
         }
         Command::Merge {
@@ -363,6 +396,12 @@ fn run() -> Result<()> {
             finish_ensemble(&sc, &out, &merged, 0.0, 0, overwrite, no_plots)
         }
     }
+}
+
+/// Print to stdout; a closed pipe (`forcelattice run ... | head -1`) is not an error worth a panic.
+fn say(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
 }
 
 fn main() -> ExitCode {

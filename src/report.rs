@@ -4,7 +4,7 @@
 
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
-use crate::propagation::{ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
+use crate::propagation::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
 use serde::Serialize;
@@ -91,6 +91,8 @@ pub struct ResultDoc {
     pub row_forces: Vec<RowForces>,
     /// Conservation check.
     pub conservation: Conservation,
+    /// Tension and conditioning diagnostics.
+    pub diagnostics: Diagnostics,
     /// Timing.
     pub timing: Timing,
     /// Realisations behind the numbers (1 for a deterministic rule).
@@ -254,6 +256,7 @@ impl ResultDoc {
                 residual: res.into(),
                 relative,
             },
+            diagnostics: out.diagnostics.clone(),
             timing: Timing {
                 seconds,
                 grain_updates: out.grain_updates,
@@ -406,6 +409,19 @@ impl ResultDoc {
         if let Some(c) = &self.comparison {
             s += &comparison_summary(c);
         }
+        let dg = &self.diagnostics;
+        if let Some(t) = &dg.first_tensile {
+            s += &format!(
+                "warning: {} of {} contacts are tensile (pulling); the first at layer {}, x = {:.4} ({} contact, force {:.6e}); min contact force {:.6e}\n",
+                dg.tensile_contacts,
+                dg.contacts,
+                t.layer,
+                t.x,
+                t.contact,
+                t.force,
+                dg.min_force.unwrap_or(0.0)
+            );
+        }
         if let Some(r) = &self.row_balance {
             if r.unbalanced_rows > 0 {
                 s += &format!(
@@ -463,6 +479,12 @@ fn comparison_summary(c: &Comparison) -> String {
 
 /// Write `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let tmp = write_temp(path, bytes)?;
+    commit(&tmp, path)
+}
+
+/// Write `bytes` to a temporary file beside `path` (synced to disk); [`commit`] renames it.
+fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf, ReportError> {
     let io = |e| ReportError::Io {
         path: path.to_path_buf(),
         source: e,
@@ -470,12 +492,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(bytes).map_err(io)?;
-        f.sync_all().map_err(io)?;
-    }
-    std::fs::rename(&tmp, path).map_err(io)
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(bytes).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    Ok(tmp)
+}
+
+/// Move a temporary file written by [`write_temp`] into place (atomic on one file system).
+fn commit(tmp: &Path, path: &Path) -> Result<(), ReportError> {
+    std::fs::rename(tmp, path).map_err(|e| ReportError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })
 }
 
 /// Header of a profile CSV: plain column names with their units in brackets.
@@ -519,12 +547,17 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
     if result.exists() && !overwrite {
         return Err(ReportError::Exists(dir.to_path_buf()));
     }
-    write_atomic(&dir.join("base.csv"), profile_csv(&doc.base).as_bytes())?;
+    // Every file is written to a temporary first and all are renamed at the end, result.json last:
+    // an interrupted run leaves the old files or the new ones (never a truncated file), and the
+    // window in which they are mixed is a few renames long. Temporaries of a killed run stay behind
+    // as hidden `.NAME.tmp.PID` files.
+    let mut staged = vec![(
+        write_temp(&dir.join("base.csv"), profile_csv(&doc.base).as_bytes())?,
+        dir.join("base.csv"),
+    )];
     for p in &doc.profiles {
-        write_atomic(
-            &dir.join(format!("profile_{:06}.csv", p.layer)),
-            profile_csv(p).as_bytes(),
-        )?;
+        let path = dir.join(format!("profile_{:06}.csv", p.layer));
+        staged.push((write_temp(&path, profile_csv(p).as_bytes())?, path));
     }
     if let Some(h) = &doc.force_histogram {
         // Plain header row; the totals repeat on every row so the file stands alone.
@@ -555,5 +588,9 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
         write_atomic(&dir.join("field.csv"), f.csv().as_bytes())?;
     }
     let json = serde_json::to_vec_pretty(doc).expect("result serialises");
-    write_atomic(&result, &json)
+    staged.push((write_temp(&result, &json)?, result));
+    for (tmp, path) in &staged {
+        commit(tmp, path)?;
+    }
+    Ok(())
 }
