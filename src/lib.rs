@@ -69,4 +69,5 @@ pub mod report;
 pub mod rng;
 pub mod rules;
 pub mod scenario;
+pub mod sweep;
 pub mod theory;

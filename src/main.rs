@@ -114,6 +114,34 @@ enum Command {
     ///
     /// Example: forcelattice rules
     Rules,
+    /// Run a scenario over a grid of resolutions or sample counts: speed against error.
+    ///
+    /// Writes DIR/sweep.json, sweep.csv and sweep.svg (error against wall time, log-log). The
+    /// error is the continuum L1 error when result.json has a `comparison` section, the mean
+    /// standard error of the base profile for noisy rules, else the L1 distance of the scaled base
+    /// profile to the most resolved run (see the module docs of forcelattice::sweep).
+    ///
+    /// Examples:
+    ///   forcelattice sweep scenarios/poured_wedge.json --param lattice.layers=50,100,200,400,800
+    ///   forcelattice sweep scenarios/noisy_three_neighbour.json --param samples=50,100,200,400
+    #[command(verbatim_doc_comment)]
+    Sweep {
+        /// Scenario file (JSON). Example: scenarios/poured_wedge.json
+        scenario: PathBuf,
+        /// A grid axis: dotted path and comma-separated values (repeatable: the grid is the
+        /// cartesian product). Example: --param lattice.layers=100,200,400
+        #[arg(long = "param", value_name = "PATH=V1,V2,...", required = true)]
+        param: Vec<String>,
+        /// Override a scenario value for every run (repeatable). Example: --set output.profiles=[]
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Output directory (default: out/<scenario name>_sweep). Example: --out out/sweep
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads for ensembles (default: all cores). Example: --threads 2
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Combine the partial results of shards (DIR/partial.json each) into one result.
     ///
     /// Example: forcelattice merge out/s0 out/s1 out/s2 out/s3 --out out/all
@@ -342,6 +370,44 @@ fn run() -> Result<()> {
         }
         Command::Rules => {
             print!("{}", forcelattice::catalog::rules_text());
+            Ok(())
+        }
+        Command::Sweep {
+            scenario,
+            param,
+            set,
+            out,
+            threads,
+        } => {
+            let axes = param
+                .iter()
+                .map(|p| forcelattice::sweep::Axis1::parse(p))
+                .collect::<Result<Vec<_>>>()?;
+            let sc = Scenario::load(&scenario, &set)?;
+            sc.validate()?;
+            let dir = out.unwrap_or_else(|| {
+                let d = default_dir(&sc, Some(&scenario));
+                let name = d.file_name().and_then(|n| n.to_str()).unwrap_or("run");
+                d.with_file_name(format!("{name}_sweep"))
+            });
+            let doc = forcelattice::sweep::sweep(&scenario, &set, &axes, threads, true)?;
+            let mut text = String::new();
+            for r in &doc.rows {
+                let p: Vec<String> = r.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+                text += &format!(
+                    "{:40} {:>10.3e} s {:>11.3e} updates  error {}\n",
+                    p.join(" "),
+                    r.seconds,
+                    r.grain_updates as f64,
+                    r.error
+                        .map(|e| format!("{e:.3e} ({})", r.error_kind))
+                        .unwrap_or_else(|| "(reference)".into())
+                );
+            }
+            for f in forcelattice::sweep::write(&dir, &doc)? {
+                text += &format!("wrote {}\n", f.display());
+            }
+            say(&text);
             Ok(())
         }
         Command::Validate { scenario, set } => {
