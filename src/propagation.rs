@@ -1408,21 +1408,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
 
     /// Grains of part `p`'s row `row` that can carry force this layer (local indices).
     fn window(&self, p: usize, row: Row, loads: &[PlacedLoad]) -> (usize, usize) {
-        let len = row.len();
-        let (mut w0, mut w1) = if self.light_cone {
-            self.cur[p].dirty
-        } else {
-            (0, len)
-        };
-        for l in loads.iter().filter(|l| l.part == p) {
-            let i = (l.site - row.lo) as usize;
-            if w0 >= w1 {
-                (w0, w1) = (i, i + 1);
-            } else {
-                (w0, w1) = (w0.min(i), w1.max(i + 1));
-            }
-        }
-        w1 = w1.min(len);
+        let (mut w0, w1) = self.source_window(p, row, loads);
         if (K::ROW || K::ROW_IN_SUM) && w0 < w1 {
             // the row force runs to the low end of the row, whose grain may need balancing
             w0 = 0;
