@@ -14,10 +14,13 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::coarse_graining::{FieldAccumulator, FieldError, LayerState, StressField};
+mod bulk;
+pub use bulk::Isa;
+
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
 use crate::rng::LatticeRng;
 use crate::rules::{
-    Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
+    Block, Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
     TwoNeighbour,
 };
 use crate::scenario::{
@@ -557,6 +560,17 @@ pub fn check_point_loads(sc: &Scenario) -> Result<(), PropagationError> {
 
 /// Run a validated scenario's deterministic propagation.
 pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
+    propagate_on(sc, Isa::detect())
+}
+
+/// [`propagate`] with the bulk loop compiled for instruction-set level `isa` (which the CPU must
+/// support: take it from [`Isa::available`]). Every level gives the same bits; this exists for
+/// tests and benchmarks.
+pub fn propagate_on(sc: &Scenario, isa: Isa) -> Result<Outcome, PropagationError> {
+    assert!(
+        Isa::available().contains(&isa),
+        "{isa:?} is not supported by this CPU"
+    );
     sc.validate()?;
     if sc.rule.is_noisy() {
         return Err(PropagationError::NoisyRule);
@@ -572,44 +586,56 @@ pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
     match sc.rule.nominal_rule() {
         NominalRule::Symmetric { theta } => {
             let k = TwoNeighbour::new(theta, theta);
-            Engine::new(&domain, sc, [k, k])?.run(None)
+            Engine::new(&domain, sc, [k, k])?.on(isa).run(None)
         }
         NominalRule::Asymmetric { theta_l, theta_r } => {
             let k = TwoNeighbour::new(theta_l, theta_r);
             let left = if sieved { k.mirrored() } else { k };
-            Engine::new(&domain, sc, [k, left])?.run(None)
+            Engine::new(&domain, sc, [k, left])?.on(isa).run(None)
         }
         NominalRule::ThreeNeighbour { theta, alpha } => {
             let k = ThreeNeighbour::new(theta, alpha);
-            Engine::new(&domain, sc, [k, k])?.run(None)
+            Engine::new(&domain, sc, [k, k])?.on(isa).run(None)
         }
         NominalRule::Trollope { theta, k } => {
             let k = Trollope::new(theta, k);
-            Engine::new(&domain, sc, [k, k])?.run(None)
+            Engine::new(&domain, sc, [k, k])?.on(isa).run(None)
         }
         NominalRule::TrollopeRectified { theta, k } => {
             let k = TrollopeRectified::new(theta, k);
-            Engine::new(&domain, sc, [k, k])?.run(None)
+            Engine::new(&domain, sc, [k, k])?.on(isa).run(None)
         }
         NominalRule::QModel { q } => {
             let q = QModel::new(&q);
             let left = if sieved { q.mirrored() } else { q };
             if q.neighbours() == 2 {
-                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.run(None)
+                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.on(isa).run(None)
             } else {
-                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.run(None)
+                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.on(isa).run(None)
             }
         }
     }
 }
 
 /// One buffer of incident forces for a part's row.
+///
+/// Clearing is deferred: [`Buf::clear`] only marks the old values *stale*. The bulk loop then
+/// writes its interior targets without reading them (saving a zeroing pass and a read per site),
+/// and everything else is zeroed on demand: [`Buf::settle_except`] before a part's bulk, and any
+/// single deposit that lands on a stale site zeroes the whole stale range first. Invariant: every
+/// site outside `stale` holds its true value (zero or accumulated forces), and no buffer is stale
+/// once every part of the layer has been stepped.
 #[derive(Clone, Debug, Default)]
 struct Buf {
     fx: Vec<f64>,
     fz: Vec<f64>,
     /// Local index range that may hold non-zero values.
     dirty: (usize, usize),
+    /// Local index range holding values of an earlier layer, to be treated as zero.
+    stale: (usize, usize),
+    /// Every `fx` is +0 (rules without horizontal forces keep it so; the bulk then need not
+    /// zero the `fx` of the stale sites it overwrites).
+    fx_zero: bool,
 }
 
 impl Buf {
@@ -618,15 +644,46 @@ impl Buf {
             fx: vec![0.0; cap],
             fz: vec![0.0; cap],
             dirty: (0, 0),
+            stale: (0, 0),
+            fx_zero: true,
         }
     }
+    /// Make the buffer logically zero (its old values become stale).
     fn clear(&mut self) {
-        let (a, b) = self.dirty;
+        self.settle();
+        self.stale = self.dirty;
+        self.dirty = (0, 0);
+    }
+    fn zero(&mut self, a: usize, b: usize) {
         if a < b {
             self.fx[a..b].fill(0.0);
             self.fz[a..b].fill(0.0);
         }
-        self.dirty = (0, 0);
+    }
+    /// Zero every stale site outside `[a, b)`; the stale range shrinks to its part inside.
+    fn settle_except(&mut self, a: usize, b: usize) {
+        let (s0, s1) = self.stale;
+        if s0 >= s1 {
+            return;
+        }
+        let k0 = a.clamp(s0, s1);
+        let k1 = b.clamp(k0, s1);
+        self.zero(s0, k0);
+        self.zero(k1, s1);
+        self.stale = if k0 < k1 { (k0, k1) } else { (0, 0) };
+    }
+    /// Zero every stale site.
+    fn settle(&mut self) {
+        self.settle_except(0, 0);
+    }
+    /// Set site `i` (which must not be stale) to `f`.
+    fn set(&mut self, i: usize, f: Force) {
+        debug_assert!(i < self.stale.0 || i >= self.stale.1);
+        if f[0].to_bits() != 0 {
+            self.fx_zero = false;
+        }
+        self.fx[i] = f[0];
+        self.fz[i] = f[1];
     }
     #[inline]
     fn mark(&mut self, a: usize, b: usize) {
@@ -641,6 +698,12 @@ impl Buf {
     }
     #[inline]
     fn add(&mut self, i: usize, f: Force) {
+        if i >= self.stale.0 && i < self.stale.1 {
+            self.settle();
+        }
+        if f[0].to_bits() != 0 {
+            self.fx_zero = false;
+        }
         self.fx[i] += f[0];
         self.fz[i] += f[1];
         self.mark(i, i + 1);
@@ -687,6 +750,10 @@ struct Engine<'a, K: Kernel> {
     windows: Vec<(usize, usize)>,
     /// Per part: the horizontal correction applied to the innermost grain this layer (Trollope).
     centre_hx: [f64; 2],
+    /// Instruction-set level of the bulk loop.
+    isa: Isa,
+    /// Scratch block of the bulk loop.
+    scratch: Box<Block>,
 }
 
 /// Where the sites of a layer end up when deposits land on them.
@@ -865,7 +932,15 @@ impl<'a, K: Kernel> Engine<'a, K> {
             },
             windows: vec![(0, 0); np],
             centre_hx: [0.0; 2],
+            isa: Isa::detect(),
+            scratch: Box::default(),
         })
+    }
+
+    /// Use instruction-set level `isa` for the bulk loop (same bits at every level).
+    fn on(mut self, isa: Isa) -> Self {
+        self.isa = isa;
+        self
     }
 
     fn run(mut self, mut rng: Option<&mut LatticeRng>) -> Result<Outcome, PropagationError> {
@@ -918,7 +993,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 let win = self.window(p, rows[p], &loads);
                 if win.0 < win.1 {
                     if let Some(rng) = rng.as_deref_mut() {
-                        self.kernels[p.min(1)].begin_layer(rng, win.0, win.1);
+                        bulk::begin_layer(self.isa, &mut self.kernels[p.min(1)], rng, win);
                     }
                 }
                 self.step_part(p, n, rows[p], &rows_next, &loads, win, &mut row_push[p])?;
@@ -930,7 +1005,9 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 row_forces.push(self.row_forces(n, &rows, &loads, &row_push));
             }
             self.observe_layer(n, &rows, &loads);
-            self.diagnose(n, &rows, &loads)?;
+            if self.tension != TensionMode::Unchecked {
+                self.diagnose(n, &rows, &loads)?;
+            }
             self.balance_centre(&rows_next);
             std::mem::swap(&mut self.cur, &mut self.next);
             rows = rows_next;
@@ -1120,34 +1197,25 @@ impl<'a, K: Kernel> Engine<'a, K> {
                     r += k.row_push(lo + j, own);
                     fold(L - 1, r, r);
                 }
+                let mut bulk = Scan::default();
+                for l in 0..L {
+                    bulk.merge(Scan {
+                        mn: mn[l],
+                        mx: mx[l],
+                        count: cnt[l],
+                        check: chk[l],
+                    });
+                }
+                sc.merge(bulk);
             } else {
-                let full = fx.len() / L * L;
-                for c0 in (0..full).step_by(L) {
-                    for l in 0..L {
-                        let j = c0 + l;
-                        let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
-                        for &q in &m[..K::BONDS] {
-                            fold(l, q, q);
-                        }
-                    }
-                }
-                for j in full..fx.len() {
-                    let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
-                    for &q in &m[..K::BONDS] {
-                        fold(0, q, q);
-                    }
-                }
-            }
-            let mut bulk = Scan::default();
-            for l in 0..L {
-                bulk.merge(Scan {
-                    mn: mn[l],
-                    mx: mx[l],
-                    count: cnt[l],
-                    check: chk[l],
+                let e = bulk::contact_extremes(self.isa, k, lo, fx, fz, own, limit);
+                sc.merge(Scan {
+                    mn: e.mn,
+                    mx: e.mx,
+                    count: e.count,
+                    check: e.check,
                 });
             }
-            sc.merge(bulk);
             if let Some(i) = seg {
                 let (cs, r2, _) = self.contacts(p, i, self.own_load(p, row, loads, i), r);
                 r = r2;
@@ -1433,6 +1501,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let len = row.len();
         let rn = rows_next[p];
         if w0 >= w1 {
+            self.next[p].settle();
             return Ok(());
         }
         let rec = self.recording;
@@ -1445,6 +1514,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
             updates,
             weight,
             row_r,
+            isa,
+            scratch,
             ..
         } = self;
         let k = &kernels[p.min(1)];
@@ -1485,22 +1556,33 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let b1 = (rn.len() as i64 - shift - max_off).max(0) as usize;
         let (b0, b1) = (b0.max(w0), b1.min(w1));
         if b0 < b1 {
-            let cur = &cur[p];
-            let next = &mut next[p];
-            let (cfx, cfz) = (&cur.fx[..len], &cur.fz[..len]);
-            let (nfx, nfz) = (&mut next.fx[..], &mut next.fz[..]);
-            for i in b0..b1 {
-                let out = k.split(i, [cfx[i], cfz[i]], own);
-                for b in 0..K::BONDS {
-                    let t = (i as i64 + shift + K::OFFSETS[b]) as usize;
-                    nfx[t] += out[b][0];
-                    nfz[t] += out[b][1];
-                }
-            }
-            next.mark(
-                (b0 as i64 + shift + min_off) as usize,
-                (b1 as i64 + shift + max_off) as usize,
+            // Sites the bulk overwrites whole (all their sources are bulk grains) may stay stale;
+            // every other stale site is zeroed before the bulk adds to it.
+            let interior = (
+                (b0 as i64 + shift + max_off) as usize,
+                (b1 as i64 + shift + min_off).max(0) as usize,
             );
+            let nb = &mut next[p];
+            nb.settle_except(interior.0, interior.1);
+            let c = &cur[p];
+            let src = bulk::Sources {
+                cfx: &c.fx[..len],
+                cfz: &c.fz[..len],
+                shift,
+                b0,
+                b1,
+                own,
+                fresh: nb.stale,
+                fx_zero: nb.fx_zero,
+            };
+            if K::X_BONDS.iter().take(K::BONDS).any(|&x| x) {
+                nb.fx_zero = false;
+            }
+            nb.stale = (0, 0); // the bulk writes every stale site
+            let (t0, t1) = src.targets::<K>();
+            let (nfx, nfz) = (&mut nb.fx[t0..t1], &mut nb.fz[t0..t1]);
+            bulk_targets(*isa, k, &src, nfx, nfz, t0, scratch);
+            nb.mark(t0, t1);
             if K::ROW && !K::ROW_IN_SUM {
                 // every bulk grain adds the same push to its row
                 for i in b0..b1 {
@@ -1701,13 +1783,10 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let half = [0.5 * total[0], 0.5 * total[1]];
         if d.aliased {
             // The symmetry wall takes the horizontal component.
-            self.next[0].fx[0] = 0.0;
-            self.next[0].fz[0] = half[1];
+            self.next[0].set(0, [0.0, half[1]]);
         } else {
-            self.next[0].fx[0] = half[0];
-            self.next[0].fz[0] = half[1];
-            self.next[q].fx[0] = -half[0];
-            self.next[q].fz[0] = half[1];
+            self.next[0].set(0, half);
+            self.next[q].set(0, [-half[0], half[1]]);
             self.next[q].mark(0, 1);
         }
         self.next[0].mark(0, 1);
@@ -1801,6 +1880,44 @@ pub fn force_unit(sc: &Scenario) -> f64 {
     } else {
         1.0
     }
+}
+
+/// Bulk rows at least this wide are split across threads inside the layer (`parallel` feature).
+pub const PARALLEL_MIN_WIDTH: usize = 1 << 16;
+
+/// Run the bulk gather over targets `t0 .. t0 + nfx.len()`, split across the current rayon pool's
+/// threads when the row is wide. Every target is computed independently, so the result does not
+/// depend on the split.
+fn bulk_targets<K: Kernel>(
+    isa: Isa,
+    k: &K,
+    src: &bulk::Sources,
+    nfx: &mut [f64],
+    nfz: &mut [f64],
+    t0: usize,
+    scratch: &mut Block,
+) {
+    #[cfg(feature = "parallel")]
+    {
+        let threads = rayon::current_num_threads();
+        if threads > 1 && nfx.len() >= PARALLEL_MIN_WIDTH {
+            use rayon::prelude::*;
+            // a few chunks per thread for load balance, each a whole number of blocks
+            let chunk = nfx
+                .len()
+                .div_ceil(4 * threads)
+                .next_multiple_of(crate::rules::BLOCK);
+            nfx.par_chunks_mut(chunk)
+                .zip(nfz.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(c, (x, z))| {
+                    let mut blk = Block::new();
+                    bulk::gather(isa, k, src, x, z, t0 + c * chunk, &mut blk)
+                });
+            return;
+        }
+    }
+    bulk::gather(isa, k, src, nfx, nfz, t0, scratch);
 }
 
 /// Put a point load on the grain nearest `x` in its layer.

@@ -94,8 +94,8 @@ pub struct Scenario {
     /// Number of realisations (noisy rules).
     #[serde(default = "one_u64")]
     pub samples: u64,
-    /// What to do with tensile (pulling) contact forces: count them (`"allow"`, the default) or
-    /// stop at the first one (`"forbid"`).
+    /// What to do with tensile (pulling) contact forces: count them (`"allow"`, the default),
+    /// stop at the first one (`"forbid"`), or skip the per-layer check (`"unchecked"`).
     #[serde(default)]
     pub tension: TensionMode,
 }
@@ -109,6 +109,11 @@ pub enum TensionMode {
     Allow,
     /// Stop at the first grain whose contact would pull, naming its layer and x.
     Forbid,
+    /// Skip the per-layer pass over every contact (about a third to a half of the run time of a
+    /// deterministic run): nothing is counted, and a NaN or infinity is caught only where it
+    /// reaches the base, walls or total load. For benchmarks and very large lattices whose rule is
+    /// known to stay compressive.
+    Unchecked,
 }
 
 fn one_u64() -> u64 {

@@ -46,10 +46,34 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// any grain is split; see [`Kernel::row_out`]. Loads are then always added to the incident
     /// force (for such a rule, extra weight and pushes through the contacts are the same).
     const ROW_IN_SUM: bool = false;
+    /// Which bonds can carry a horizontal force component. A bond marked `false` must always
+    /// return an `fx` of zero: the bulk loop then neither stores nor adds it.
+    const X_BONDS: [bool; 3] = [true; 3];
 
     /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
     /// Entries past `BONDS` are zero.
     fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3];
+
+    /// [`Kernel::split`] for the consecutive grains `i0 .. i0 + fx.len()` of a row with the same own
+    /// load, written struct-of-arrays: `out.x[b][j]`, `out.z[b][j]` is bond `b` of grain `i0 + j`
+    /// (`x` only for the bonds [`Kernel::X_BONDS`] marks). Must give exactly the bits of `split`:
+    /// the bulk loop relies on it and `tests/reference_kernels.rs` checks it. The default calls
+    /// `split` grain by grain, which the compiler vectorises for the deterministic rules; kernels
+    /// override it when that does not vectorise well.
+    #[inline(always)]
+    fn split_block(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        for j in 0..n {
+            let o = self.split(i0 + j, [fx[j], fz[j]], own);
+            for b in 0..Self::BONDS {
+                if Self::X_BONDS[b] {
+                    out.x[b][j] = o[b][0];
+                }
+                out.z[b][j] = o[b][1];
+            }
+        }
+    }
 
     /// Signed magnitudes of the contact forces [`Kernel::split`] pushes down each bond (first
     /// `BONDS` used): positive when the bond pushes (compression), negative when it pulls. Used by
@@ -92,6 +116,36 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     #[inline(always)]
     fn horizontal_correction(&self, _i: usize, _hx: f64) -> [Force; 3] {
         [[0.0; 2]; 3]
+    }
+}
+
+/// Targets per block of the bulk loop (a block's grains and their outputs stay in L1 cache).
+pub const BLOCK: usize = 512;
+/// Sources per block: a block of targets draws on at most two more sources than it has targets.
+pub const BLOCK_CAP: usize = BLOCK + 2;
+
+/// Bond outputs of a block of consecutive grains, struct-of-arrays (see [`Kernel::split_block`]).
+#[derive(Clone, Debug)]
+pub struct Block {
+    /// `x[b][j]`: horizontal force grain `j` of the block pushes down bond `b`.
+    pub x: [[f64; BLOCK_CAP]; 3],
+    /// `z[b][j]`: vertical force grain `j` of the block pushes down bond `b`.
+    pub z: [[f64; BLOCK_CAP]; 3],
+}
+
+impl Block {
+    /// A zeroed block.
+    pub fn new() -> Block {
+        Block {
+            x: [[0.0; BLOCK_CAP]; 3],
+            z: [[0.0; BLOCK_CAP]; 3],
+        }
+    }
+}
+
+impl Default for Block {
+    fn default() -> Self {
+        Block::new()
     }
 }
 

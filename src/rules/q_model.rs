@@ -74,6 +74,7 @@ pub struct QModel3(pub QModel);
 impl Kernel for QModel2 {
     const BONDS: usize = 2;
     const OFFSETS: [i64; 3] = [-1, 0, 0];
+    const X_BONDS: [bool; 3] = [false; 3];
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
@@ -95,6 +96,7 @@ impl Kernel for QModel2 {
 impl Kernel for QModel3 {
     const BONDS: usize = 3;
     const OFFSETS: [i64; 3] = [-1, 0, 1];
+    const X_BONDS: [bool; 3] = [false; 3];
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {

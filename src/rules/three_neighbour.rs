@@ -60,6 +60,7 @@ impl ThreeNeighbour {
 impl Kernel for ThreeNeighbour {
     const BONDS: usize = 3;
     const OFFSETS: [i64; 3] = [-1, 0, 1];
+    const X_BONDS: [bool; 3] = [true, false, true];
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {

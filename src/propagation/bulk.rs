@@ -1,0 +1,453 @@
+//! The bulk loop of a layer in gather form: one pass over the *targets* of the next row.
+//!
+//! A bulk grain (one whose bonds all end inside the next row) at local index `i` pushes bond `b`
+//! onto target `i + shift + OFFSETS[b]`. The engine's rule for the order in which forces arrive at
+//! a target is: in increasing source order. The gather keeps it exactly: for each target it adds
+//! the contributions of its sources in increasing source order (decreasing bond offset) to the
+//! value the target already holds, so the result is bit-identical to the plain scatter loop.
+//!
+//! Work is done in blocks of [`BLOCK`] targets: the kernel first writes the bond outputs of the
+//! block's sources into small struct-of-arrays temporaries ([`Kernel::split_block`], L1-resident),
+//! then every target of the block sums its contributions with unit-stride loads. Both loops
+//! vectorise. They are compiled three times (portable, AVX2, AVX-512) and the widest one the CPU
+//! supports is chosen once per run ([`Isa::detect`]). Rust never contracts `a * b + c` into a fused
+//! multiply-add, so every version does the same IEEE operations in the same order and gives the
+//! same bits.
+//!
+//! Targets are independent of each other, so the target range can be split across threads
+//! (`parallel` feature) without changing a single bit.
+
+use crate::rules::{Block, Force, Kernel, BLOCK};
+
+/// Instruction-set level of the bulk loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// Baseline code for the target (SSE2 on x86-64).
+    Portable,
+    /// x86-64 with AVX2.
+    Avx2,
+    /// x86-64 with AVX-512 (F, DQ, VL).
+    Avx512,
+}
+
+impl Isa {
+    /// The widest level this CPU supports, unless `FORCELATTICE_ISA` (`portable`, `avx2`,
+    /// `avx512`) asks for a narrower one (for benchmarks; results do not depend on it). Decided
+    /// once per process.
+    pub fn detect() -> Isa {
+        static DETECTED: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *DETECTED.get_or_init(|| {
+            let best = Isa::best();
+            match std::env::var("FORCELATTICE_ISA").as_deref() {
+                Ok("portable") => Isa::Portable,
+                Ok("avx2") if best != Isa::Portable => Isa::Avx2,
+                _ => best,
+            }
+        })
+    }
+
+    /// The widest level this CPU supports.
+    pub fn best() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx512f")
+                && is_x86_feature_detected!("avx512dq")
+                && is_x86_feature_detected!("avx512vl")
+            {
+                return Isa::Avx512;
+            }
+            if is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Portable
+    }
+
+    /// Every level this CPU can run (for tests).
+    pub fn available() -> Vec<Isa> {
+        match Isa::best() {
+            Isa::Avx512 => vec![Isa::Portable, Isa::Avx2, Isa::Avx512],
+            Isa::Avx2 => vec![Isa::Portable, Isa::Avx2],
+            Isa::Portable => vec![Isa::Portable],
+        }
+    }
+}
+
+/// The sources of one part's bulk: the incident forces of the row and the bulk range.
+pub(super) struct Sources<'a> {
+    /// Incident `fx` of the row (local index).
+    pub cfx: &'a [f64],
+    /// Incident `fz` of the row.
+    pub cfz: &'a [f64],
+    /// Next-row local index of a source's zero-offset bond minus its own local index.
+    pub shift: i64,
+    /// Bulk source range `[b0, b1)`.
+    pub b0: usize,
+    /// End of the bulk source range.
+    pub b1: usize,
+    /// Own load of every bulk grain.
+    pub own: Force,
+    /// Targets whose current values are stale (to be overwritten, read as zero); always inside
+    /// the interior targets, those all of whose sources are bulk grains.
+    pub fresh: (usize, usize),
+    /// Every `fx` of the target buffer is +0 (stale ones included): a rule without horizontal
+    /// forces then leaves `fx` alone.
+    pub fx_zero: bool,
+}
+
+impl Sources<'_> {
+    /// The target range `[t0, t1)` the bulk pushes on.
+    pub fn targets<K: Kernel>(&self) -> (usize, usize) {
+        let (lo, hi) = offsets::<K>();
+        (
+            (self.b0 as i64 + self.shift + lo) as usize,
+            (self.b1 as i64 + self.shift + hi) as usize,
+        )
+    }
+}
+
+#[inline(always)]
+fn offsets<K: Kernel>() -> (i64, i64) {
+    (K::OFFSETS[0], K::OFFSETS[K::BONDS - 1])
+}
+
+/// Add the bulk contributions to targets `t0 .. t0 + nfx.len()` (`nfx`, `nfz`: those targets),
+/// using `blk` as scratch.
+pub(super) fn gather<K: Kernel>(
+    isa: Isa,
+    k: &K,
+    src: &Sources,
+    nfx: &mut [f64],
+    nfz: &mut [f64],
+    t0: usize,
+    blk: &mut Block,
+) {
+    match isa {
+        // SAFETY: `Isa::Avx512` and `Isa::Avx2` are only produced by `Isa::best`/`Isa::detect`
+        // after `is_x86_feature_detected!` confirmed the features on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { gather_avx512(k, src, nfx, nfz, t0, blk) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { gather_avx2(k, src, nfx, nfz, t0, blk) },
+        _ => gather_body(k, src, nfx, nfz, t0, blk),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
+unsafe fn gather_avx512<K: Kernel>(
+    k: &K,
+    src: &Sources,
+    nfx: &mut [f64],
+    nfz: &mut [f64],
+    t0: usize,
+    blk: &mut Block,
+) {
+    gather_body(k, src, nfx, nfz, t0, blk)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx,fma")]
+unsafe fn gather_avx2<K: Kernel>(
+    k: &K,
+    src: &Sources,
+    nfx: &mut [f64],
+    nfz: &mut [f64],
+    t0: usize,
+    blk: &mut Block,
+) {
+    gather_body(k, src, nfx, nfz, t0, blk)
+}
+
+/// [`Kernel::begin_layer`] compiled for `isa` (noisy kernels draw and convert a whole row of
+/// random numbers there; the generator's integers and every float operation are the same at every
+/// level).
+pub(super) fn begin_layer<K: Kernel>(
+    isa: Isa,
+    k: &mut K,
+    rng: &mut crate::rng::LatticeRng,
+    (w0, w1): (usize, usize),
+) {
+    match isa {
+        // SAFETY: as in `gather`, the level was confirmed by runtime feature detection.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { begin_layer_avx512(k, rng, w0, w1) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { begin_layer_avx2(k, rng, w0, w1) },
+        _ => k.begin_layer(rng, w0, w1),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
+unsafe fn begin_layer_avx512<K: Kernel>(
+    k: &mut K,
+    rng: &mut crate::rng::LatticeRng,
+    w0: usize,
+    w1: usize,
+) {
+    k.begin_layer(rng, w0, w1)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx,fma")]
+unsafe fn begin_layer_avx2<K: Kernel>(
+    k: &mut K,
+    rng: &mut crate::rng::LatticeRng,
+    w0: usize,
+    w1: usize,
+) {
+    k.begin_layer(rng, w0, w1)
+}
+
+/// `n[j] += s_r[j]` for each used run `r`, in the order given (sources in arrival order); with
+/// `FRESH` the old value of `n[j]` is not read and counts as +0.
+#[inline(always)]
+fn accumulate<const FRESH: bool>(n: &mut [f64], s: [&[f64]; 3], used: [bool; 3]) {
+    let m = n.len();
+    let (a, b, c) = (&s[0][..m], &s[1][..m], &s[2][..m]);
+    for j in 0..m {
+        let mut v = if FRESH { 0.0 } else { n[j] };
+        if used[0] {
+            v += a[j];
+        }
+        if used[1] {
+            v += b[j];
+        }
+        if used[2] {
+            v += c[j];
+        }
+        n[j] = v;
+    }
+}
+
+/// The runs of `m` values of array `arrays[r]` from `q[r]` on, for each arriving bond `r` (a dummy
+/// run for missing bonds).
+#[inline(always)]
+fn pick<K: Kernel>(
+    a: &[[f64; crate::rules::BLOCK_CAP]; 3],
+    arrays: [usize; 3],
+    q: [usize; 3],
+    m: usize,
+) -> [&[f64]; 3] {
+    let run = |r: usize| {
+        if r < K::BONDS {
+            &a[arrays[r]][q[r]..q[r] + m]
+        } else {
+            &a[0][..m]
+        }
+    };
+    [run(0), run(1), run(2)]
+}
+
+#[inline(always)]
+fn gather_body<K: Kernel>(
+    k: &K,
+    src: &Sources,
+    nfx: &mut [f64],
+    nfz: &mut [f64],
+    t0: usize,
+    blk: &mut Block,
+) {
+    let len = nfx.len();
+    assert_eq!(nfz.len(), len);
+    let t1 = t0 + len;
+    let (lo_off, hi_off) = offsets::<K>();
+    let s = src.shift;
+    let (b0, b1) = (src.b0 as i64, src.b1 as i64);
+    // Targets all of whose sources are bulk grains.
+    let int0 = b0 + s + hi_off;
+    let int1 = b1 + s + lo_off;
+    // Bonds in arrival order: decreasing offset = increasing source index.
+    let mut order = [0usize; 3];
+    let mut used_x = [false; 3];
+    let mut used_z = [false; 3];
+    for r in 0..K::BONDS {
+        let b = K::BONDS - 1 - r;
+        order[r] = b;
+        used_x[r] = K::X_BONDS[b];
+        used_z[r] = true;
+    }
+    let any_x = used_x.iter().any(|&u| u);
+    let mut c0 = t0;
+    while c0 < t1 {
+        let c1 = (c0 + BLOCK).min(t1);
+        let s0 = (c0 as i64 - s - hi_off).max(b0);
+        let s1 = (c1 as i64 - s - lo_off).min(b1);
+        debug_assert!(s0 < s1 && s1 - s0 <= crate::rules::BLOCK_CAP as i64);
+        let (su0, su1) = (s0 as usize, s1 as usize);
+        k.split_block(su0, &src.cfx[su0..su1], &src.cfz[su0..su1], src.own, blk);
+        let i0 = int0.clamp(c0 as i64, c1 as i64);
+        let i1 = int1.clamp(i0, c1 as i64);
+        // Border targets: only some of their sources are bulk grains.
+        for t in (c0 as i64..i0).chain(i1..c1 as i64) {
+            let j = (t - t0 as i64) as usize;
+            let (mut vx, mut vz) = (nfx[j], nfz[j]);
+            for &b in &order[..K::BONDS] {
+                let i = t - s - K::OFFSETS[b];
+                if i >= s0 && i < s1 {
+                    let q = (i - s0) as usize;
+                    if K::X_BONDS[b] {
+                        vx += blk.x[b][q];
+                    }
+                    vz += blk.z[b][q];
+                }
+            }
+            nfx[j] = vx;
+            nfz[j] = vz;
+        }
+        // Interior targets: unit-stride sums; stale ones are written without being read.
+        let f0 = (src.fresh.0 as i64).clamp(i0, i1);
+        let f1 = (src.fresh.1 as i64).clamp(f0, i1);
+        for (r0, r1, fresh) in [(i0, f0, false), (f0, f1, true), (f1, i1, false)] {
+            if r0 >= r1 {
+                continue;
+            }
+            let m = (r1 - r0) as usize;
+            let j0 = (r0 - t0 as i64) as usize;
+            // start of each arriving bond's run in the block
+            let mut q = [0usize; 3];
+            for r in 0..K::BONDS {
+                q[r] = (r0 - s - K::OFFSETS[order[r]] - s0) as usize;
+            }
+            let (nz, nx) = (&mut nfz[j0..j0 + m], &mut nfx[j0..j0 + m]);
+            let zs = pick::<K>(&blk.z, order, q, m);
+            let xs = pick::<K>(&blk.x, order, q, m);
+            if fresh {
+                accumulate::<true>(nz, zs, used_z);
+                if any_x {
+                    accumulate::<true>(nx, xs, used_x);
+                } else if !src.fx_zero {
+                    nx.fill(0.0);
+                }
+            } else {
+                accumulate::<false>(nz, zs, used_z);
+                if any_x {
+                    accumulate::<false>(nx, xs, used_x);
+                }
+            }
+        }
+        c0 = c1;
+    }
+}
+
+/// What a diagnostic pass found over a run of grains: the smallest signed contact magnitude, the
+/// largest absolute one, how many are below a limit, and a sum that is finite iff every one is.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Extremes {
+    pub mn: f64,
+    pub mx: f64,
+    pub count: u64,
+    pub check: f64,
+}
+
+/// [`Kernel::contact_forces`] of the consecutive grains `i0 .. i0 + fx.len()` (same own load
+/// `own`), folded into [`Extremes`] with `limit` as the counting threshold. Compiled for `isa`:
+/// the contacts go through a struct-of-arrays block and are reduced in eight independent lanes,
+/// so both loops vectorise (min and max are exact, and `check` only needs to be finite or not).
+pub(super) fn contact_extremes<K: Kernel>(
+    isa: Isa,
+    k: &K,
+    i0: usize,
+    fx: &[f64],
+    fz: &[f64],
+    own: Force,
+    limit: f64,
+) -> Extremes {
+    match isa {
+        // SAFETY: as in `gather`, the level was confirmed by runtime feature detection.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { extremes_avx512(k, i0, fx, fz, own, limit) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { extremes_avx2(k, i0, fx, fz, own, limit) },
+        _ => extremes_body(k, i0, fx, fz, own, limit),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
+unsafe fn extremes_avx512<K: Kernel>(
+    k: &K,
+    i0: usize,
+    fx: &[f64],
+    fz: &[f64],
+    own: Force,
+    limit: f64,
+) -> Extremes {
+    extremes_body(k, i0, fx, fz, own, limit)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx,fma")]
+unsafe fn extremes_avx2<K: Kernel>(
+    k: &K,
+    i0: usize,
+    fx: &[f64],
+    fz: &[f64],
+    own: Force,
+    limit: f64,
+) -> Extremes {
+    extremes_body(k, i0, fx, fz, own, limit)
+}
+
+#[inline(always)]
+fn extremes_body<K: Kernel>(
+    k: &K,
+    i0: usize,
+    fx: &[f64],
+    fz: &[f64],
+    own: Force,
+    limit: f64,
+) -> Extremes {
+    // Per-position accumulators over blocks of BLOCK grains: every update is element-wise (no
+    // loop-carried dependency), so the loop vectorises; they are reduced once at the end.
+    let n = fx.len();
+    let fz = &fz[..n];
+    let mut mn = [f64::INFINITY; BLOCK];
+    let mut mx = [0.0f64; BLOCK];
+    let mut chk = [0.0f64; BLOCK];
+    let mut cnt = [0.0f64; BLOCK];
+    // the first pass of a layer only wants the extremes
+    let count = limit > f64::NEG_INFINITY;
+    let mut c0 = 0;
+    while c0 < n {
+        let m = (n - c0).min(BLOCK);
+        let (bx, bz) = (&fx[c0..c0 + m], &fz[c0..c0 + m]);
+        let (mn, mx, chk) = (&mut mn[..m], &mut mx[..m], &mut chk[..m]);
+        for j in 0..m {
+            let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
+            for &v in &c[..K::BONDS] {
+                chk[j] += v;
+                mn[j] = if v < mn[j] { v } else { mn[j] };
+                let a = v.abs();
+                mx[j] = if a > mx[j] { a } else { mx[j] };
+            }
+        }
+        if count {
+            let cnt = &mut cnt[..m];
+            for j in 0..m {
+                let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
+                for &v in &c[..K::BONDS] {
+                    cnt[j] += if v < limit { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        c0 += m;
+    }
+    let used = n.min(BLOCK);
+    let mut e = Extremes {
+        mn: f64::INFINITY,
+        mx: 0.0,
+        count: 0,
+        check: 0.0,
+    };
+    let mut total = 0.0;
+    for j in 0..used {
+        e.mn = e.mn.min(mn[j]);
+        e.mx = e.mx.max(mx[j]);
+        e.check += chk[j];
+        total += cnt[j];
+    }
+    e.count = total as u64;
+    e
+}
