@@ -1,7 +1,7 @@
 //! Monte Carlo ensembles of noisy packings: reproducible, parallel, mergeable, resumable.
 //!
 //! Realisation `i` of a run with seed `s` draws every random rule parameter from the generator
-//! [`crate::rng::stream`]`(s, i)`, in a fixed order (layer by layer, the right part before the left,
+//! [`crate::rng::block_stream`]`(s, i)`, in a fixed order (layer by layer, the right part before the left,
 //! grain by grain), so a realisation is a pure function of `(scenario, i)`.
 //!
 //! **Exact, order-independent statistics.** Per-site sums of forces and squared forces are kept
@@ -14,7 +14,7 @@
 use crate::noise::{QParam, Sampler};
 use crate::propagation::{propagate_with, Domain, Outcome, Profile, PropagationError};
 use crate::report::{write_atomic, ReportError};
-use crate::rng::stream;
+use crate::rng::block_stream;
 use crate::rules::Force;
 use crate::rules::{Kernel, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour};
 use crate::scenario::{
@@ -128,11 +128,11 @@ impl Scales {
     }
     #[inline]
     fn q1(&self, v: f64) -> i128 {
-        (v * 2f64.powi(self.shift1)).round() as i128
+        round_to_i128(v * pow2(self.shift1))
     }
     #[inline]
     fn q2(&self, v: f64) -> i128 {
-        (v * v * 2f64.powi(self.shift2)).round() as i128
+        round_to_i128(v * v * pow2(self.shift2))
     }
     fn mean(&self, s1: i128, n: u64) -> f64 {
         s1 as f64 / 2f64.powi(self.shift1) / n as f64
@@ -146,6 +146,51 @@ impl Scales {
         let m2 = s2 as f64 / 2f64.powi(self.shift2) / nf;
         let var = ((m2 - m * m) * nf / (nf - 1.0)).max(0.0);
         (var / nf).sqrt()
+    }
+}
+
+/// `2^k` (the value `2f64.powi(k)` has), without a library call in the normal range.
+#[inline]
+fn pow2(k: i32) -> f64 {
+    if (-1022..=1023).contains(&k) {
+        f64::from_bits(((k + 1023) as u64) << 52)
+    } else {
+        2f64.powi(k)
+    }
+}
+
+/// `x.round() as i128` (round half away from zero, saturating, NaN to 0), with integer
+/// operations instead of the `round` and `__fixdfti` library calls that dominated the per-site
+/// quantisation of ensemble contributions.
+#[inline]
+fn round_to_i128(x: f64) -> i128 {
+    let bits = x.to_bits();
+    let neg = bits >> 63 != 0;
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    let sat = if neg { i128::MIN } else { i128::MAX };
+    if exp == 0x7ff {
+        return if x.is_nan() { 0 } else { sat };
+    }
+    if exp == 0 {
+        return 0; // zero or subnormal: |x| < 0.5
+    }
+    let m = ((bits & ((1u64 << 52) - 1)) | (1u64 << 52)) as u128;
+    let e = exp - 1075; // |x| = m · 2^e
+    let mag = if e >= 0 {
+        if e >= 75 {
+            return sat; // |x| ≥ 2^127
+        }
+        m << e
+    } else if e < -53 {
+        0 // |x| < 0.5
+    } else {
+        let s = (-e) as u32;
+        (m + (1u128 << (s - 1))) >> s
+    };
+    if neg {
+        -(mag as i128)
+    } else {
+        mag as i128
     }
 }
 
@@ -415,10 +460,10 @@ impl Recorder {
                 let mut b = Vec::with_capacity(12);
                 for lobe in &m {
                     for (k, v) in lobe.iter().enumerate() {
-                        a.push((v * 2f64.powi(ms.m[k])).round() as i128);
+                        a.push(round_to_i128(v * pow2(ms.m[k])));
                     }
                     for (j, (x, y)) in PAIRS.iter().enumerate() {
-                        b.push((lobe[*x] * lobe[*y] * 2f64.powi(ms.mm[j])).round() as i128);
+                        b.push(round_to_i128(lobe[*x] * lobe[*y] * pow2(ms.mm[j])));
                     }
                 }
                 c.moments.push((a, b));
@@ -472,12 +517,12 @@ fn realisation(
     plan: &NoisyPlan,
     index: u64,
 ) -> Result<Outcome, PropagationError> {
-    let mut rng = stream(sc.seed, index);
+    let mut rng = block_stream(sc.seed, index);
     fn go<K: Kernel>(
         d: &Domain,
         sc: &Scenario,
         k: [K; 2],
-        rng: &mut crate::rng::LatticeRng,
+        rng: &mut crate::rng::BlockRng,
     ) -> Result<Outcome, PropagationError> {
         propagate_with(d, sc, k, Some(rng))
     }
@@ -792,6 +837,10 @@ pub fn run(
         let lo = partial.done;
         let hi = (lo + batch).min(partial.end);
         let one = |i: u64| -> Result<Contribution, EnsembleError> {
+            if i == 0 {
+                // the probe was realisation 0
+                return recorder.contribution(0, &probe);
+            }
             let o = realisation(&rec_sc, &domain, &plan, i).map_err(|e| {
                 EnsembleError::Realisation {
                     index: i,
@@ -1023,4 +1072,56 @@ pub fn q_model_load_density(n: usize, v: f64) -> f64 {
 /// The mean force vector at a profile site (for tests and summaries).
 pub fn mean_force(p: &Profile, j: usize) -> Force {
     [p.force_x[j], p.force_z[j]]
+}
+
+#[cfg(test)]
+mod quantise_tests {
+    use super::{pow2, round_to_i128};
+
+    #[test]
+    fn round_to_i128_is_round_then_cast() {
+        let mut special = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            4503599627370495.5,
+            4503599627370497.0,
+            1e30,
+            -1e30,
+            1.7e38,
+            -1.7e38,
+            1e39,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        // a deterministic spread over magnitudes and signs
+        let mut z = 0x1234_5678_9ABC_DEF0u64;
+        for _ in 0..200_000 {
+            z = crate::rng::splitmix64(&mut z.clone()) ^ z.rotate_left(17);
+            let mant = f64::from_bits((z >> 12) | 0x3FF0_0000_0000_0000);
+            let e = (z % 260) as i32 - 130;
+            let x = mant * pow2(e) * if z & 1 == 0 { 1.0 } else { -1.0 };
+            special.push(x);
+            special.push(x.trunc() + 0.5);
+        }
+        for x in special {
+            assert_eq!(round_to_i128(x), x.round() as i128, "{x:e}");
+        }
+    }
+
+    #[test]
+    fn pow2_is_powi() {
+        for k in -1100..1100 {
+            assert_eq!(pow2(k).to_bits(), 2f64.powi(k).to_bits(), "2^{k}");
+        }
+    }
 }

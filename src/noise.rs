@@ -5,7 +5,7 @@
 //! ([`QParam`]). Before a run each parameter is checked against its valid range
 //! ([`ValidRange`]) and turned into a prepared [`Sampler`] (or
 //! [`FractionSampler`]) that fills a whole layer of grains at once from a
-//! [`LatticeRng`].
+//! generator ([`crate::rng::LatticeRng`], or the ensembles' [`crate::rng::BlockRng`]).
 //!
 //! The ensemble-mean theory needs the *exact* statistics of the law actually
 //! sampled, so every sampler also reports [`Sampler::mean`],
@@ -36,7 +36,7 @@ use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
 
-use crate::rng::LatticeRng;
+use crate::rng::Draws;
 
 /// Smallest probability mass a truncated normal may keep inside its valid
 /// range; below it the parameter is refused (rejection would also need more
@@ -460,9 +460,11 @@ impl Param {
                     return Err(support_error(lo, hi));
                 }
                 Kind::Uniform {
-                    dist: Uniform::new_inclusive(lo, hi).map_err(|e| NoiseError::Malformed {
-                        name: name.to_string(),
-                        reason: format!("uniform [{lo}, {hi}]: {e}"),
+                    dist: UniformF64::new_inclusive(lo, hi).ok_or_else(|| {
+                        NoiseError::Malformed {
+                            name: name.to_string(),
+                            reason: format!("uniform [{lo}, {hi}]: not a finite, ordered range"),
+                        }
                     })?,
                     accept: Accept::new(range, lo, hi),
                 }
@@ -612,7 +614,7 @@ impl Accept {
 enum Kind {
     Fixed(f64),
     Uniform {
-        dist: Uniform<f64>,
+        dist: UniformF64,
         accept: Accept,
     },
     Normal {
@@ -629,6 +631,39 @@ enum Kind {
         width: f64,
         accept: Accept,
     },
+}
+
+/// Uniform law on `[lo, hi]`, sampled exactly as `rand`'s `Uniform::new_inclusive(lo, hi)`
+/// (rand 0.10): 52 random bits make `v ∈ [0, 1)`, the draw is `v · scale + low`, with `scale` the
+/// largest value for which the draw never exceeds `hi`. Written out so that a whole layer can be
+/// filled from raw 64-bit values in one vectorised loop ([`Draws::fill_map`]); a test checks it
+/// against `rand`'s sampler.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UniformF64 {
+    low: f64,
+    scale: f64,
+}
+
+impl UniformF64 {
+    /// The law on `[lo, hi]` (`None` unless both are finite, `lo ≤ hi` and `hi − lo` is finite).
+    pub fn new_inclusive(lo: f64, hi: f64) -> Option<UniformF64> {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi && (hi - lo).is_finite()) {
+            return None;
+        }
+        let max_rand = 1.0 - f64::EPSILON;
+        let mut scale = (hi - lo) / max_rand;
+        while scale * max_rand + lo > hi {
+            scale = f64::from_bits(scale.to_bits() - 1);
+        }
+        Some(UniformF64 { low: lo, scale })
+    }
+
+    /// The draw made from the 64 random bits `u`.
+    #[inline(always)]
+    pub fn from_bits(&self, u: u64) -> f64 {
+        let v = f64::from_bits((u >> 12) | 0x3FF0_0000_0000_0000) - 1.0;
+        v * self.scale + self.low
+    }
 }
 
 /// A validated [`Param`] prepared for sampling over a whole run, with the
@@ -702,14 +737,14 @@ impl Sampler {
 
     /// One draw. Consumes no randomness for a fixed parameter.
     #[inline]
-    pub fn sample(&self, rng: &mut LatticeRng) -> f64 {
+    pub fn sample<R: Draws>(&self, rng: &mut R) -> f64 {
         match self.kind {
             Kind::Fixed(x) => x,
             Kind::Uniform { dist, accept } => {
                 if accept.needed {
-                    draw_accepted(accept, || dist.sample(rng))
+                    draw_accepted(accept, || dist.from_bits(rng.next_u64()))
                 } else {
-                    dist.sample(rng)
+                    dist.from_bits(rng.next_u64())
                 }
             }
             Kind::Normal { dist, accept, .. } => {
@@ -738,19 +773,19 @@ impl Sampler {
 
     /// Fills `out` with independent draws (one per grain of a layer), in
     /// order; the values are exactly those of `out.len()` calls to
-    /// [`Sampler::sample`]. The law is dispatched once, outside the loop.
-    pub fn fill(&self, rng: &mut LatticeRng, out: &mut [f64]) {
+    /// [`Sampler::sample`]. The law is dispatched once, outside the loop. (Always inlined, so the
+    /// loops are compiled for the caller's instruction set.)
+    #[inline(always)]
+    pub fn fill<R: Draws>(&self, rng: &mut R, out: &mut [f64]) {
         match self.kind {
             Kind::Fixed(x) => out.fill(x),
             Kind::Uniform { dist, accept } => {
                 if accept.needed {
                     for v in out {
-                        *v = draw_accepted(accept, || dist.sample(rng));
+                        *v = draw_accepted(accept, || dist.from_bits(rng.next_u64()));
                     }
                 } else {
-                    for v in out {
-                        *v = dist.sample(rng);
-                    }
+                    rng.fill_map(out, |u| dist.from_bits(u));
                 }
             }
             Kind::Normal { dist, accept, .. } => {
@@ -1280,7 +1315,7 @@ impl QParam {
     pub fn fill_fractions(
         &self,
         n: usize,
-        rng: &mut LatticeRng,
+        rng: &mut impl Draws,
         out: &mut [f64],
     ) -> Result<(), NoiseError> {
         self.sampler(n)?.fill_fractions(rng, out);
@@ -1417,7 +1452,7 @@ impl FractionSampler {
     ///
     /// # Panics
     /// If `out.len()` is not a multiple of `n`.
-    pub fn fill_fractions(&self, rng: &mut LatticeRng, out: &mut [f64]) {
+    pub fn fill_fractions<R: Draws>(&self, rng: &mut R, out: &mut [f64]) {
         let n = self.n;
         assert!(
             out.len() % n == 0,
@@ -1453,6 +1488,14 @@ impl FractionSampler {
                     chunk[pick.sample(rng) as usize] = 1.0;
                 }
             }
+        }
+    }
+
+    /// The sampler of `q` when the law is a scalar `q` for two neighbours (fractions `q`, `1 − q`).
+    pub fn scalar(&self) -> Option<&Sampler> {
+        match &self.kind {
+            FKind::Scalar(s) => Some(s),
+            _ => None,
         }
     }
 

@@ -18,7 +18,7 @@ mod bulk;
 pub use bulk::Isa;
 
 use crate::lattice::{mirror, Extent, HighEnd, LowEnd, Part, Row, SITE_EPS};
-use crate::rng::LatticeRng;
+use crate::rng::BlockRng;
 use crate::rules::{
     Block, Force, Kernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
     TwoNeighbour,
@@ -534,7 +534,7 @@ pub fn propagate_with<K: Kernel>(
     domain: &Domain,
     sc: &Scenario,
     kernels: [K; 2],
-    rng: Option<&mut LatticeRng>,
+    rng: Option<&mut BlockRng>,
 ) -> Result<Outcome, PropagationError> {
     Engine::new(domain, sc, kernels)?.run(rng)
 }
@@ -609,9 +609,13 @@ pub fn propagate_on(sc: &Scenario, isa: Isa) -> Result<Outcome, PropagationError
             let q = QModel::new(&q);
             let left = if sieved { q.mirrored() } else { q };
             if q.neighbours() == 2 {
-                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?.on(isa).run(None)
+                Engine::new(&domain, sc, [QModel2(q), QModel2(left)])?
+                    .on(isa)
+                    .run(None)
             } else {
-                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?.on(isa).run(None)
+                Engine::new(&domain, sc, [QModel3(q), QModel3(left)])?
+                    .on(isa)
+                    .run(None)
             }
         }
     }
@@ -943,7 +947,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         self
     }
 
-    fn run(mut self, mut rng: Option<&mut LatticeRng>) -> Result<Outcome, PropagationError> {
+    fn run(mut self, mut rng: Option<&mut BlockRng>) -> Result<Outcome, PropagationError> {
         let d = self.d;
         let np = d.parts.len();
         let mut profiles = Vec::new();

@@ -36,6 +36,9 @@
 //! state bytes are the little-endian words `s_0 … s_3`, passed to
 //! [`SeedableRng::from_seed`].
 
+// Lane loops index several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use rand::SeedableRng;
 
 /// The generator used for every random draw in forcelattice: xoshiro256++.
@@ -64,16 +67,24 @@ pub fn splitmix64(state: &mut u64) -> u64 {
     mix64(*state)
 }
 
-/// Derives a generator from key words by the mixing documented in the module.
-fn keyed(words: &[u64]) -> LatticeRng {
-    let mut bytes = [0u8; 32];
-    for (j, chunk) in bytes.chunks_exact_mut(8).enumerate() {
+/// The four state words derived from key words by the mixing documented in the module.
+fn keyed_words(words: &[u64]) -> [u64; 4] {
+    let mut s = [0u64; 4];
+    for (j, sj) in s.iter_mut().enumerate() {
         let mut h = mix64((j as u64 + 1).wrapping_mul(GAMMA));
         for &w in words {
             h = mix64(h ^ w);
         }
-        h = mix64(h ^ words.len() as u64);
-        chunk.copy_from_slice(&h.to_le_bytes());
+        *sj = mix64(h ^ words.len() as u64);
+    }
+    s
+}
+
+/// Derives a generator from key words by the mixing documented in the module.
+fn keyed(words: &[u64]) -> LatticeRng {
+    let mut bytes = [0u8; 32];
+    for (chunk, w) in bytes.chunks_exact_mut(8).zip(keyed_words(words)) {
+        chunk.copy_from_slice(&w.to_le_bytes());
     }
     LatticeRng::from_seed(bytes)
 }
@@ -97,6 +108,212 @@ pub fn stream(seed: u64, index: u64) -> LatticeRng {
 /// realisation is enough (and cheaper: no re-keying per layer).
 pub fn substream(seed: u64, index: u64, layer: u64) -> LatticeRng {
     keyed(&[seed, index, layer])
+}
+
+/// Independent xoshiro256++ lanes of a [`BlockRng`].
+pub const LANES: usize = 8;
+/// Rounds (outputs per lane) generated per refill of a [`BlockRng`].
+const ROUNDS: usize = 64;
+/// Values buffered by a [`BlockRng`].
+const BUFFERED: usize = LANES * ROUNDS;
+/// Key word separating the lanes of a [`BlockRng`] from every [`stream`] and [`substream`].
+const BLOCK_TAG: u64 = 0x424C_4F43_4B52_4E47; // "BLOCKRNG"
+
+/// The generator of one realisation of an ensemble: [`LANES`] interleaved xoshiro256++ lanes,
+/// generated in bulk (vectorised) and buffered.
+///
+/// **Sequence.** Lane `l` (0 ≤ l < 8) of [`block_stream`]`(seed, index)` is the xoshiro256++
+/// generator whose state words are derived from the four key words `(seed, index, l, BLOCK_TAG)`
+/// by the mixing of the module documentation (`BLOCK_TAG = 0x424C4F434B524E47`). Draw number `k`
+/// of the realisation is output number `k / 8` of lane `k % 8`. The sequence is fixed by this
+/// definition: it does not depend on the buffer size, the CPU's vector width or the thread.
+///
+/// A scalar xoshiro256++ has a serial dependency from one output to the next (about 1 ns per
+/// value here); eight independent lanes advance together in one 512-bit (or two 256-bit) vector
+/// registers, a tenth of that cost per value.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BlockRng {
+    /// State word `w` of lane `l` is `s[w][l]`.
+    s: [[u64; LANES]; 4],
+    buf: Box<[u64; BUFFERED]>,
+    /// Next unread value of `buf` (`BUFFERED`: empty).
+    pos: usize,
+}
+
+/// The generator of realisation `index` of a run with seed `seed` (ensembles).
+pub fn block_stream(seed: u64, index: u64) -> BlockRng {
+    let mut s = [[0u64; LANES]; 4];
+    for l in 0..LANES {
+        let w = keyed_words(&[seed, index, l as u64, BLOCK_TAG]);
+        for (j, wj) in w.iter().enumerate() {
+            s[j][l] = *wj;
+        }
+    }
+    BlockRng {
+        s,
+        buf: Box::new([0; BUFFERED]),
+        pos: BUFFERED,
+    }
+}
+
+#[inline(always)]
+fn refill_body(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
+    let [mut s0, mut s1, mut s2, mut s3] = *s;
+    for r in 0..ROUNDS {
+        let out = &mut buf[r * LANES..(r + 1) * LANES];
+        for l in 0..LANES {
+            out[l] = s0[l]
+                .wrapping_add(s3[l])
+                .rotate_left(23)
+                .wrapping_add(s0[l]);
+            let t = s1[l] << 17;
+            s2[l] ^= s0[l];
+            s3[l] ^= s1[l];
+            s1[l] ^= s2[l];
+            s0[l] ^= s3[l];
+            s2[l] ^= t;
+            s3[l] = s3[l].rotate_left(45);
+        }
+    }
+    *s = [s0, s1, s2, s3];
+}
+
+/// Whole rounds of the lanes straight into `out` (`out.len()` a multiple of [`LANES`]), mapped by
+/// `f`: the same values, in the same order, as refilling the buffer and reading it.
+#[inline(always)]
+fn generate_map(s: &mut [[u64; LANES]; 4], out: &mut [f64], f: &impl Fn(u64) -> f64) {
+    let [mut s0, mut s1, mut s2, mut s3] = *s;
+    for chunk in out.chunks_exact_mut(LANES) {
+        for l in 0..LANES {
+            chunk[l] = f(s0[l]
+                .wrapping_add(s3[l])
+                .rotate_left(23)
+                .wrapping_add(s0[l]));
+            let t = s1[l] << 17;
+            s2[l] ^= s0[l];
+            s3[l] ^= s1[l];
+            s1[l] ^= s2[l];
+            s0[l] ^= s3[l];
+            s2[l] ^= t;
+            s3[l] = s3[l].rotate_left(45);
+        }
+    }
+    *s = [s0, s1, s2, s3];
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,avx")]
+unsafe fn refill_avx512(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
+    refill_body(s, buf)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+unsafe fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
+    refill_body(s, buf)
+}
+
+impl BlockRng {
+    /// Generate the next `BUFFERED` values (all SIMD levels give the same integers).
+    #[cold]
+    fn refill(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: each call is guarded by the runtime check of the features it enables.
+            if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512vl") {
+                unsafe { refill_avx512(&mut self.s, &mut self.buf) };
+                self.pos = 0;
+                return;
+            }
+            if is_x86_feature_detected!("avx2") {
+                unsafe { refill_avx2(&mut self.s, &mut self.buf) };
+                self.pos = 0;
+                return;
+            }
+        }
+        refill_body(&mut self.s, &mut self.buf);
+        self.pos = 0;
+    }
+
+    /// The next value of the sequence.
+    #[inline(always)]
+    pub fn next_u64(&mut self) -> u64 {
+        if self.pos == BUFFERED {
+            self.refill();
+        }
+        let v = self.buf[self.pos];
+        self.pos += 1;
+        v
+    }
+
+    /// `out[i] = f(next value)` for each `i` in order, from whole runs of the buffer (so `f` is
+    /// applied in a loop the compiler can vectorise). Whole rounds that start on an empty buffer
+    /// are generated straight into `out`, with `f` applied in the same loop (no buffer pass).
+    #[inline(always)]
+    pub fn fill_map(&mut self, out: &mut [f64], f: impl Fn(u64) -> f64) {
+        let mut done = 0;
+        if self.pos == BUFFERED && out.len() >= LANES {
+            let rounds = out.len() / LANES;
+            generate_map(&mut self.s, &mut out[..rounds * LANES], &f);
+            done = rounds * LANES;
+        }
+        while done < out.len() {
+            if self.pos == BUFFERED {
+                self.refill();
+            }
+            let take = (out.len() - done).min(BUFFERED - self.pos);
+            let src = &self.buf[self.pos..self.pos + take];
+            for (o, &u) in out[done..done + take].iter_mut().zip(src) {
+                *o = f(u);
+            }
+            self.pos += take;
+            done += take;
+        }
+    }
+}
+
+impl rand::TryRng for BlockRng {
+    type Error = core::convert::Infallible;
+
+    #[inline(always)]
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        // the upper bits, as xoshiro256++ itself does
+        Ok((self.next_u64() >> 32) as u32)
+    }
+
+    #[inline(always)]
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        Ok(self.next_u64())
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        for chunk in dst.chunks_mut(8) {
+            let v = self.next_u64().to_le_bytes();
+            chunk.copy_from_slice(&v[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
+/// A source of random draws: any [`rand::Rng`], plus bulk mapping of raw 64-bit values (the
+/// sampler's fast path for uniform laws).
+pub trait Draws: rand::Rng {
+    /// `out[i] = f(next u64)` for each `i`, in order.
+    #[inline(always)]
+    fn fill_map(&mut self, out: &mut [f64], f: impl Fn(u64) -> f64) {
+        for o in out {
+            *o = f(self.next_u64());
+        }
+    }
+}
+
+impl Draws for LatticeRng {}
+
+impl Draws for BlockRng {
+    #[inline(always)]
+    fn fill_map(&mut self, out: &mut [f64], f: impl Fn(u64) -> f64) {
+        BlockRng::fill_map(self, out, f)
+    }
 }
 
 #[cfg(test)]
@@ -163,6 +380,63 @@ mod tests {
         14242794932492228759,
         3958408382809430266,
         12296298146172532987,
+    ];
+
+    #[test]
+    fn block_lanes_are_keyed_xoshiro256plusplus_interleaved() {
+        let mut b = block_stream(42, 7);
+        let mut lanes: Vec<LatticeRng> = (0..LANES as u64)
+            .map(|l| keyed(&[42, 7, l, BLOCK_TAG]))
+            .collect();
+        // across several refills, and through both access paths
+        for k in 0..3 * BUFFERED + 5 {
+            let want = lanes[k % LANES].next_u64();
+            if k % 3 == 0 {
+                let mut one = [0.0];
+                b.fill_map(&mut one, f64::from_bits);
+                assert_eq!(one[0].to_bits(), want, "draw {k}");
+            } else {
+                assert_eq!(b.next_u64(), want, "draw {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn long_fills_match_the_lane_sequence() {
+        // runs that start on an empty buffer are generated straight into the output
+        let mut b = block_stream(3, 4);
+        let mut lanes: Vec<LatticeRng> = (0..LANES as u64)
+            .map(|l| keyed(&[3, 4, l, BLOCK_TAG]))
+            .collect();
+        let mut k = 0usize;
+        for len in [3usize, 1000, 509, 8, 2048, 1, 77] {
+            let mut out = vec![0.0; len];
+            b.fill_map(&mut out, f64::from_bits);
+            for (j, v) in out.iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    lanes[k % LANES].next_u64(),
+                    "fill of {len}, value {j}"
+                );
+                k += 1;
+            }
+        }
+    }
+
+    #[test]
+    fn block_stream_values_are_stable() {
+        let mut b = block_stream(42, 7);
+        let got: Vec<u64> = (0..4).map(|_| b.next_u64()).collect();
+        assert_eq!(got, BLOCK_42_7);
+    }
+
+    // Computed by an independent (Python) implementation of the key mixing and xoshiro256++:
+    // the first output of lanes 0..3 of block_stream(42, 7).
+    const BLOCK_42_7: [u64; 4] = [
+        11868423413840615071,
+        616811088141808419,
+        12806353000590809126,
+        15983524390372847313,
     ];
 
     #[test]

@@ -902,3 +902,30 @@ fn scalar_fractions_follow_the_scalar_sampler_stream() {
         assert_eq!(got[2 * g + 1].to_bits(), (1.0 - want[g]).to_bits());
     }
 }
+
+#[test]
+fn uniform_f64_samples_exactly_as_rand_uniform() {
+    use rand::distr::Uniform;
+    for (lo, hi) in [
+        (0.0, 1.0),
+        (0.1, 0.4),
+        (0.0, 1.4),
+        (25.0, 35.0),
+        (-3.0, 1e-3),
+        (2.0, 2.0),
+    ] {
+        let ours = super::UniformF64::new_inclusive(lo, hi).unwrap();
+        let theirs = Uniform::new_inclusive(lo, hi).unwrap();
+        let mut a = stream(9, 9);
+        let mut b = a.clone();
+        for _ in 0..10_000 {
+            let want = theirs.sample(&mut a);
+            let got = ours.from_bits(rand::Rng::next_u64(&mut b));
+            assert_eq!(got.to_bits(), want.to_bits(), "[{lo}, {hi}]");
+        }
+    }
+    // the extremes of the 52 random bits stay inside [lo, hi]
+    let u = super::UniformF64::new_inclusive(0.1, 0.4).unwrap();
+    assert_eq!(u.from_bits(0), 0.1);
+    assert!(u.from_bits(u64::MAX) <= 0.4);
+}

@@ -17,7 +17,7 @@
 //! Targets are independent of each other, so the target range can be split across threads
 //! (`parallel` feature) without changing a single bit.
 
-use crate::rules::{Block, Force, Kernel, BLOCK};
+use crate::rules::{Block, Force, Kernel, BLOCK, BLOCK_CAP};
 
 /// Instruction-set level of the bulk loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -165,7 +165,7 @@ unsafe fn gather_avx2<K: Kernel>(
 pub(super) fn begin_layer<K: Kernel>(
     isa: Isa,
     k: &mut K,
-    rng: &mut crate::rng::LatticeRng,
+    rng: &mut crate::rng::BlockRng,
     (w0, w1): (usize, usize),
 ) {
     match isa {
@@ -182,7 +182,7 @@ pub(super) fn begin_layer<K: Kernel>(
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
 unsafe fn begin_layer_avx512<K: Kernel>(
     k: &mut K,
-    rng: &mut crate::rng::LatticeRng,
+    rng: &mut crate::rng::BlockRng,
     w0: usize,
     w1: usize,
 ) {
@@ -193,7 +193,7 @@ unsafe fn begin_layer_avx512<K: Kernel>(
 #[target_feature(enable = "avx2,avx,fma")]
 unsafe fn begin_layer_avx2<K: Kernel>(
     k: &mut K,
-    rng: &mut crate::rng::LatticeRng,
+    rng: &mut crate::rng::BlockRng,
     w0: usize,
     w1: usize,
 ) {
@@ -399,10 +399,12 @@ fn extremes_body<K: Kernel>(
     own: Force,
     limit: f64,
 ) -> Extremes {
-    // Per-position accumulators over blocks of BLOCK grains: every update is element-wise (no
-    // loop-carried dependency), so the loop vectorises; they are reduced once at the end.
+    // Contacts of a block go into struct-of-arrays scratch (Kernel::contact_block), then fold into
+    // per-position accumulators: every update is element-wise (no loop-carried dependency), so
+    // both loops vectorise; the accumulators are reduced once at the end.
     let n = fx.len();
     let fz = &fz[..n];
+    let mut q = [[0.0f64; BLOCK_CAP]; 3];
     let mut mn = [f64::INFINITY; BLOCK];
     let mut mx = [0.0f64; BLOCK];
     let mut chk = [0.0f64; BLOCK];
@@ -412,23 +414,20 @@ fn extremes_body<K: Kernel>(
     let mut c0 = 0;
     while c0 < n {
         let m = (n - c0).min(BLOCK);
-        let (bx, bz) = (&fx[c0..c0 + m], &fz[c0..c0 + m]);
-        let (mn, mx, chk) = (&mut mn[..m], &mut mx[..m], &mut chk[..m]);
-        for j in 0..m {
-            let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
-            for &v in &c[..K::BONDS] {
+        k.contact_block(i0 + c0, &fx[c0..c0 + m], &fz[c0..c0 + m], own, &mut q);
+        let (mn, mx, chk, cnt) = (&mut mn[..m], &mut mx[..m], &mut chk[..m], &mut cnt[..m]);
+        for qb in &q[..K::BONDS] {
+            let qb = &qb[..m];
+            for j in 0..m {
+                let v = qb[j];
                 chk[j] += v;
                 mn[j] = if v < mn[j] { v } else { mn[j] };
                 let a = v.abs();
                 mx[j] = if a > mx[j] { a } else { mx[j] };
             }
-        }
-        if count {
-            let cnt = &mut cnt[..m];
-            for j in 0..m {
-                let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
-                for &v in &c[..K::BONDS] {
-                    cnt[j] += if v < limit { 1.0 } else { 0.0 };
+            if count {
+                for j in 0..m {
+                    cnt[j] += if qb[j] < limit { 1.0 } else { 0.0 };
                 }
             }
         }

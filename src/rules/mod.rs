@@ -9,6 +9,9 @@
 //! the grains above) and the grain's *own load* (its weight plus any external load on it), and returns
 //! the force vectors it pushes onto each lower neighbour.
 
+// Per-grain loops index several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 mod linear;
 mod noisy;
 mod q_model;
@@ -92,10 +95,33 @@ pub trait Kernel: Clone + Send + Sync + 'static {
         m
     }
 
+    /// [`Kernel::contact_forces`] for the consecutive grains `i0 .. i0 + fx.len()` with the same
+    /// own load, written struct-of-arrays: `out[b][j]` is bond `b` of grain `i0 + j`. Used by the
+    /// per-layer diagnostics; must give the bits of `contact_forces`. Kernels whose per-grain
+    /// coefficients sit in arrays override it with slice loops, which vectorise.
+    #[inline(always)]
+    fn contact_block(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut [[f64; BLOCK_CAP]; 3],
+    ) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        for j in 0..n {
+            let c = self.contact_forces(i0 + j, [fx[j], fz[j]], own);
+            for b in 0..Self::BONDS {
+                out[b][j] = c[b];
+            }
+        }
+    }
+
     /// Prepare the per-grain coefficients of grains `w0..w1` of a row (noisy rules draw them from
     /// `rng`, in grain order; deterministic rules do nothing and never touch the generator).
     #[inline(always)]
-    fn begin_layer(&mut self, _rng: &mut crate::rng::LatticeRng, _w0: usize, _w1: usize) {}
+    fn begin_layer(&mut self, _rng: &mut crate::rng::BlockRng, _w0: usize, _w1: usize) {}
 
     /// Horizontal force this grain adds to the row force it passes toward own −x (Trollope only).
     #[inline(always)]

@@ -13,9 +13,12 @@
 //! incident vector). Trollope's rule separates its incident contact forces by the lattice diagonals,
 //! so only its share `k` may be random.
 
-use super::{Force, Kernel, ThreeNeighbour, Trollope, TwoNeighbour};
+// Per-grain loops index several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
+
+use super::{Block, Force, Kernel, Trollope, TwoNeighbour, BLOCK_CAP};
 use crate::noise::{FractionSampler, Sampler};
-use crate::rng::LatticeRng;
+use crate::rng::BlockRng;
 
 fn ensure(v: &mut Vec<f64>, n: usize) {
     if v.len() < n {
@@ -58,7 +61,7 @@ impl Kernel for NoisyTwoNeighbour {
     const BONDS: usize = 2;
     const OFFSETS: [i64; 3] = [-1, 0, 0];
 
-    fn begin_layer(&mut self, rng: &mut LatticeRng, w0: usize, w1: usize) {
+    fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
         ensure(&mut self.tl, w1);
         ensure(&mut self.tr, w1);
         if self.coef.len() < w1 {
@@ -88,24 +91,53 @@ impl Kernel for NoisyTwoNeighbour {
 }
 
 /// Three-neighbour rule with per-grain random angle and/or vertical share `α`.
+///
+/// Each grain applies [`ThreeNeighbour::new`](super::ThreeNeighbour::new)`(θ, α)` with its own draws; the coefficients are
+/// kept struct-of-arrays, and with a fixed angle only `1/(cos θ + α)` is computed per grain (the
+/// same expression, so the same bits, as building the rule).
 #[derive(Clone, Debug)]
 pub struct NoisyThreeNeighbour {
     theta: Sampler,
     alpha: Sampler,
     t: Vec<f64>,
     a: Vec<f64>,
-    coef: Vec<ThreeNeighbour>,
+    /// Per grain (random angle only): `1/(cos θ + α)` (with a fixed angle it is computed where
+    /// it is used).
+    inv_sum: Vec<f64>,
+    /// Per grain (random angle only): `sin θ`, `cos θ`, `1/sin θ`.
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+    inv_sin: Vec<f64>,
+    /// Fixed angle: `(sin θ, cos θ, 1/sin θ)`.
+    fixed: Option<(f64, f64, f64)>,
 }
 
 impl NoisyThreeNeighbour {
     /// A rule drawing `θ` (degrees) and `α` per grain.
     pub fn new(theta: Sampler, alpha: Sampler) -> Self {
+        let fixed = theta.fixed_value().map(|t| {
+            let t = t.to_radians();
+            (t.sin(), t.cos(), 1.0 / t.sin())
+        });
         NoisyThreeNeighbour {
             theta,
             alpha,
             t: Vec::new(),
             a: Vec::new(),
-            coef: Vec::new(),
+            inv_sum: Vec::new(),
+            sin: Vec::new(),
+            cos: Vec::new(),
+            inv_sin: Vec::new(),
+            fixed,
+        }
+    }
+
+    /// `(sin θ, cos θ, 1/sin θ)` of grain `i`.
+    #[inline(always)]
+    fn trig(&self, i: usize) -> (f64, f64, f64) {
+        match self.fixed {
+            Some(f) => f,
+            None => (self.sin[i], self.cos[i], self.inv_sin[i]),
         }
     }
 }
@@ -113,23 +145,148 @@ impl NoisyThreeNeighbour {
 impl Kernel for NoisyThreeNeighbour {
     const BONDS: usize = 3;
     const OFFSETS: [i64; 3] = [-1, 0, 1];
+    const X_BONDS: [bool; 3] = [true, false, true];
 
-    fn begin_layer(&mut self, rng: &mut LatticeRng, w0: usize, w1: usize) {
-        ensure(&mut self.t, w1);
+    #[inline(always)]
+    fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
         ensure(&mut self.a, w1);
-        if self.coef.len() < w1 {
-            self.coef.resize(w1, ThreeNeighbour::new(0.5, 0.0));
+        if self.fixed.is_none() {
+            for v in [
+                &mut self.t,
+                &mut self.inv_sum,
+                &mut self.sin,
+                &mut self.cos,
+                &mut self.inv_sin,
+            ] {
+                ensure(v, w1);
+            }
         }
-        self.theta.fill(rng, &mut self.t[w0..w1]);
+        if self.fixed.is_none() {
+            self.theta.fill(rng, &mut self.t[w0..w1]); // a fixed angle draws nothing
+        }
         self.alpha.fill(rng, &mut self.a[w0..w1]);
-        for i in w0..w1 {
-            self.coef[i] = ThreeNeighbour::new(self.t[i].to_radians(), self.a[i]);
+        if self.fixed.is_some() {
+            // 1/(cos θ + α) is computed where it is used (magnitudes), overlapping the division
+            // with the rest of the bulk's arithmetic
+        } else {
+            // the coefficients of ThreeNeighbour::new(θ, α), grain by grain
+            for i in w0..w1 {
+                let (sin, cos) = self.t[i].to_radians().sin_cos();
+                self.sin[i] = sin;
+                self.cos[i] = cos;
+                self.inv_sin[i] = 1.0 / sin;
+                self.inv_sum[i] = 1.0 / (cos + self.a[i]);
+            }
         }
     }
 
     #[inline(always)]
     fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3] {
-        self.coef[i].split(0, inc, own)
+        // ThreeNeighbour::split with this grain's coefficients: the right diagonal takes the
+        // remainder of the grain's balance
+        let (sin, cos, inv_sin) = self.trig(i);
+        let fx = inc[0] + own[0];
+        let fz = inc[1] + own[1];
+        let inv_sum = match self.fixed {
+            Some(_) => 1.0 / (cos + self.a[i]),
+            None => self.inv_sum[i],
+        };
+        let sum = fz * inv_sum;
+        let diff = fx * inv_sin;
+        let f1 = 0.5 * (sum - diff);
+        let l = [-f1 * sin, f1 * cos];
+        let down = self.a[i] * sum;
+        [l, [0.0, down], [fx - l[0], (fz - down) - l[1]]]
+    }
+
+    #[inline(always)]
+    fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let (_, cos, inv_sin) = self.trig(i);
+        let inv_sum = match self.fixed {
+            Some(_) => 1.0 / (cos + self.a[i]),
+            None => self.inv_sum[i],
+        };
+        let sum = (inc[1] + own[1]) * inv_sum;
+        let diff = (inc[0] + own[0]) * inv_sin;
+        [0.5 * (sum - diff), self.a[i] * sum, 0.5 * (sum + diff)]
+    }
+
+    #[inline(always)]
+    fn contact_block(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut [[f64; BLOCK_CAP]; 3],
+    ) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
+        let [m0, m1, m2] = out;
+        match self.fixed {
+            Some((_, cos, inv_sin)) => {
+                for j in 0..n {
+                    let sum = (fz[j] + own[1]) * (1.0 / (cos + a[j]));
+                    let diff = (fx[j] + own[0]) * inv_sin;
+                    m0[j] = 0.5 * (sum - diff);
+                    m1[j] = a[j] * sum;
+                    m2[j] = 0.5 * (sum + diff);
+                }
+            }
+            None => {
+                let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
+                for j in 0..n {
+                    let sum = (fz[j] + own[1]) * inv_sum[j];
+                    let diff = (fx[j] + own[0]) * inv_sin[j];
+                    m0[j] = 0.5 * (sum - diff);
+                    m1[j] = a[j] * sum;
+                    m2[j] = 0.5 * (sum + diff);
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn split_block(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
+        let Block { x, z } = out;
+        let ([x0, _, x2], [z0, z1, z2]) = (x, z);
+        match self.fixed {
+            Some((sin, cos, inv_sin)) => {
+                for j in 0..n {
+                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
+                    // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
+                    let sum = gz * (1.0 / (cos + a[j]));
+                    let diff = gx * inv_sin;
+                    let f1 = 0.5 * (sum - diff);
+                    let (lx, lz) = (-f1 * sin, f1 * cos);
+                    let down = a[j] * sum;
+                    x0[j] = lx;
+                    z0[j] = lz;
+                    z1[j] = down;
+                    x2[j] = gx - lx;
+                    z2[j] = (gz - down) - lz;
+                }
+            }
+            None => {
+                let (sin, cos) = (&self.sin[i0..i0 + n], &self.cos[i0..i0 + n]);
+                let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
+                for j in 0..n {
+                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
+                    let sum = gz * inv_sum[j];
+                    let diff = gx * inv_sin[j];
+                    let f1 = 0.5 * (sum - diff);
+                    let (lx, lz) = (-f1 * sin[j], f1 * cos[j]);
+                    let down = a[j] * sum;
+                    x0[j] = lx;
+                    z0[j] = lz;
+                    z1[j] = down;
+                    x2[j] = gx - lx;
+                    z2[j] = (gz - down) - lz;
+                }
+            }
+        }
     }
 }
 
@@ -159,7 +316,7 @@ impl Kernel for NoisyTrollope {
     const OFFSETS: [i64; 3] = [-1, 0, 0];
     const ROW: bool = true;
 
-    fn begin_layer(&mut self, rng: &mut LatticeRng, w0: usize, w1: usize) {
+    fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
         ensure(&mut self.ks, w1);
         if self.coef.len() < w1 {
             self.coef.resize(w1, Trollope::new(self.theta, 1.0));
@@ -187,11 +344,19 @@ impl Kernel for NoisyTrollope {
 }
 
 /// Scalar q-model with per-grain random fractions, `N` = 2 or 3 neighbours.
+///
+/// The fractions of the grains of a row are kept struct-of-arrays (`q[j][i]`: grain `i` to
+/// neighbour `j`). A scalar law for two neighbours is drawn straight into `q[0]` (one vectorised
+/// fill, the same draws as [`FractionSampler::fill_fractions`]); the second fraction `1 − q` is
+/// computed where it is used.
 #[derive(Clone, Debug)]
 pub struct NoisyQModel<const N: usize> {
     q: FractionSampler,
     mirrored: bool,
+    /// Two neighbours with a scalar law: only `q` is stored (in `cols[0]`).
+    scalar: bool,
     buf: Vec<f64>,
+    cols: [Vec<f64>; 3],
 }
 
 impl<const N: usize> NoisyQModel<N> {
@@ -200,9 +365,11 @@ impl<const N: usize> NoisyQModel<N> {
     pub fn new(q: FractionSampler, mirrored: bool) -> Self {
         assert_eq!(q.n(), N, "fraction sampler for {} neighbours", q.n());
         NoisyQModel {
+            scalar: N == 2 && q.scalar().is_some(),
             q,
             mirrored,
             buf: Vec::new(),
+            cols: [Vec::new(), Vec::new(), Vec::new()],
         }
     }
 }
@@ -210,25 +377,111 @@ impl<const N: usize> NoisyQModel<N> {
 impl<const N: usize> Kernel for NoisyQModel<N> {
     const BONDS: usize = N;
     const OFFSETS: [i64; 3] = if N == 2 { [-1, 0, 0] } else { [-1, 0, 1] };
+    const X_BONDS: [bool; 3] = [false; 3];
 
-    fn begin_layer(&mut self, rng: &mut LatticeRng, w0: usize, w1: usize) {
+    #[inline(always)]
+    fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
+        for c in self.cols.iter_mut().take(N) {
+            ensure(c, w1);
+        }
+        if let (2, Some(s)) = (N, self.q.scalar()) {
+            // q only: the fractions are (q, 1 − q), or (1 − q, q) in a mirrored part
+            s.fill(rng, &mut self.cols[0][w0..w1]);
+            return;
+        }
         ensure(&mut self.buf, w1 * N);
         self.q.fill_fractions(rng, &mut self.buf[w0 * N..w1 * N]);
-        if self.mirrored {
-            for g in self.buf[w0 * N..w1 * N].chunks_exact_mut(N) {
-                g.reverse();
+        for i in w0..w1 {
+            for j in 0..N {
+                let jj = if self.mirrored { N - 1 - j } else { j };
+                self.cols[jj][i] = self.buf[i * N + j];
             }
         }
     }
 
     #[inline(always)]
     fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3] {
+        // As QModel2/QModel3: one share is the remainder, so the shares add up to the load to
+        // rounding; a mirrored part gives the bitwise mirror image.
         let fz = inc[1] + own[1];
-        let q = &self.buf[i * N..i * N + N];
         let mut out = [[0.0; 2]; 3];
-        for j in 0..N {
-            out[j][1] = q[j] * fz;
+        if self.scalar {
+            let a = self.cols[0][i] * fz;
+            let (qa, rest) = if self.mirrored { (1, 0) } else { (0, 1) };
+            out[qa][1] = a;
+            out[rest][1] = fz - a;
+            return out;
+        }
+        if N == 2 {
+            let a = self.cols[0][i] * fz;
+            out[0][1] = a;
+            out[1][1] = fz - a;
+        } else {
+            let (a, c) = (self.cols[0][i] * fz, self.cols[2][i] * fz);
+            out[0][1] = a;
+            out[1][1] = (fz - a) - c;
+            out[2][1] = c;
         }
         out
+    }
+
+    #[inline(always)]
+    fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let o = self.split(i, inc, own);
+        [o[0][1], o[1][1], o[2][1]]
+    }
+
+    #[inline(always)]
+    fn contact_block(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut [[f64; BLOCK_CAP]; 3],
+    ) {
+        // the contact magnitudes are the bond forces' z components
+        let mut blk = Block::new();
+        self.split_block(i0, fx, fz, own, &mut blk);
+        let n = fz.len().min(BLOCK_CAP);
+        for b in 0..N {
+            out[b][..n].copy_from_slice(&blk.z[b][..n]);
+        }
+    }
+
+    #[inline(always)]
+    fn split_block(&self, i0: usize, _fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        let n = fz.len().min(BLOCK_CAP);
+        let fz = &fz[..n];
+        let [z0, z1, z2] = &mut out.z;
+        if self.scalar {
+            let q = &self.cols[0][i0..i0 + n];
+            let (za, zb) = if self.mirrored { (z1, z0) } else { (z0, z1) };
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let a = q[k] * f;
+                za[k] = a;
+                zb[k] = f - a;
+            }
+            return;
+        }
+        let q0 = &self.cols[0][i0..i0 + n];
+        if N == 2 {
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let a = q0[k] * f;
+                z0[k] = a;
+                z1[k] = f - a;
+            }
+        } else {
+            let q2 = &self.cols[2][i0..i0 + n];
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let (a, c) = (q0[k] * f, q2[k] * f);
+                z0[k] = a;
+                z1[k] = (f - a) - c;
+                z2[k] = c;
+            }
+        }
     }
 }
