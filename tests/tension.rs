@@ -124,3 +124,38 @@ fn overflow_stops_the_run_where_it_appears() {
         other => panic!("expected a non-finite error, got {other:?}"),
     }
 }
+
+#[test]
+fn unchecked_runs_skip_the_contact_pass_but_give_the_same_forces() {
+    // tension = "unchecked" only drops the per-layer contact pass: same bits, nothing counted
+    let lattice = json!({"kind": "slab", "width": 201, "layers": 100, "sides": "periodic"});
+    let rule = json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5});
+    let load = json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 0, "fz": 1.0}]});
+    let checked = run(lattice.clone(), rule.clone(), load.clone());
+    assert!(checked.diagnostics.tensile_contacts > 0);
+    let mut sc = scenario(lattice, rule, load);
+    sc.tension = forcelattice::scenario::TensionMode::Unchecked;
+    let o = propagate(&sc).expect("runs");
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&o.base.force_z), bits(&checked.base.force_z));
+    assert_eq!(bits(&o.base.force_x), bits(&checked.base.force_x));
+    let d = &o.diagnostics;
+    assert_eq!((d.contacts, d.tensile_contacts), (0, 0), "{d:?}");
+    assert!(d.min_force.is_none() && d.first_tensile.is_none());
+}
+
+#[test]
+fn unchecked_runs_still_refuse_a_non_finite_base() {
+    // a load too large for f64 once spread: without the per-layer pass the NaN or infinity is
+    // caught where it reaches the base
+    let mut sc = scenario(
+        json!({"kind": "slab", "width": 11, "layers": 20, "sides": "walls"}),
+        json!({"kind": "symmetric", "theta_deg": 30}),
+        json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 0, "fz": 1.0e308}, {"x": 0.0, "layer": 1, "fz": 1.0e308}]}),
+    );
+    sc.tension = forcelattice::scenario::TensionMode::Unchecked;
+    match propagate(&sc) {
+        Err(PropagationError::NonFinite { .. }) => {}
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+}
