@@ -758,6 +758,9 @@ struct Engine<'a, K: Kernel> {
     isa: Isa,
     /// Scratch block of the bulk loop.
     scratch: Box<Block>,
+    /// Per part: the bulk source range of this layer whose smallest contact the bulk found
+    /// (the first pass of the checks, fused into the bulk).
+    fused: Vec<Option<(usize, usize, bulk::Smallest)>>,
 }
 
 /// Where the sites of a layer end up when deposits land on them.
@@ -938,6 +941,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             centre_hx: [0.0; 2],
             isa: Isa::detect(),
             scratch: Box::default(),
+            fused: vec![None; np],
         })
     }
 
@@ -1154,7 +1158,9 @@ impl<'a, K: Kernel> Engine<'a, K> {
     /// magnitude, the number of contacts below `limit`, and a sum that is not finite iff some force
     /// is not. Grains with their own load, the centre grain and a corrected innermost grain go
     /// through [`Engine::contacts`]; the others through a tight loop with the uniform weight.
-    fn scan(&self, p: usize, row: Row, loads: &[PlacedLoad], limit: f64) -> Scan {
+    /// Without `full` (the first pass of a layer), the bulk grains' part was folded by the bulk
+    /// loop itself (`fused`) and is skipped here.
+    fn scan(&self, p: usize, row: Row, loads: &[PlacedLoad], limit: f64, full: bool) -> Scan {
         let (w0, w1) = self.windows[p];
         let mut sc = Scan::default();
         if w0 >= w1 {
@@ -1176,6 +1182,14 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let k = &self.kernels[p.min(1)];
         let cur = &self.cur[p];
         let own = [0.0, self.weight];
+        if let (Some((_, _, small)), false) = (self.fused[p], full) {
+            sc.merge(Scan {
+                mn: small.mn,
+                mx: small.mx,
+                count: 0,
+                check: small.check,
+            });
+        }
         let mut r = 0.0;
         let mut hi = w1;
         for seg in special.iter().map(|&i| Some(i)).chain([None]) {
@@ -1212,13 +1226,25 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 }
                 sc.merge(bulk);
             } else {
-                let e = bulk::contact_extremes(self.isa, k, lo, fx, fz, own, limit);
-                sc.merge(Scan {
-                    mn: e.mn,
-                    mx: e.mx,
-                    count: e.count,
-                    check: e.check,
-                });
+                // the bulk already folded its sources into `fused` (first pass only)
+                let skip = match self.fused[p] {
+                    Some((f0, f1, _)) if !full => {
+                        (f0.clamp(lo, hi.max(lo)), f1.clamp(lo, hi.max(lo)))
+                    }
+                    _ => (lo, lo),
+                };
+                for (a, b) in [(lo, skip.0), (skip.1.max(skip.0), hi.max(lo))] {
+                    if a < b {
+                        let (fx, fz) = (&cur.fx[a..b], &cur.fz[a..b]);
+                        let e = bulk::contact_extremes(self.isa, k, a, fx, fz, own, limit);
+                        sc.merge(Scan {
+                            mn: e.mn,
+                            mx: e.mx,
+                            count: e.count,
+                            check: e.check,
+                        });
+                    }
+                }
             }
             if let Some(i) = seg {
                 let (cs, r2, _) = self.contacts(p, i, self.own_load(p, row, loads, i), r);
@@ -1289,7 +1315,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             }
             self.windows[p] = (w0, w1);
             self.diag.contacts += ((w1.max(w0) - w0) * nc) as u64;
-            total.merge(self.scan(p, row, loads, f64::NEG_INFINITY));
+            total.merge(self.scan(p, row, loads, f64::NEG_INFINITY, false));
         }
         let at = |(p, i, b): (usize, usize, usize), q: f64| {
             let part = d.parts[p];
@@ -1344,7 +1370,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let limit = -TENSION_RTOL * total.mx;
         let mut count = 0;
         for p in 0..np {
-            count += self.scan(p, rows[p], loads, limit).count;
+            count += self.scan(p, rows[p], loads, limit, true).count;
         }
         self.diag.tensile_contacts += count;
         if count == 0 || (self.diag.first_tensile.is_some() && self.tension == TensionMode::Allow) {
@@ -1504,6 +1530,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let part = d.parts[p];
         let len = row.len();
         let rn = rows_next[p];
+        self.fused[p] = None;
         if w0 >= w1 {
             self.next[p].settle();
             return Ok(());
@@ -1520,6 +1547,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
             row_r,
             isa,
             scratch,
+            fused,
+            tension,
             ..
         } = self;
         let k = &kernels[p.min(1)];
@@ -1569,6 +1598,13 @@ impl<'a, K: Kernel> Engine<'a, K> {
             let nb = &mut next[p];
             nb.settle_except(interior.0, interior.1);
             let c = &cur[p];
+            // The first pass of the contact checks runs inside the bulk, unless a grain of the bulk
+            // has extra weight (its contacts are not the bulk's: the separate pass takes them).
+            let check = *tension != TensionMode::Unchecked
+                && !K::ROW
+                && !loads
+                    .iter()
+                    .any(|l| l.part == p && !(l.contacts || K::ROW_IN_SUM));
             let src = bulk::Sources {
                 cfx: &c.fx[..len],
                 cfz: &c.fz[..len],
@@ -1578,6 +1614,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 own,
                 fresh: nb.stale,
                 fx_zero: nb.fx_zero,
+                check,
             };
             if K::X_BONDS.iter().take(K::BONDS).any(|&x| x) {
                 nb.fx_zero = false;
@@ -1585,7 +1622,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
             nb.stale = (0, 0); // the bulk writes every stale site
             let (t0, t1) = src.targets::<K>();
             let (nfx, nfz) = (&mut nb.fx[t0..t1], &mut nb.fz[t0..t1]);
-            bulk_targets(*isa, k, &src, nfx, nfz, t0, scratch);
+            let small = bulk_targets(*isa, k, &src, nfx, nfz, t0, scratch);
+            fused[p] = check.then_some((b0, b1, small));
             nb.mark(t0, t1);
             if K::ROW && !K::ROW_IN_SUM {
                 // every bulk grain adds the same push to its row
@@ -1900,7 +1938,7 @@ fn bulk_targets<K: Kernel>(
     nfz: &mut [f64],
     t0: usize,
     scratch: &mut Block,
-) {
+) -> bulk::Smallest {
     #[cfg(feature = "parallel")]
     {
         let threads = rayon::current_num_threads();
@@ -1911,17 +1949,22 @@ fn bulk_targets<K: Kernel>(
                 .len()
                 .div_ceil(4 * threads)
                 .next_multiple_of(crate::rules::BLOCK);
-            nfx.par_chunks_mut(chunk)
+            let parts: Vec<bulk::Smallest> = nfx
+                .par_chunks_mut(chunk)
                 .zip(nfz.par_chunks_mut(chunk))
                 .enumerate()
-                .for_each(|(c, (x, z))| {
+                .map(|(c, (x, z))| {
                     let mut blk = Block::new();
                     bulk::gather(isa, k, src, x, z, t0 + c * chunk, &mut blk)
-                });
-            return;
+                })
+                .collect();
+            // in chunk order (the smallest value does not depend on it anyway)
+            return parts
+                .into_iter()
+                .fold(bulk::Smallest::default(), bulk::Smallest::merge);
         }
     }
-    bulk::gather(isa, k, src, nfx, nfz, t0, scratch);
+    bulk::gather(isa, k, src, nfx, nfz, t0, scratch)
 }
 
 /// Put a point load on the grain nearest `x` in its layer.

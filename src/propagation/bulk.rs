@@ -93,6 +93,39 @@ pub(super) struct Sources<'a> {
     /// Every `fx` of the target buffer is +0 (stale ones included): a rule without horizontal
     /// forces then leaves `fx` alone.
     pub fx_zero: bool,
+    /// Also fold the contact forces of the bulk sources into a [`Smallest`] (the first pass of
+    /// the per-layer checks, fused into the bulk while the sources are in L1).
+    pub check: bool,
+}
+
+/// The smallest and the largest absolute contact magnitude and a finiteness sum over some grains
+/// (see [`Extremes`]). Sources shared by two blocks are folded twice, which changes none of them.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Smallest {
+    pub mn: f64,
+    pub mx: f64,
+    pub check: f64,
+}
+
+impl Default for Smallest {
+    fn default() -> Self {
+        Smallest {
+            mn: f64::INFINITY,
+            mx: 0.0,
+            check: 0.0,
+        }
+    }
+}
+
+impl Smallest {
+    /// The folds of both.
+    pub fn merge(self, o: Smallest) -> Smallest {
+        Smallest {
+            mn: self.mn.min(o.mn),
+            mx: self.mx.max(o.mx),
+            check: self.check + o.check,
+        }
+    }
 }
 
 impl Sources<'_> {
@@ -112,7 +145,7 @@ fn offsets<K: Kernel>() -> (i64, i64) {
 }
 
 /// Add the bulk contributions to targets `t0 .. t0 + nfx.len()` (`nfx`, `nfz`: those targets),
-/// using `blk` as scratch.
+/// using `blk` as scratch; with `src.check`, also the smallest contact of their sources.
 pub(super) fn gather<K: Kernel>(
     isa: Isa,
     k: &K,
@@ -121,7 +154,7 @@ pub(super) fn gather<K: Kernel>(
     nfz: &mut [f64],
     t0: usize,
     blk: &mut Block,
-) {
+) -> Smallest {
     match isa {
         // SAFETY: `Isa::Avx512` and `Isa::Avx2` are only produced by `Isa::best`/`Isa::detect`
         // after `is_x86_feature_detected!` confirmed the features on this CPU.
@@ -142,7 +175,7 @@ unsafe fn gather_avx512<K: Kernel>(
     nfz: &mut [f64],
     t0: usize,
     blk: &mut Block,
-) {
+) -> Smallest {
     gather_body(k, src, nfx, nfz, t0, blk)
 }
 
@@ -155,7 +188,7 @@ unsafe fn gather_avx2<K: Kernel>(
     nfz: &mut [f64],
     t0: usize,
     blk: &mut Block,
-) {
+) -> Smallest {
     gather_body(k, src, nfx, nfz, t0, blk)
 }
 
@@ -248,7 +281,12 @@ fn gather_body<K: Kernel>(
     nfz: &mut [f64],
     t0: usize,
     blk: &mut Block,
-) {
+) -> Smallest {
+    if src.check {
+        blk.mn.fill(f64::INFINITY);
+        blk.mx.fill(0.0);
+        blk.chk.fill(0.0);
+    }
     let len = nfx.len();
     assert_eq!(nfz.len(), len);
     let t1 = t0 + len;
@@ -276,7 +314,12 @@ fn gather_body<K: Kernel>(
         let s1 = (c1 as i64 - s - lo_off).min(b1);
         debug_assert!(s0 < s1 && s1 - s0 <= crate::rules::BLOCK_CAP as i64);
         let (su0, su1) = (s0 as usize, s1 as usize);
-        k.split_block(su0, &src.cfx[su0..su1], &src.cfz[su0..su1], src.own, blk);
+        let (fx, fz) = (&src.cfx[su0..su1], &src.cfz[su0..su1]);
+        if src.check {
+            k.split_block_checked(su0, fx, fz, src.own, blk);
+        } else {
+            k.split_block(su0, fx, fz, src.own, blk);
+        }
         let i0 = int0.clamp(c0 as i64, c1 as i64);
         let i1 = int1.clamp(i0, c1 as i64);
         // Border targets: only some of their sources are bulk grains.
@@ -329,6 +372,11 @@ fn gather_body<K: Kernel>(
         }
         c0 = c1;
     }
+    if src.check {
+        reduce_smallest(blk)
+    } else {
+        Smallest::default()
+    }
 }
 
 /// What a diagnostic pass found over a run of grains: the smallest signed contact magnitude, the
@@ -342,9 +390,10 @@ pub(super) struct Extremes {
 }
 
 /// [`Kernel::contact_forces`] of the consecutive grains `i0 .. i0 + fx.len()` (same own load
-/// `own`), folded into [`Extremes`] with `limit` as the counting threshold. Compiled for `isa`:
-/// the contacts go through a struct-of-arrays block and are reduced in eight independent lanes,
-/// so both loops vectorise (min and max are exact, and `check` only needs to be finite or not).
+/// `own`), folded into [`Extremes`] with `limit` as the counting threshold (no count with
+/// `limit = −∞`). Compiled for `isa`; the fold runs into
+/// per-position accumulators, so it vectorises (min and max are exact, and `check` only needs to
+/// be finite or not).
 pub(super) fn contact_extremes<K: Kernel>(
     isa: Isa,
     k: &K,
@@ -399,54 +448,117 @@ fn extremes_body<K: Kernel>(
     own: Force,
     limit: f64,
 ) -> Extremes {
-    // Contacts of a block go into struct-of-arrays scratch (Kernel::contact_block), then fold into
-    // per-position accumulators: every update is element-wise (no loop-carried dependency), so
-    // both loops vectorise; the accumulators are reduced once at the end.
+    // Contacts of a block go into struct-of-arrays scratch (Kernel::contact_block), then fold,
+    // all bonds of a grain at once, into per-position accumulators: every update is element-wise
+    // (no loop-carried dependency), so both loops vectorise; the accumulators are reduced once at
+    // the end. `check` sums in another order than a plain loop would, which is fine: it only has
+    // to be finite or not.
     let n = fx.len();
     let fz = &fz[..n];
     let mut q = [[0.0f64; BLOCK_CAP]; 3];
     let mut mn = [f64::INFINITY; BLOCK];
     let mut mx = [0.0f64; BLOCK];
     let mut chk = [0.0f64; BLOCK];
-    let mut cnt = [0.0f64; BLOCK];
-    // the first pass of a layer only wants the extremes
-    let count = limit > f64::NEG_INFINITY;
+    let mut cnt = 0u64;
     let mut c0 = 0;
     while c0 < n {
         let m = (n - c0).min(BLOCK);
-        k.contact_block(i0 + c0, &fx[c0..c0 + m], &fz[c0..c0 + m], own, &mut q);
-        let (mn, mx, chk, cnt) = (&mut mn[..m], &mut mx[..m], &mut chk[..m], &mut cnt[..m]);
-        for qb in &q[..K::BONDS] {
-            let qb = &qb[..m];
+        let (bx, bz) = (&fx[c0..c0 + m], &fz[c0..c0 + m]);
+        if !K::CONTACT_BLOCK {
+            // closed-form contacts computed in the fold itself (no scratch round trip)
+            let (mn, mx, chk) = (&mut mn[..m], &mut mx[..m], &mut chk[..m]);
             for j in 0..m {
-                let v = qb[j];
-                chk[j] += v;
-                mn[j] = if v < mn[j] { v } else { mn[j] };
-                let a = v.abs();
-                mx[j] = if a > mx[j] { a } else { mx[j] };
-            }
-            if count {
-                for j in 0..m {
-                    cnt[j] += if qb[j] < limit { 1.0 } else { 0.0 };
+                let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
+                let mut lo = c[0];
+                let mut hi = lo.abs();
+                let mut sum = lo;
+                for &v in &c[1..K::BONDS] {
+                    lo = if v < lo { v } else { lo };
+                    hi = if v.abs() > hi { v.abs() } else { hi };
+                    sum += v;
                 }
+                mn[j] = if lo < mn[j] { lo } else { mn[j] };
+                mx[j] = if hi > mx[j] { hi } else { mx[j] };
+                chk[j] += sum;
+            }
+            if limit > f64::NEG_INFINITY {
+                for j in 0..m {
+                    let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
+                    cnt += c[..K::BONDS].iter().filter(|&&v| v < limit).count() as u64;
+                }
+            }
+            c0 += m;
+            continue;
+        }
+        k.contact_block(i0 + c0, bx, bz, own, &mut q);
+        let (mn, mx, chk) = (&mut mn[..m], &mut mx[..m], &mut chk[..m]);
+        let (q0, q1, q2) = (&q[0][..m], &q[1][..m], &q[2][..m]);
+        for j in 0..m {
+            let mut lo = q0[j];
+            let mut hi = lo.abs();
+            let mut sum = lo;
+            if K::BONDS > 1 {
+                let v = q1[j];
+                lo = if v < lo { v } else { lo };
+                hi = if v.abs() > hi { v.abs() } else { hi };
+                sum += v;
+            }
+            if K::BONDS > 2 {
+                let v = q2[j];
+                lo = if v < lo { v } else { lo };
+                hi = if v.abs() > hi { v.abs() } else { hi };
+                sum += v;
+            }
+            mn[j] = if lo < mn[j] { lo } else { mn[j] };
+            mx[j] = if hi > mx[j] { hi } else { mx[j] };
+            chk[j] += sum;
+        }
+        if limit > f64::NEG_INFINITY {
+            // the counting pass (only for layers where some contact pulls)
+            for qb in &q[..K::BONDS] {
+                cnt += qb[..m].iter().filter(|&&v| v < limit).count() as u64;
             }
         }
         c0 += m;
     }
-    let used = n.min(BLOCK);
     let mut e = Extremes {
         mn: f64::INFINITY,
         mx: 0.0,
-        count: 0,
+        count: cnt,
         check: 0.0,
     };
-    let mut total = 0.0;
-    for j in 0..used {
+    for j in 0..n.min(BLOCK) {
         e.mn = e.mn.min(mn[j]);
         e.mx = e.mx.max(mx[j]);
         e.check += chk[j];
-        total += cnt[j];
     }
-    e.count = total as u64;
     e
+}
+
+/// Reduce the per-position accumulators of [`Kernel::split_block_checked`] (in eight lanes, so
+/// it vectorises).
+fn reduce_smallest(blk: &Block) -> Smallest {
+    const L: usize = 8;
+    let (mn, mx, chk) = (&blk.mn, &blk.mx, &blk.chk);
+    let (mut lo, mut hi, mut sum) = ([f64::INFINITY; L], [0.0f64; L], [0.0f64; L]);
+    let full = BLOCK_CAP / L * L;
+    for c in (0..full).step_by(L) {
+        for l in 0..L {
+            lo[l] = if mn[c + l] < lo[l] { mn[c + l] } else { lo[l] };
+            hi[l] = if mx[c + l] > hi[l] { mx[c + l] } else { hi[l] };
+            sum[l] += chk[c + l];
+        }
+    }
+    let mut small = Smallest::default();
+    for j in full..BLOCK_CAP {
+        small.mn = small.mn.min(mn[j]);
+        small.mx = small.mx.max(mx[j]);
+        small.check += chk[j];
+    }
+    for l in 0..L {
+        small.mn = small.mn.min(lo[l]);
+        small.mx = small.mx.max(hi[l]);
+        small.check += sum[l];
+    }
+    small
 }

@@ -52,6 +52,10 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// Which bonds can carry a horizontal force component. A bond marked `false` must always
     /// return an `fx` of zero: the bulk loop then neither stores nor adds it.
     const X_BONDS: [bool; 3] = [true; 3];
+    /// Whether the per-layer contact checks should go through [`Kernel::contact_block`] (kernels
+    /// whose per-grain coefficients sit in arrays: their slice loop vectorises) rather than
+    /// calling [`Kernel::contact_forces`] grain by grain inside the check's own loop.
+    const CONTACT_BLOCK: bool = false;
 
     /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
     /// Entries past `BONDS` are zero.
@@ -93,6 +97,43 @@ pub trait Kernel: Clone + Send + Sync + 'static {
             m[b] = if v[1] < 0.0 { -n } else { n };
         }
         m
+    }
+
+    /// [`Kernel::split_block`] that also folds each grain's contact forces
+    /// ([`Kernel::contact_forces`]) into the per-position accumulators of `out`: `out.mn[j]`
+    /// takes the smallest contact magnitude of grain `i0 + j` if smaller, `out.mx[j]` the largest
+    /// absolute one if larger, `out.chk[j]` adds their sum (finite iff every contact is). The first pass of the per-layer checks, fused into the
+    /// bulk. The default computes both in one loop (the compiler shares their common arithmetic);
+    /// the bond outputs must be the bits of `split_block`.
+    #[inline(always)]
+    fn split_block_checked(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        let Block {
+            x, z, mn, mx, chk, ..
+        } = out;
+        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
+        for j in 0..n {
+            let o = self.split(i0 + j, [fx[j], fz[j]], own);
+            for b in 0..Self::BONDS {
+                if Self::X_BONDS[b] {
+                    x[b][j] = o[b][0];
+                }
+                z[b][j] = o[b][1];
+            }
+            let c = self.contact_forces(i0 + j, [fx[j], fz[j]], own);
+            let mut lo = c[0];
+            let mut hi = lo.abs();
+            let mut sum = lo;
+            for &v in &c[1..Self::BONDS] {
+                lo = if v < lo { v } else { lo };
+                hi = if v.abs() > hi { v.abs() } else { hi };
+                sum += v;
+            }
+            mn[j] = if lo < mn[j] { lo } else { mn[j] };
+            mx[j] = if hi > mx[j] { hi } else { mx[j] };
+            chk[j] += sum;
+        }
     }
 
     /// [`Kernel::contact_forces`] for the consecutive grains `i0 .. i0 + fx.len()` with the same
@@ -157,6 +198,14 @@ pub struct Block {
     pub x: [[f64; BLOCK_CAP]; 3],
     /// `z[b][j]`: vertical force grain `j` of the block pushes down bond `b`.
     pub z: [[f64; BLOCK_CAP]; 3],
+    /// Scratch for the contact magnitudes of the block (the per-layer checks).
+    pub q: [[f64; BLOCK_CAP]; 3],
+    /// Per-position accumulators of the checks: smallest contact magnitude.
+    pub mn: [f64; BLOCK_CAP],
+    /// Per-position accumulators of the checks: largest absolute contact magnitude.
+    pub mx: [f64; BLOCK_CAP],
+    /// Per-position accumulators of the checks: finiteness sum.
+    pub chk: [f64; BLOCK_CAP],
 }
 
 impl Block {
@@ -165,6 +214,10 @@ impl Block {
         Block {
             x: [[0.0; BLOCK_CAP]; 3],
             z: [[0.0; BLOCK_CAP]; 3],
+            q: [[0.0; BLOCK_CAP]; 3],
+            mn: [f64::INFINITY; BLOCK_CAP],
+            mx: [0.0; BLOCK_CAP],
+            chk: [0.0; BLOCK_CAP],
         }
     }
 }

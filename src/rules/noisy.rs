@@ -146,6 +146,7 @@ impl Kernel for NoisyThreeNeighbour {
     const BONDS: usize = 3;
     const OFFSETS: [i64; 3] = [-1, 0, 1];
     const X_BONDS: [bool; 3] = [true, false, true];
+    const CONTACT_BLOCK: bool = true;
 
     #[inline(always)]
     fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
@@ -247,10 +248,71 @@ impl Kernel for NoisyThreeNeighbour {
     }
 
     #[inline(always)]
+    fn split_block_checked(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        // split_block and the contacts (f1, α·sum, f3) in one loop: one division per grain
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
+        let Block {
+            x, z, mn, mx, chk, ..
+        } = out;
+        let ([x0, _, x2], [z0, z1, z2]) = (x, z);
+        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
+        let mut fold = |j: usize, f1: f64, down: f64, f3: f64| {
+            let lo = if down < f1 { down } else { f1 };
+            let lo = if f3 < lo { f3 } else { lo };
+            let hi = if down.abs() > f1.abs() {
+                down.abs()
+            } else {
+                f1.abs()
+            };
+            let hi = if f3.abs() > hi { f3.abs() } else { hi };
+            mn[j] = if lo < mn[j] { lo } else { mn[j] };
+            mx[j] = if hi > mx[j] { hi } else { mx[j] };
+            chk[j] += (f1 + down) + f3;
+        };
+        match self.fixed {
+            Some((sin, cos, inv_sin)) => {
+                for j in 0..n {
+                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
+                    let sum = gz * (1.0 / (cos + a[j]));
+                    let diff = gx * inv_sin;
+                    let f1 = 0.5 * (sum - diff);
+                    let (lx, lz) = (-f1 * sin, f1 * cos);
+                    let down = a[j] * sum;
+                    x0[j] = lx;
+                    z0[j] = lz;
+                    z1[j] = down;
+                    x2[j] = gx - lx;
+                    z2[j] = (gz - down) - lz;
+                    fold(j, f1, down, 0.5 * (sum + diff));
+                }
+            }
+            None => {
+                let (sin, cos) = (&self.sin[i0..i0 + n], &self.cos[i0..i0 + n]);
+                let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
+                for j in 0..n {
+                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
+                    let sum = gz * inv_sum[j];
+                    let diff = gx * inv_sin[j];
+                    let f1 = 0.5 * (sum - diff);
+                    let (lx, lz) = (-f1 * sin[j], f1 * cos[j]);
+                    let down = a[j] * sum;
+                    x0[j] = lx;
+                    z0[j] = lz;
+                    z1[j] = down;
+                    x2[j] = gx - lx;
+                    z2[j] = (gz - down) - lz;
+                    fold(j, f1, down, 0.5 * (sum + diff));
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
     fn split_block(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
         let n = fx.len().min(BLOCK_CAP);
         let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
-        let Block { x, z } = out;
+        let Block { x, z, .. } = out;
         let ([x0, _, x2], [z0, z1, z2]) = (x, z);
         match self.fixed {
             Some((sin, cos, inv_sin)) => {
@@ -360,6 +422,44 @@ pub struct NoisyQModel<const N: usize> {
 }
 
 impl<const N: usize> NoisyQModel<N> {
+    /// The shares (vertical bond forces) of grains `i0 .. i0 + fz.len()`, `z[b][j]`: what
+    /// [`Kernel::split`] gives, struct-of-arrays.
+    #[inline(always)]
+    fn shares(&self, i0: usize, fz: &[f64], own: Force, z: &mut [[f64; BLOCK_CAP]; 3]) {
+        let n = fz.len().min(BLOCK_CAP);
+        let fz = &fz[..n];
+        let [z0, z1, z2] = z;
+        if self.scalar {
+            let q = &self.cols[0][i0..i0 + n];
+            let (za, zb) = if self.mirrored { (z1, z0) } else { (z0, z1) };
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let a = q[k] * f;
+                za[k] = a;
+                zb[k] = f - a;
+            }
+            return;
+        }
+        let q0 = &self.cols[0][i0..i0 + n];
+        if N == 2 {
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let a = q0[k] * f;
+                z0[k] = a;
+                z1[k] = f - a;
+            }
+        } else {
+            let q2 = &self.cols[2][i0..i0 + n];
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let (a, c) = (q0[k] * f, q2[k] * f);
+                z0[k] = a;
+                z1[k] = (f - a) - c;
+                z2[k] = c;
+            }
+        }
+    }
+
     /// A q-model drawing its fractions from `q` (which must have `N` neighbours). `mirrored`:
     /// the part runs in mirrored coordinates (the fractions apply right to left).
     pub fn new(q: FractionSampler, mirrored: bool) -> Self {
@@ -378,6 +478,7 @@ impl<const N: usize> Kernel for NoisyQModel<N> {
     const BONDS: usize = N;
     const OFFSETS: [i64; 3] = if N == 2 { [-1, 0, 0] } else { [-1, 0, 1] };
     const X_BONDS: [bool; 3] = [false; 3];
+    const CONTACT_BLOCK: bool = true;
 
     #[inline(always)]
     fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
@@ -441,47 +542,37 @@ impl<const N: usize> Kernel for NoisyQModel<N> {
         out: &mut [[f64; BLOCK_CAP]; 3],
     ) {
         // the contact magnitudes are the bond forces' z components
-        let mut blk = Block::new();
-        self.split_block(i0, fx, fz, own, &mut blk);
-        let n = fz.len().min(BLOCK_CAP);
-        for b in 0..N {
-            out[b][..n].copy_from_slice(&blk.z[b][..n]);
-        }
+        let _ = fx;
+        self.shares(i0, fz, own, out);
     }
 
     #[inline(always)]
     fn split_block(&self, i0: usize, _fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        self.shares(i0, fz, own, &mut out.z);
+    }
+
+    #[inline(always)]
+    fn split_block_checked(&self, i0: usize, _fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        // the contact magnitudes are the shares themselves
+        self.shares(i0, fz, own, &mut out.z);
         let n = fz.len().min(BLOCK_CAP);
-        let fz = &fz[..n];
-        let [z0, z1, z2] = &mut out.z;
-        if self.scalar {
-            let q = &self.cols[0][i0..i0 + n];
-            let (za, zb) = if self.mirrored { (z1, z0) } else { (z0, z1) };
-            for k in 0..n {
-                let f = fz[k] + own[1];
-                let a = q[k] * f;
-                za[k] = a;
-                zb[k] = f - a;
+        let Block { z, mn, mx, chk, .. } = out;
+        let (z0, z1, z2) = (&z[0][..n], &z[1][..n], &z[2][..n]);
+        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
+        for j in 0..n {
+            let (a, b) = (z0[j], z1[j]);
+            let mut lo = if b < a { b } else { a };
+            let mut hi = if b.abs() > a.abs() { b.abs() } else { a.abs() };
+            let mut sum = a + b;
+            if N > 2 {
+                let c = z2[j];
+                lo = if c < lo { c } else { lo };
+                hi = if c.abs() > hi { c.abs() } else { hi };
+                sum += c;
             }
-            return;
-        }
-        let q0 = &self.cols[0][i0..i0 + n];
-        if N == 2 {
-            for k in 0..n {
-                let f = fz[k] + own[1];
-                let a = q0[k] * f;
-                z0[k] = a;
-                z1[k] = f - a;
-            }
-        } else {
-            let q2 = &self.cols[2][i0..i0 + n];
-            for k in 0..n {
-                let f = fz[k] + own[1];
-                let (a, c) = (q0[k] * f, q2[k] * f);
-                z0[k] = a;
-                z1[k] = (f - a) - c;
-                z2[k] = c;
-            }
+            mn[j] = if lo < mn[j] { lo } else { mn[j] };
+            mx[j] = if hi > mx[j] { hi } else { mx[j] };
+            chk[j] += sum;
         }
     }
 }
