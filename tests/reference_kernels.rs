@@ -1162,6 +1162,46 @@ fn check_blocks<K: forcelattice::rules::Kernel>(
                 assert_eq!(con[b][j].to_bits(), c[b].to_bits(), "{at}: contact_block");
             }
         }
+        // split_block_checked: the bits of split_block, and each position's accumulators folded
+        // from the per-grain contacts (the starting values stand for an earlier block)
+        let mut chk = Block::new();
+        chk.mn.fill(0.5);
+        chk.mx.fill(2.0);
+        chk.chk.fill(1.0);
+        k.split_block_checked(i0, fx, fz, own, &mut chk);
+        for j in 0..fx.len() {
+            for b in 0..K::BONDS {
+                let at = format!("{what}: grain {} bond {b} own {own:?}", i0 + j);
+                if K::X_BONDS[b] {
+                    assert_eq!(
+                        chk.x[b][j].to_bits(),
+                        blk.x[b][j].to_bits(),
+                        "{at}: checked x"
+                    );
+                }
+                assert_eq!(
+                    chk.z[b][j].to_bits(),
+                    blk.z[b][j].to_bits(),
+                    "{at}: checked z"
+                );
+            }
+            let c = k.contact_forces(i0 + j, [fx[j], fz[j]], own);
+            let c = &c[..K::BONDS];
+            let lo = c.iter().fold(0.5f64, |a, &v| if v < a { v } else { a });
+            let hi = c.iter().fold(2.0f64, |a, &v| a.max(v.abs()));
+            let sum: f64 = c.iter().sum();
+            let at = format!("{what}: grain {} own {own:?}", i0 + j);
+            assert_eq!(chk.mn[j].to_bits(), lo.to_bits(), "{at}: smallest contact");
+            assert_eq!(chk.mx[j].to_bits(), hi.to_bits(), "{at}: largest contact");
+            // the sum only has to be finite exactly when every contact is
+            assert_eq!(
+                (1.0 + sum).is_finite(),
+                chk.chk[j].is_finite(),
+                "{at}: finiteness sum {} vs {}",
+                chk.chk[j],
+                1.0 + sum
+            );
+        }
     }
 }
 
