@@ -236,10 +236,40 @@ pub struct FieldAccumulator {
     out: StressField,
 }
 
+/// `(x + l/2).rem_euclid(l) − l/2`, without the library fmod for the usual case y = x + l/2 in
+/// [−l, 2l): there `fmod(y, l)` is y, or y − l exactly (Sterbenz), and a negative remainder gets
+/// `+ l` as `rem_euclid` does, so the bits are the same.
+#[inline]
+fn wrap_periodic(x: f64, l: f64) -> f64 {
+    let y = x + 0.5 * l;
+    let r = if (0.0..l).contains(&y) {
+        y
+    } else if y >= l && y < 2.0 * l {
+        y - l
+    } else if y < 0.0 && y >= -l {
+        y + l
+    } else {
+        y.rem_euclid(l)
+    };
+    r - 0.5 * l
+}
+
+/// `v.floor() as i64` without the library call (baseline x86-64 has no rounding instruction);
+/// the same for every finite `v` of magnitude below 2⁶³.
+#[inline]
+fn floor_index(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// The Gaussian kernel is cut off at 5 standard deviations: (5σ)² = 12.5 · 2σ².
 const CUTOFF2: f64 = 12.5;
 
-/// Layers and bins of the internal sample used when no field is requested.
+/// Layers (at most) and bins of the internal sample used when no field is requested.
 const SAMPLED_LAYERS: usize = 32;
 const SAMPLED_BINS: usize = 256;
 
@@ -277,11 +307,14 @@ impl FieldAccumulator {
                 let cols = widest(d).div_ceil(SAMPLED_BINS).max(4);
                 let first = l / 4;
                 let last = l.saturating_sub(1);
-                let mut sample: Vec<usize> = (0..SAMPLED_LAYERS)
+                // at most one layer in 64 (at least 4): the sample costs a few grain updates per
+                // grain it visits, so it stays a few per cent of the run
+                let count = SAMPLED_LAYERS.min(l.div_ceil(64)).max(4);
+                let mut sample: Vec<usize> = (0..count)
                     .map(|i| {
                         first
-                            + ((last - first) as f64 * i as f64 / (SAMPLED_LAYERS - 1) as f64)
-                                .round() as usize
+                            + ((last - first) as f64 * i as f64 / (count - 1) as f64).round()
+                                as usize
                     })
                     .collect();
                 sample.dedup();
@@ -403,14 +436,14 @@ impl FieldAccumulator {
     #[inline]
     fn wrap(&self, x: f64) -> f64 {
         match self.periodic_len {
-            Some(l) => (x + 0.5 * l).rem_euclid(l) - 0.5 * l,
+            Some(l) => wrap_periodic(x, l),
             None => x,
         }
     }
 
     #[inline]
     fn bin(&self, x: f64) -> i64 {
-        (x * self.inv_width + self.edge_eps).floor() as i64
+        floor_index(x * self.inv_width + self.edge_eps)
     }
 
     /// Add own-space sums `v = (Σ f_z ℓ_z, Σ f_x ℓ_x, Σ f_x ℓ_z)` to own bin `j` of the row's
@@ -806,6 +839,40 @@ impl FieldAccumulator {
                 _ => {}
             }
             self.end_run();
+        }
+    }
+}
+
+#[cfg(test)]
+mod wrap_tests {
+    use super::{floor_index, wrap_periodic};
+
+    /// The branchy wrap and floor give the bits of `rem_euclid` and `floor`.
+    #[test]
+    fn wrap_and_floor_match_the_library() {
+        let l = 4096.0 * 0.7002075382097097;
+        let lib = |x: f64| (x + 0.5 * l).rem_euclid(l) - 0.5 * l;
+        let mut x = -2.5 * l;
+        let mut k = 0u64;
+        let mut n = 0;
+        while x < 2.5 * l {
+            assert_eq!(wrap_periodic(x, l).to_bits(), lib(x).to_bits(), "x = {x}");
+            let v = x * 0.013;
+            assert_eq!(floor_index(v), v.floor() as i64, "v = {v}");
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            x += 0.37 + (k >> 40) as f64 * 1e-7;
+            n += 1;
+        }
+        assert!(n > 10000);
+        // next to the wrap points, and exact multiples
+        for c in [-1.5 * l, -0.5 * l, 0.5 * l, 1.5 * l, 0.0, -0.0, 2.0 * l] {
+            for e in -3i64..=3 {
+                let z = f64::from_bits((c as f64).to_bits().wrapping_add(e as u64));
+                assert_eq!(wrap_periodic(z, l).to_bits(), lib(z).to_bits(), "z = {z}");
+                assert_eq!(floor_index(z), z.floor() as i64, "z = {z}");
+            }
         }
     }
 }

@@ -57,7 +57,9 @@ fn base_only_memory_does_not_grow_with_depth() {
         let walls = rule["kind"] == "trollope" || rule["kind"] == "trollope_rectified";
         let sides = if walls { "walls" } else { "periodic" };
         let mut peaks = Vec::new();
-        for layers in [50, 2000] {
+        // both depths sample the internal field at its full 32 layers (a run of fewer than
+        // 2048 layers samples fewer: one in 64), so only the row buffers could grow
+        for layers in [2048, 4096] {
             peaks.push(peak_during(|| {
                 run(
                     json!({"kind": "slab", "width": 20000, "layers": layers, "sides": sides}),
@@ -70,7 +72,7 @@ fn base_only_memory_does_not_grow_with_depth() {
         let per_grain = peaks[1] as f64 / 20000.0;
         assert!(
             peaks[1] as f64 <= 1.05 * peaks[0] as f64 + 4096.0,
-            "{rule}: peak {} bytes at 2000 layers vs {} at 50",
+            "{rule}: peak {} bytes at 4096 layers vs {} at 2048",
             peaks[1],
             peaks[0]
         );

@@ -1143,16 +1143,27 @@ fn check_blocks<K: forcelattice::rules::Kernel>(
         for j in 0..fx.len() {
             let s = k.split(i0 + j, [fx[j], fz[j]], own);
             let c = k.contact_forces(i0 + j, [fx[j], fz[j]], own);
+            let dirs = k.directions();
             for b in 0..K::BONDS {
                 let at = format!("{what}: grain {} bond {b} own {own:?}", i0 + j);
+                if !K::X_BONDS[b] {
+                    assert_eq!(s[b][0], 0.0, "{at}: a bond without fx returned fx");
+                }
+                if K::ALONG[b] {
+                    // an along bond stores its magnitude; the bulk multiplies by the direction
+                    let m = blk.z[b][j];
+                    let v = [m * dirs[b][0], m * dirs[b][1]];
+                    assert_eq!(v[0].to_bits(), s[b][0].to_bits(), "{at}: along x");
+                    assert_eq!(v[1].to_bits(), s[b][1].to_bits(), "{at}: along z");
+                    assert_eq!(con[b][j].to_bits(), c[b].to_bits(), "{at}: contact_block");
+                    continue;
+                }
                 if K::X_BONDS[b] {
                     assert_eq!(
                         blk.x[b][j].to_bits(),
                         s[b][0].to_bits(),
                         "{at}: split_block x"
                     );
-                } else {
-                    assert_eq!(s[b][0], 0.0, "{at}: a bond without fx returned fx");
                 }
                 assert_eq!(
                     blk.z[b][j].to_bits(),
@@ -1172,7 +1183,7 @@ fn check_blocks<K: forcelattice::rules::Kernel>(
         for j in 0..fx.len() {
             for b in 0..K::BONDS {
                 let at = format!("{what}: grain {} bond {b} own {own:?}", i0 + j);
-                if K::X_BONDS[b] {
+                if K::X_BONDS[b] && !K::ALONG[b] {
                     assert_eq!(
                         chk.x[b][j].to_bits(),
                         blk.x[b][j].to_bits(),

@@ -233,22 +233,31 @@ unsafe fn begin_layer_avx2<K: Kernel>(
     k.begin_layer(rng, w0, w1)
 }
 
-/// `n[j] += s_r[j]` for each used run `r`, in the order given (sources in arrival order); with
-/// `FRESH` the old value of `n[j]` is not read and counts as +0.
+/// `n[j] += t_r(j)` for each used run `r`, in the order given (sources in arrival order), where
+/// `t_r(j)` is `s_r[j]`, or `s_r[j] * w[r]` for a `scaled` run (a magnitude times its bond's
+/// direction, the same product the rule's `split` forms); with `FRESH` the old value of `n[j]` is
+/// not read and counts as +0.
 #[inline(always)]
-fn accumulate<const FRESH: bool>(n: &mut [f64], s: [&[f64]; 3], used: [bool; 3]) {
+fn accumulate<const FRESH: bool>(
+    n: &mut [f64],
+    s: [&[f64]; 3],
+    used: [bool; 3],
+    scaled: [bool; 3],
+    w: [f64; 3],
+) {
     let m = n.len();
     let (a, b, c) = (&s[0][..m], &s[1][..m], &s[2][..m]);
+    let t = |v: f64, r: usize| if scaled[r] { v * w[r] } else { v };
     for j in 0..m {
         let mut v = if FRESH { 0.0 } else { n[j] };
         if used[0] {
-            v += a[j];
+            v += t(a[j], 0);
         }
         if used[1] {
-            v += b[j];
+            v += t(b[j], 1);
         }
         if used[2] {
-            v += c[j];
+            v += t(c[j], 2);
         }
         n[j] = v;
     }
@@ -307,6 +316,19 @@ fn gather_body<K: Kernel>(
         used_z[r] = true;
     }
     let any_x = used_x.iter().any(|&u| u);
+    // along-bond runs: magnitudes in `z`, scaled by the bond's direction
+    let dirs = k.directions();
+    let (mut scaled, mut wx, mut wz, mut xarr) = ([false; 3], [0.0; 3], [0.0; 3], [false; 3]);
+    for r in 0..K::BONDS {
+        let b = order[r];
+        if K::ALONG[b] {
+            scaled[r] = true;
+            wx[r] = dirs[b][0];
+            wz[r] = dirs[b][1];
+        } else {
+            xarr[r] = true;
+        }
+    }
     let mut c0 = t0;
     while c0 < t1 {
         let c1 = (c0 + BLOCK).min(t1);
@@ -330,10 +352,18 @@ fn gather_body<K: Kernel>(
                 let i = t - s - K::OFFSETS[b];
                 if i >= s0 && i < s1 {
                     let q = (i - s0) as usize;
-                    if K::X_BONDS[b] {
-                        vx += blk.x[b][q];
+                    if K::ALONG[b] {
+                        let m = blk.z[b][q];
+                        if K::X_BONDS[b] {
+                            vx += m * dirs[b][0];
+                        }
+                        vz += m * dirs[b][1];
+                    } else {
+                        if K::X_BONDS[b] {
+                            vx += blk.x[b][q];
+                        }
+                        vz += blk.z[b][q];
                     }
-                    vz += blk.z[b][q];
                 }
             }
             nfx[j] = vx;
@@ -355,18 +385,20 @@ fn gather_body<K: Kernel>(
             }
             let (nz, nx) = (&mut nfz[j0..j0 + m], &mut nfx[j0..j0 + m]);
             let zs = pick::<K>(&blk.z, order, q, m);
-            let xs = pick::<K>(&blk.x, order, q, m);
+            let xs0 = pick::<K>(&blk.x, order, q, m);
+            // the x runs of along bonds are their magnitudes (in z)
+            let xs = [0, 1, 2].map(|r| if xarr[r] { xs0[r] } else { zs[r] });
             if fresh {
-                accumulate::<true>(nz, zs, used_z);
+                accumulate::<true>(nz, zs, used_z, scaled, wz);
                 if any_x {
-                    accumulate::<true>(nx, xs, used_x);
+                    accumulate::<true>(nx, xs, used_x, scaled, wx);
                 } else if !src.fx_zero {
                     nx.fill(0.0);
                 }
             } else {
-                accumulate::<false>(nz, zs, used_z);
+                accumulate::<false>(nz, zs, used_z, scaled, wz);
                 if any_x {
-                    accumulate::<false>(nx, xs, used_x);
+                    accumulate::<false>(nx, xs, used_x, scaled, wx);
                 }
             }
         }

@@ -56,14 +56,33 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// whose per-grain coefficients sit in arrays: their slice loop vectorises) rather than
     /// calling [`Kernel::contact_forces`] grain by grain inside the check's own loop.
     const CONTACT_BLOCK: bool = false;
+    /// Bonds whose force is a per-grain magnitude times a fixed vector: bond `b` pushes
+    /// `m · directions()[b]`, with `m = along(..)[b]`, bit for bit. The block kernels then store
+    /// only `m` (in `Block::z[b]`) and the bulk multiplies, one store and one load fewer per
+    /// grain and bond. The remainder bond of a rule is never one of them.
+    const ALONG: [bool; 3] = [false; 3];
 
     /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
     /// Entries past `BONDS` are zero.
     fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3];
 
+    /// The magnitudes of the [`Kernel::ALONG`] bonds (the others are ignored) for a grain with
+    /// incident force `inc` and own load `own`.
+    #[inline(always)]
+    fn along(&self, _i: usize, _inc: Force, _own: Force) -> [f64; 3] {
+        [0.0; 3]
+    }
+
+    /// The fixed vectors of the [`Kernel::ALONG`] bonds.
+    #[inline(always)]
+    fn directions(&self) -> [Force; 3] {
+        [[0.0; 2]; 3]
+    }
+
     /// [`Kernel::split`] for the consecutive grains `i0 .. i0 + fx.len()` of a row with the same own
     /// load, written struct-of-arrays: `out.x[b][j]`, `out.z[b][j]` is bond `b` of grain `i0 + j`
-    /// (`x` only for the bonds [`Kernel::X_BONDS`] marks). Must give exactly the bits of `split`:
+    /// (`x` only for the bonds [`Kernel::X_BONDS`] marks; for an [`Kernel::ALONG`] bond, `out.z[b][j]`
+    /// is its magnitude instead). Must give exactly the bits of `split`:
     /// the bulk loop relies on it and `tests/reference_kernels.rs` checks it. The default calls
     /// `split` grain by grain, which the compiler vectorises for the deterministic rules; kernels
     /// override it when that does not vectorise well.
@@ -73,7 +92,12 @@ pub trait Kernel: Clone + Send + Sync + 'static {
         let (fx, fz) = (&fx[..n], &fz[..n]);
         for j in 0..n {
             let o = self.split(i0 + j, [fx[j], fz[j]], own);
+            let m = self.along(i0 + j, [fx[j], fz[j]], own);
             for b in 0..Self::BONDS {
+                if Self::ALONG[b] {
+                    out.z[b][j] = m[b];
+                    continue;
+                }
                 if Self::X_BONDS[b] {
                     out.x[b][j] = o[b][0];
                 }
@@ -115,7 +139,12 @@ pub trait Kernel: Clone + Send + Sync + 'static {
         let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
         for j in 0..n {
             let o = self.split(i0 + j, [fx[j], fz[j]], own);
+            let m = self.along(i0 + j, [fx[j], fz[j]], own);
             for b in 0..Self::BONDS {
+                if Self::ALONG[b] {
+                    z[b][j] = m[b];
+                    continue;
+                }
                 if Self::X_BONDS[b] {
                     x[b][j] = o[b][0];
                 }

@@ -61,6 +61,20 @@ impl Kernel for ThreeNeighbour {
     const BONDS: usize = 3;
     const OFFSETS: [i64; 3] = [-1, 0, 1];
     const X_BONDS: [bool; 3] = [true, false, true];
+    // l = f1 · (−sin θ, cos θ): −f1·sin θ is f1·(−sin θ) exactly
+    const ALONG: [bool; 3] = [true, false, false];
+
+    #[inline(always)]
+    fn along(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let sum = (inc[1] + own[1]) * self.inv_sum;
+        let diff = (inc[0] + own[0]) * self.inv_sin;
+        [0.5 * (sum - diff), 0.0, 0.0]
+    }
+
+    #[inline(always)]
+    fn directions(&self) -> [Force; 3] {
+        [[-self.sin, self.cos], [0.0; 2], [0.0; 2]]
+    }
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {

@@ -74,6 +74,18 @@ impl TwoNeighbour {
 impl Kernel for TwoNeighbour {
     const BONDS: usize = 2;
     const OFFSETS: [i64; 3] = [-1, 0, 0];
+    const ALONG: [bool; 3] = [true, false, false];
+
+    #[inline(always)]
+    fn along(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let f = [inc[0] + own[0], inc[1] + own[1]];
+        [self.lz * f[1] - self.lx * f[0], 0.0, 0.0]
+    }
+
+    #[inline(always)]
+    fn directions(&self) -> [Force; 3] {
+        [self.el, [0.0; 2], [0.0; 2]]
+    }
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {
