@@ -869,7 +869,7 @@ mod wrap_tests {
         // next to the wrap points, and exact multiples
         for c in [-1.5 * l, -0.5 * l, 0.5 * l, 1.5 * l, 0.0, -0.0, 2.0 * l] {
             for e in -3i64..=3 {
-                let z = f64::from_bits((c as f64).to_bits().wrapping_add(e as u64));
+                let z = f64::from_bits(c.to_bits().wrapping_add(e as u64));
                 assert_eq!(wrap_periodic(z, l).to_bits(), lib(z).to_bits(), "z = {z}");
                 assert_eq!(floor_index(z), z.floor() as i64, "z = {z}");
             }
