@@ -16,7 +16,10 @@ use crate::propagation::{propagate_with, Domain, Outcome, Profile, PropagationEr
 use crate::report::{write_atomic, ReportError};
 use crate::rng::block_stream;
 use crate::rules::Force;
-use crate::rules::{Kernel, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour};
+use crate::rules::{
+    Kernel, NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,
+    NoisyTwoNeighbour,
+};
 use crate::scenario::{
     Construction, LatticeSpec, RuleSpec, Scenario, ScenarioError, ALPHA_RANGE, ANGLE_RANGE, K_RANGE,
 };
@@ -536,15 +539,19 @@ fn realisation(
             ],
             &mut rng,
         ),
-        NoisyPlan::Three(t, a) => go(
-            domain,
-            sc,
-            [
-                NoisyThreeNeighbour::new(t, a),
-                NoisyThreeNeighbour::new(t, a),
-            ],
-            &mut rng,
-        ),
+        NoisyPlan::Three(t, a) => match NoisyAlphaThreeNeighbour::new(t.clone(), a.clone()) {
+            // a fixed angle: the down-left bond has a fixed direction
+            Some(k) => go(domain, sc, [k.clone(), k], &mut rng),
+            None => go(
+                domain,
+                sc,
+                [
+                    NoisyThreeNeighbour::new(t.clone(), a.clone()),
+                    NoisyThreeNeighbour::new(t, a),
+                ],
+                &mut rng,
+            ),
+        },
         NoisyPlan::Trollope(t, k) => go(
             domain,
             sc,

@@ -950,7 +950,10 @@ fn check_noisy<K: forcelattice::rules::Kernel>(
 #[test]
 fn noisy_kernels_match_the_reference_bit_for_bit() {
     use forcelattice::noise::{Param, QParam};
-    use forcelattice::rules::{NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour};
+    use forcelattice::rules::{
+        NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,
+        NoisyTwoNeighbour,
+    };
     use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE, K_RANGE};
     let uniform = |lo: f64, hi: f64, name: &str, range| {
         Param::Uniform { lo, hi }.sampler(name, range).unwrap()
@@ -968,6 +971,23 @@ fn noisy_kernels_match_the_reference_bit_for_bit() {
     let t35 = 35f64.to_radians();
     check_noisy(
         "noisy three-neighbour, random alpha",
+        json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": {"uniform": [0, 1.4]}}),
+        json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": 0.7}),
+        periodic,
+        layers,
+        [k.clone(), k],
+        3,
+        |rng, _, _, len| {
+            alpha.fill(rng, &mut v[..len]);
+            v[..len].iter().map(|&a| three(t35, a)).collect()
+        },
+    );
+
+    // the same with the fixed-angle kernel the ensembles use (along-bond storage)
+    let theta = Param::Fixed(35.0).sampler("theta", ANGLE_RANGE).unwrap();
+    let k = NoisyAlphaThreeNeighbour::new(theta, alpha).expect("fixed angle");
+    check_noisy(
+        "noisy three-neighbour, random alpha, fixed-angle kernel",
         json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": {"uniform": [0, 1.4]}}),
         json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": 0.7}),
         periodic,
@@ -1221,8 +1241,9 @@ fn block_kernels_give_the_bits_of_the_per_grain_kernels() {
     use forcelattice::noise::{Param, QParam};
     use forcelattice::rng::block_stream;
     use forcelattice::rules::{
-        Kernel, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour, QModel,
-        QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified, TwoNeighbour, BLOCK_CAP,
+        Kernel, NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,
+        NoisyTwoNeighbour, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
+        TwoNeighbour, BLOCK_CAP,
     };
     use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE, K_RANGE};
     let mut rng = block_stream(11, 0);
@@ -1286,6 +1307,10 @@ fn block_kernels_give_the_bits_of_the_per_grain_kernels() {
     noisy!(
         "noisy three-neighbour, random alpha",
         NoisyThreeNeighbour::new(fixed, alpha)
+    );
+    noisy!(
+        "noisy three-neighbour, random alpha, fixed-angle kernel",
+        NoisyAlphaThreeNeighbour::new(fixed, alpha).expect("fixed angle")
     );
     noisy!(
         "noisy three-neighbour, random angle",

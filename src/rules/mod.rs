@@ -21,7 +21,9 @@ mod trollope_rectified;
 mod two_neighbour;
 
 pub use linear::{LinearCoefs, LinearKernel};
-pub use noisy::{NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour};
+pub use noisy::{
+    NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope, NoisyTwoNeighbour,
+};
 pub use q_model::{QModel, QModel2, QModel3};
 pub use three_neighbour::ThreeNeighbour;
 pub use trollope::Trollope;

@@ -352,6 +352,136 @@ impl Kernel for NoisyThreeNeighbour {
     }
 }
 
+/// [`NoisyThreeNeighbour`] with a fixed angle (only `α` random): the down-left bond's direction
+/// `(−sin θ, cos θ)` is then fixed, so it is an [`Kernel::ALONG`] bond and the bulk stores one
+/// magnitude for it. The same draws and the same bits as `NoisyThreeNeighbour`.
+#[derive(Clone, Debug)]
+pub struct NoisyAlphaThreeNeighbour {
+    inner: NoisyThreeNeighbour,
+    sin: f64,
+    cos: f64,
+    inv_sin: f64,
+}
+
+impl NoisyAlphaThreeNeighbour {
+    /// A rule with a fixed angle (the sampler `theta` must be a fixed value, degrees) drawing `α`
+    /// per grain; `None` if the angle is random.
+    pub fn new(theta: Sampler, alpha: Sampler) -> Option<Self> {
+        let inner = NoisyThreeNeighbour::new(theta, alpha);
+        let (sin, cos, inv_sin) = inner.fixed?;
+        Some(NoisyAlphaThreeNeighbour {
+            inner,
+            sin,
+            cos,
+            inv_sin,
+        })
+    }
+}
+
+impl Kernel for NoisyAlphaThreeNeighbour {
+    const BONDS: usize = 3;
+    const OFFSETS: [i64; 3] = [-1, 0, 1];
+    const X_BONDS: [bool; 3] = [true, false, true];
+    const CONTACT_BLOCK: bool = true;
+    // l = f1 · (−sin θ, cos θ): −f1·sin θ is f1·(−sin θ) exactly
+    const ALONG: [bool; 3] = [true, false, false];
+
+    #[inline(always)]
+    fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
+        self.inner.begin_layer(rng, w0, w1);
+    }
+
+    #[inline(always)]
+    fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3] {
+        self.inner.split(i, inc, own)
+    }
+
+    #[inline(always)]
+    fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        self.inner.contact_forces(i, inc, own)
+    }
+
+    #[inline(always)]
+    fn along(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let sum = (inc[1] + own[1]) * (1.0 / (self.cos + self.inner.a[i]));
+        let diff = (inc[0] + own[0]) * self.inv_sin;
+        [0.5 * (sum - diff), 0.0, 0.0]
+    }
+
+    #[inline(always)]
+    fn directions(&self) -> [Force; 3] {
+        [[-self.sin, self.cos], [0.0; 2], [0.0; 2]]
+    }
+
+    #[inline(always)]
+    fn contact_block(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut [[f64; BLOCK_CAP]; 3],
+    ) {
+        self.inner.contact_block(i0, fx, fz, own, out)
+    }
+
+    #[inline(always)]
+    fn split_block(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
+        let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
+        let Block { x, z, .. } = out;
+        let ([_, _, x2], [z0, z1, z2]) = (x, z);
+        for j in 0..n {
+            let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
+            // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
+            let sum = gz * (1.0 / (cos + a[j]));
+            let diff = gx * inv_sin;
+            let f1 = 0.5 * (sum - diff);
+            let down = a[j] * sum;
+            z0[j] = f1;
+            z1[j] = down;
+            x2[j] = gx - -f1 * sin;
+            z2[j] = (gz - down) - f1 * cos;
+        }
+    }
+
+    #[inline(always)]
+    fn split_block_checked(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
+        let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
+        let Block {
+            x, z, mn, mx, chk, ..
+        } = out;
+        let ([_, _, x2], [z0, z1, z2]) = (x, z);
+        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
+        for j in 0..n {
+            let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
+            let sum = gz * (1.0 / (cos + a[j]));
+            let diff = gx * inv_sin;
+            let f1 = 0.5 * (sum - diff);
+            let down = a[j] * sum;
+            z0[j] = f1;
+            z1[j] = down;
+            x2[j] = gx - -f1 * sin;
+            z2[j] = (gz - down) - f1 * cos;
+            let f3 = 0.5 * (sum + diff);
+            let lo = if down < f1 { down } else { f1 };
+            let lo = if f3 < lo { f3 } else { lo };
+            let hi = if down.abs() > f1.abs() {
+                down.abs()
+            } else {
+                f1.abs()
+            };
+            let hi = if f3.abs() > hi { f3.abs() } else { hi };
+            mn[j] = if lo < mn[j] { lo } else { mn[j] };
+            mx[j] = if hi > mx[j] { hi } else { mx[j] };
+            chk[j] += (f1 + down) + f3;
+        }
+    }
+}
+
 /// Trollope's rule with a per-grain random share `k` (fixed angle).
 #[derive(Clone, Debug)]
 pub struct NoisyTrollope {
