@@ -539,14 +539,14 @@ fn realisation(
             ],
             &mut rng,
         ),
-        NoisyPlan::Three(t, a) => match NoisyAlphaThreeNeighbour::new(t.clone(), a.clone()) {
+        NoisyPlan::Three(t, a) => match NoisyAlphaThreeNeighbour::new(t, a) {
             // a fixed angle: the down-left bond has a fixed direction
             Some(k) => go(domain, sc, [k.clone(), k], &mut rng),
             None => go(
                 domain,
                 sc,
                 [
-                    NoisyThreeNeighbour::new(t.clone(), a.clone()),
+                    NoisyThreeNeighbour::new(t, a),
                     NoisyThreeNeighbour::new(t, a),
                 ],
                 &mut rng,
