@@ -217,8 +217,9 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     }
 }
 
-/// Targets per block of the bulk loop (a block's grains and their outputs stay in L1 cache).
-pub const BLOCK: usize = 512;
+/// Targets per block of the bulk loop: a block's grains, their outputs and the checks' accumulators
+/// stay in L1 cache (256 measured 13 % faster than 512 with the checks on, 3 % slower without).
+pub const BLOCK: usize = 256;
 /// Sources per block: a block of targets draws on at most two more sources than it has targets.
 pub const BLOCK_CAP: usize = BLOCK + 2;
 
