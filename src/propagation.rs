@@ -144,32 +144,32 @@ impl Default for Diagnostics {
     }
 }
 
-/// What one diagnostic pass over a row found (contact magnitudes as signed squares).
-#[derive(Clone, Copy, Debug)]
+/// What one diagnostic pass over a row found: the first-pass folds and the count below a limit.
+#[derive(Clone, Copy, Debug, Default)]
 struct Scan {
-    mn: f64,
-    mx: f64,
+    small: bulk::Smallest,
     count: u64,
-    check: f64,
-}
-
-impl Default for Scan {
-    fn default() -> Self {
-        Scan {
-            mn: f64::INFINITY,
-            mx: 0.0,
-            count: 0,
-            check: 0.0,
-        }
-    }
 }
 
 impl Scan {
     fn merge(&mut self, o: Scan) {
-        self.mn = self.mn.min(o.mn);
-        self.mx = self.mx.max(o.mx);
+        self.small = self.small.merge(o.small);
         self.count += o.count;
-        self.check += o.check;
+    }
+
+    /// One contact magnitude `q`, counted against `limit`.
+    fn one(q: f64, limit: f64) -> Scan {
+        Scan {
+            small: bulk::Smallest {
+                mn: q,
+                mx: q.abs(),
+                check: q,
+                negatives: u64::from(q < 0.0),
+                neg_max: if q < 0.0 { q } else { f64::NEG_INFINITY },
+                counted: true,
+            },
+            count: u64::from(q < limit),
+        }
     }
 }
 
@@ -761,6 +761,8 @@ struct Engine<'a, K: Kernel> {
     /// Per part: the bulk source range of this layer whose smallest contact the bulk found
     /// (the first pass of the checks, fused into the bulk).
     fused: Vec<Option<(usize, usize, bulk::Smallest)>>,
+    /// Whether the last layer checked had pulling contacts (then the bulk counts them too).
+    tensile: bool,
 }
 
 /// Where the sites of a layer end up when deposits land on them.
@@ -942,6 +944,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             isa: Isa::detect(),
             scratch: Box::default(),
             fused: vec![None; np],
+            tensile: false,
         })
     }
 
@@ -1182,47 +1185,31 @@ impl<'a, K: Kernel> Engine<'a, K> {
         let k = &self.kernels[p.min(1)];
         let cur = &self.cur[p];
         let own = [0.0, self.weight];
-        if let (Some((_, _, small)), false) = (self.fused[p], full) {
-            sc.merge(Scan {
-                mn: small.mn,
-                mx: small.mx,
-                count: 0,
-                check: small.check,
-            });
-        }
+        // the bulk already folded its sources (first pass only); special grains among them
+        // carry no extra weight (or the bulk would not have folded), so they are not repeated
+        let fused = match self.fused[p] {
+            Some((f0, f1, small)) if !full => {
+                sc.merge(Scan { small, count: 0 });
+                (f0, f1)
+            }
+            _ => (0, 0),
+        };
+        special.retain(|&i| i < fused.0 || i >= fused.1);
         let mut r = 0.0;
         let mut hi = w1;
         for seg in special.iter().map(|&i| Some(i)).chain([None]) {
             let lo = seg.map_or(w0, |i| i + 1);
-            // bulk grains lo..hi (from the high end for Trollope, whose row force runs that way),
-            // with independent accumulators per lane so the loop is not latency-bound
-            const L: usize = 4;
-            let (mut mn, mut mx, mut cnt, mut chk) =
-                ([f64::INFINITY; L], [0.0; L], [0u64; L], [0.0; L]);
+            // bulk grains lo..hi (from the high end for Trollope, whose row force runs that way)
             let (fx, fz) = (&cur.fx[lo..hi.max(lo)], &cur.fz[lo..hi.max(lo)]);
-            let mut fold = |l: usize, q: f64, c: f64| {
-                chk[l] += c;
-                mn[l] = if q < mn[l] { q } else { mn[l] };
-                mx[l] = if q.abs() > mx[l] { q.abs() } else { mx[l] };
-                cnt[l] += u64::from(q < limit);
-            };
             if K::ROW {
+                let mut bulk = Scan::default();
                 for j in (0..fx.len()).rev() {
                     let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
-                    for (l, &q) in m[..K::BONDS].iter().enumerate() {
-                        fold(l, q, q);
+                    for &q in &m[..K::BONDS] {
+                        bulk.merge(Scan::one(q, limit));
                     }
                     r += k.row_push(lo + j, own);
-                    fold(L - 1, r, r);
-                }
-                let mut bulk = Scan::default();
-                for l in 0..L {
-                    bulk.merge(Scan {
-                        mn: mn[l],
-                        mx: mx[l],
-                        count: cnt[l],
-                        check: chk[l],
-                    });
+                    bulk.merge(Scan::one(r, limit));
                 }
                 sc.merge(bulk);
             } else {
@@ -1238,10 +1225,8 @@ impl<'a, K: Kernel> Engine<'a, K> {
                         let (fx, fz) = (&cur.fx[a..b], &cur.fz[a..b]);
                         let e = bulk::contact_extremes(self.isa, k, a, fx, fz, own, limit);
                         sc.merge(Scan {
-                            mn: e.mn,
-                            mx: e.mx,
+                            small: e.small,
                             count: e.count,
-                            check: e.check,
                         });
                     }
                 }
@@ -1250,12 +1235,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 let (cs, r2, _) = self.contacts(p, i, self.own_load(p, row, loads, i), r);
                 r = r2;
                 for &q in &cs[..K::BONDS + usize::from(K::ROW)] {
-                    sc.merge(Scan {
-                        mn: q,
-                        mx: q.abs(),
-                        count: u64::from(q < limit),
-                        check: q,
-                    });
+                    sc.merge(Scan::one(q, limit));
                 }
                 hi = i;
             }
@@ -1326,7 +1306,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 force: self.unit * q,
             }
         };
-        if !total.check.is_finite() {
+        if !total.small.check.is_finite() {
             // locate the first grain with a non-finite force
             for p in 0..np {
                 let mut bad = None;
@@ -1357,21 +1337,28 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 }
             }
         }
-        if total.mn.is_finite() {
-            let m = self.unit * total.mn;
+        if total.small.mn.is_finite() {
+            let m = self.unit * total.small.mn;
             if self.diag.min_force.is_none_or(|v| m < v) {
                 self.diag.min_force = Some(m);
             }
         }
-        if total.mn >= 0.0 {
+        self.tensile = total.small.mn < 0.0;
+        if total.small.mn >= 0.0 {
             return Ok(());
         }
-        // counting pass: contacts below −TENSION_RTOL × the layer's largest magnitude
-        let limit = -TENSION_RTOL * total.mx;
-        let mut count = 0;
-        for p in 0..np {
-            count += self.scan(p, rows[p], loads, limit, true).count;
-        }
+        // tensile: contacts below −TENSION_RTOL × the layer's largest magnitude; when even the
+        // weakest pulling contact is below that, they all are, and the first pass counted them
+        let limit = -TENSION_RTOL * total.small.mx;
+        let count = if total.small.counted && total.small.neg_max < limit {
+            total.small.negatives
+        } else {
+            let mut count = 0;
+            for p in 0..np {
+                count += self.scan(p, rows[p], loads, limit, true).count;
+            }
+            count
+        };
         self.diag.tensile_contacts += count;
         if count == 0 || (self.diag.first_tensile.is_some() && self.tension == TensionMode::Allow) {
             return Ok(());
@@ -1549,6 +1536,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
             scratch,
             fused,
             tension,
+            tensile,
             ..
         } = self;
         let k = &kernels[p.min(1)];
@@ -1615,6 +1603,7 @@ impl<'a, K: Kernel> Engine<'a, K> {
                 fresh: nb.stale,
                 fx_zero: nb.fx_zero,
                 check,
+                count: *tensile,
             };
             if K::X_BONDS.iter().take(K::BONDS).any(|&x| x) {
                 nb.fx_zero = false;

@@ -1193,45 +1193,72 @@ fn check_blocks<K: forcelattice::rules::Kernel>(
                 assert_eq!(con[b][j].to_bits(), c[b].to_bits(), "{at}: contact_block");
             }
         }
-        // split_block_checked: the bits of split_block, and each position's accumulators folded
-        // from the per-grain contacts (the starting values stand for an earlier block)
-        let mut chk = Block::new();
-        chk.mn.fill(0.5);
-        chk.mx.fill(2.0);
-        chk.chk.fill(1.0);
-        k.split_block_checked(i0, fx, fz, own, &mut chk);
-        for j in 0..fx.len() {
-            for b in 0..K::BONDS {
-                let at = format!("{what}: grain {} bond {b} own {own:?}", i0 + j);
-                if K::X_BONDS[b] && !K::ALONG[b] {
+        // split_block_checked, counting or not: the bits of split_block, and each position's
+        // accumulators folded from the per-grain contacts (the starting values stand for an
+        // earlier block); grains before `from` do not count their pulling contacts
+        let from = fx.len() / 3;
+        for count in [false, true] {
+            let mut chk = Block::new();
+            chk.checks.mn.fill(0.5);
+            chk.checks.mx.fill(2.0);
+            chk.checks.chk.fill(1.0);
+            chk.checks.neg.fill(7.0);
+            chk.checks.nmax.fill(-1e-3);
+            if count {
+                k.split_block_checked::<true>(i0, fx, fz, own, &mut chk, from);
+            } else {
+                k.split_block_checked::<false>(i0, fx, fz, own, &mut chk, from);
+            }
+            for j in 0..fx.len() {
+                for b in 0..K::BONDS {
+                    let at = format!("{what}: grain {} bond {b} own {own:?}", i0 + j);
+                    if K::X_BONDS[b] && !K::ALONG[b] {
+                        assert_eq!(
+                            chk.x[b][j].to_bits(),
+                            blk.x[b][j].to_bits(),
+                            "{at}: checked x"
+                        );
+                    }
                     assert_eq!(
-                        chk.x[b][j].to_bits(),
-                        blk.x[b][j].to_bits(),
-                        "{at}: checked x"
+                        chk.z[b][j].to_bits(),
+                        blk.z[b][j].to_bits(),
+                        "{at}: checked z"
                     );
                 }
+                let c = k.contact_forces(i0 + j, [fx[j], fz[j]], own);
+                let c = &c[..K::BONDS];
+                let lo = c.iter().fold(0.5f64, |a, &v| if v < a { v } else { a });
+                let hi = c.iter().fold(2.0f64, |a, &v| a.max(v.abs()));
+                let sum: f64 = c.iter().sum();
+                let neg = c.iter().filter(|&&v| v < 0.0).count() as f64;
+                let nmax = c
+                    .iter()
+                    .filter(|&&v| v < 0.0)
+                    .fold(-1e-3f64, |a, &v| a.max(v));
+                let at = format!("{what}: grain {} own {own:?} count {count}", i0 + j);
+                let ck = &chk.checks;
+                assert_eq!(ck.mn[j].to_bits(), lo.to_bits(), "{at}: smallest contact");
+                assert_eq!(ck.mx[j].to_bits(), hi.to_bits(), "{at}: largest contact");
+                // the sum only has to be finite exactly when every contact is
                 assert_eq!(
-                    chk.z[b][j].to_bits(),
-                    blk.z[b][j].to_bits(),
-                    "{at}: checked z"
+                    (1.0 + sum).is_finite(),
+                    ck.chk[j].is_finite(),
+                    "{at}: finiteness sum {} vs {}",
+                    ck.chk[j],
+                    1.0 + sum
+                );
+                let (want_neg, want_nmax) = match (count, j >= from) {
+                    (false, _) => (7.0, -1e-3),
+                    (true, true) => (7.0 + neg, nmax),
+                    (true, false) => (7.0, nmax),
+                };
+                assert_eq!(ck.neg[j], want_neg, "{at}: pulling contacts");
+                assert_eq!(
+                    ck.nmax[j].to_bits(),
+                    want_nmax.to_bits(),
+                    "{at}: weakest pull"
                 );
             }
-            let c = k.contact_forces(i0 + j, [fx[j], fz[j]], own);
-            let c = &c[..K::BONDS];
-            let lo = c.iter().fold(0.5f64, |a, &v| if v < a { v } else { a });
-            let hi = c.iter().fold(2.0f64, |a, &v| a.max(v.abs()));
-            let sum: f64 = c.iter().sum();
-            let at = format!("{what}: grain {} own {own:?}", i0 + j);
-            assert_eq!(chk.mn[j].to_bits(), lo.to_bits(), "{at}: smallest contact");
-            assert_eq!(chk.mx[j].to_bits(), hi.to_bits(), "{at}: largest contact");
-            // the sum only has to be finite exactly when every contact is
-            assert_eq!(
-                (1.0 + sum).is_finite(),
-                chk.chk[j].is_finite(),
-                "{at}: finiteness sum {} vs {}",
-                chk.chk[j],
-                1.0 + sum
-            );
         }
     }
 }

@@ -159,3 +159,149 @@ fn unchecked_runs_still_refuse_a_non_finite_base() {
         other => panic!("expected a non-finite error, got {other:?}"),
     }
 }
+
+/// The same scene with a zero extra-weight point load on one grain of every layer: the physics is
+/// unchanged, but no bulk then folds its layer's contacts (a grain with extra weight makes the
+/// checks take the separate pass, which counts every contact once). The fused checks, with their
+/// block and thread boundaries and their shortcut for counting pulls, must agree with it exactly.
+fn with_zero_loads(load: &serde_json::Value, layers: usize, x: f64) -> serde_json::Value {
+    let mut load = load.clone();
+    let pl = load["point_loads"].as_array().cloned().unwrap_or_default();
+    let mut pl = pl;
+    for n in 0..layers {
+        pl.push(json!({"x": x, "layer": n, "fz": 0.0}));
+    }
+    load["point_loads"] = json!(pl);
+    load
+}
+
+fn assert_same_diagnostics(
+    a: &forcelattice::propagation::Diagnostics,
+    b: &forcelattice::propagation::Diagnostics,
+    what: &str,
+) {
+    assert_eq!(
+        a.tensile_contacts, b.tensile_contacts,
+        "{what}: {a:?} vs {b:?}"
+    );
+    assert_eq!(
+        a.min_force.map(f64::to_bits),
+        b.min_force.map(f64::to_bits),
+        "{what}"
+    );
+    assert_eq!(a.first_tensile, b.first_tensile, "{what}");
+    // (`contacts`, the number checked, may differ: a load widens a weightless run's window by
+    // grains that carry nothing)
+}
+
+#[test]
+fn fused_checks_count_exactly_what_the_separate_pass_counts() {
+    // weightless point responses (pulls spread through the cone) and a weighted slab pushed
+    // sideways, several blocks wide
+    let cases = [
+        (
+            json!({"kind": "slab", "width": 3001, "layers": 400, "sides": "periodic"}),
+            json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5}),
+            json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 0, "fz": 1.0}]}),
+            400,
+        ),
+        (
+            json!({"kind": "slab", "width": 1601, "layers": 300, "sides": "walls"}),
+            json!({"kind": "asymmetric", "theta_left_deg": 40, "theta_right_deg": 20}),
+            json!({"grain_weight": 1.0, "point_loads": [{"x": 3.0, "layer": 0, "fx": 400.0, "fz": 1.0}]}),
+            300,
+        ),
+        (
+            json!({"kind": "slab", "width": 1201, "layers": 200, "sides": "periodic"}),
+            json!({"kind": "three_neighbour", "theta_deg": 30, "alpha": 0.2}),
+            json!({"grain_weight": 1.0, "point_loads": [{"x": 0.0, "layer": 0, "fx": 50.0, "fz": 0.0}]}),
+            200,
+        ),
+    ];
+    for (lattice, rule, load, layers) in cases {
+        let fused = run(lattice.clone(), rule.clone(), load.clone());
+        assert!(
+            fused.diagnostics.tensile_contacts > 0,
+            "{rule}: the scene must pull"
+        );
+        let sep = run(lattice, rule.clone(), with_zero_loads(&load, layers, 1.0));
+        assert_same_diagnostics(&fused.diagnostics, &sep.diagnostics, &rule.to_string());
+    }
+}
+
+#[test]
+fn fused_checks_agree_across_threads_inside_a_layer() {
+    // rows of 70001 grains are split across threads inside each layer (chunks share sources)
+    let lattice = json!({"kind": "slab", "width": 70001, "layers": 12, "sides": "periodic"});
+    let rule = json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5});
+    let load = json!({"grain_weight": 1.0, "point_loads": [
+        {"x": 0.0, "layer": 0, "fx": 5000.0, "fz": 0.0},
+        {"x": 30000.0, "layer": 3, "fx": -7000.0, "fz": 0.0}]});
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let one = pool(1).install(|| run(lattice.clone(), rule.clone(), load.clone()));
+    let two = pool(2).install(|| run(lattice.clone(), rule.clone(), load.clone()));
+    assert!(one.diagnostics.tensile_contacts > 0);
+    assert_same_diagnostics(&one.diagnostics, &two.diagnostics, "1 vs 2 threads");
+    assert_eq!(one.diagnostics.contacts, two.diagnostics.contacts);
+    let sep = run(lattice, rule, with_zero_loads(&load, 12, 1.0));
+    assert_same_diagnostics(&one.diagnostics, &sep.diagnostics, "fused vs separate");
+}
+
+#[test]
+fn fused_checks_of_noisy_kernels_count_exactly() {
+    use forcelattice::noise::Param;
+    use forcelattice::propagation::{propagate_with, Domain};
+    use forcelattice::rng::block_stream;
+    use forcelattice::rules::{NoisyAlphaThreeNeighbour, NoisyThreeNeighbour};
+    use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE};
+    let alpha = Param::Uniform { lo: 0.0, hi: 1.4 }
+        .sampler("alpha", ALPHA_RANGE)
+        .unwrap();
+    let fixed = Param::Fixed(35.0).sampler("theta", ANGLE_RANGE).unwrap();
+    let random = Param::Uniform { lo: 30.0, hi: 40.0 }
+        .sampler("theta", ANGLE_RANGE)
+        .unwrap();
+    let lattice = json!({"kind": "slab", "width": 1500, "layers": 80, "sides": "periodic"});
+    let rule = json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": 0.7});
+    let load = json!({"grain_weight": 1.0});
+    let sc = scenario(lattice.clone(), rule.clone(), load.clone());
+    let sc_sep = scenario(lattice, rule, with_zero_loads(&load, 80, 1.0));
+    let (d, d_sep) = (Domain::new(&sc), Domain::new(&sc_sep));
+    let a = NoisyAlphaThreeNeighbour::new(fixed, alpha).unwrap();
+    let fused = propagate_with(
+        &d,
+        &sc,
+        [a.clone(), a.clone()],
+        Some(&mut block_stream(5, 0)),
+    );
+    let sep = propagate_with(
+        &d_sep,
+        &sc_sep,
+        [a.clone(), a],
+        Some(&mut block_stream(5, 0)),
+    );
+    let (fused, sep) = (fused.unwrap(), sep.unwrap());
+    assert!(fused.diagnostics.tensile_contacts > 0);
+    assert_same_diagnostics(&fused.diagnostics, &sep.diagnostics, "random alpha");
+    let k = NoisyThreeNeighbour::new(random, alpha);
+    let fused = propagate_with(
+        &d,
+        &sc,
+        [k.clone(), k.clone()],
+        Some(&mut block_stream(6, 0)),
+    );
+    let sep = propagate_with(
+        &d_sep,
+        &sc_sep,
+        [k.clone(), k],
+        Some(&mut block_stream(6, 0)),
+    );
+    let (fused, sep) = (fused.unwrap(), sep.unwrap());
+    assert!(fused.diagnostics.tensile_contacts > 0);
+    assert_same_diagnostics(&fused.diagnostics, &sep.diagnostics, "random angle");
+}

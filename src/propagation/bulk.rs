@@ -17,7 +17,7 @@
 //! Targets are independent of each other, so the target range can be split across threads
 //! (`parallel` feature) without changing a single bit.
 
-use crate::rules::{Block, Force, Kernel, BLOCK, BLOCK_CAP};
+use crate::rules::{Block, Checks, Force, Kernel, BLOCK, BLOCK_CAP};
 
 /// Instruction-set level of the bulk loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,15 +96,23 @@ pub(super) struct Sources<'a> {
     /// Also fold the contact forces of the bulk sources into a [`Smallest`] (the first pass of
     /// the per-layer checks, fused into the bulk while the sources are in L1).
     pub check: bool,
+    /// With `check`: count the pulling contacts too (worth it when the layer above had some).
+    pub count: bool,
 }
 
-/// The smallest and the largest absolute contact magnitude and a finiteness sum over some grains
-/// (see [`Extremes`]). Sources shared by two blocks are folded twice, which changes none of them.
+/// What the first pass of the checks found over some grains: the smallest and the largest
+/// absolute contact magnitude, a finiteness sum, the number of pulling contacts and the largest
+/// of them (closest to zero). When that one is below the layer's tension limit, every pulling
+/// contact is, and the counting pass is not needed.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Smallest {
     pub mn: f64,
     pub mx: f64,
     pub check: f64,
+    pub negatives: u64,
+    pub neg_max: f64,
+    /// Whether `negatives` and `neg_max` were gathered.
+    pub counted: bool,
 }
 
 impl Default for Smallest {
@@ -113,6 +121,9 @@ impl Default for Smallest {
             mn: f64::INFINITY,
             mx: 0.0,
             check: 0.0,
+            negatives: 0,
+            neg_max: f64::NEG_INFINITY,
+            counted: true,
         }
     }
 }
@@ -124,6 +135,9 @@ impl Smallest {
             mn: self.mn.min(o.mn),
             mx: self.mx.max(o.mx),
             check: self.check + o.check,
+            negatives: self.negatives + o.negatives,
+            neg_max: self.neg_max.max(o.neg_max),
+            counted: self.counted && o.counted,
         }
     }
 }
@@ -292,9 +306,7 @@ fn gather_body<K: Kernel>(
     blk: &mut Block,
 ) -> Smallest {
     if src.check {
-        blk.mn.fill(f64::INFINITY);
-        blk.mx.fill(0.0);
-        blk.chk.fill(0.0);
+        blk.checks.reset();
     }
     let len = nfx.len();
     assert_eq!(nfz.len(), len);
@@ -338,7 +350,14 @@ fn gather_body<K: Kernel>(
         let (su0, su1) = (s0 as usize, s1 as usize);
         let (fx, fz) = (&src.cfx[su0..su1], &src.cfz[su0..su1]);
         if src.check {
-            k.split_block_checked(su0, fx, fz, src.own, blk);
+            // a source counts in the block holding its lowest target (blocks share sources)
+            let own0 = (c0 as i64 - s - lo_off).clamp(s0, s1);
+            let from = (own0 - s0) as usize;
+            if src.count {
+                k.split_block_checked::<true>(su0, fx, fz, src.own, blk, from);
+            } else {
+                k.split_block_checked::<false>(su0, fx, fz, src.own, blk, from);
+            }
         } else {
             k.split_block(su0, fx, fz, src.own, blk);
         }
@@ -405,20 +424,21 @@ fn gather_body<K: Kernel>(
         c0 = c1;
     }
     if src.check {
-        reduce_smallest(blk)
+        Smallest {
+            counted: src.count,
+            ..reduce_smallest(&blk.checks)
+        }
     } else {
         Smallest::default()
     }
 }
 
-/// What a diagnostic pass found over a run of grains: the smallest signed contact magnitude, the
-/// largest absolute one, how many are below a limit, and a sum that is finite iff every one is.
+/// What a diagnostic pass found over a run of grains: the first-pass folds ([`Smallest`]) and
+/// how many contacts are below a limit.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Extremes {
-    pub mn: f64,
-    pub mx: f64,
+    pub small: Smallest,
     pub count: u64,
-    pub check: f64,
 }
 
 /// [`Kernel::contact_forces`] of the consecutive grains `i0 .. i0 + fx.len()` (same own load
@@ -480,117 +500,89 @@ fn extremes_body<K: Kernel>(
     own: Force,
     limit: f64,
 ) -> Extremes {
-    // Contacts of a block go into struct-of-arrays scratch (Kernel::contact_block), then fold,
-    // all bonds of a grain at once, into per-position accumulators: every update is element-wise
-    // (no loop-carried dependency), so both loops vectorise; the accumulators are reduced once at
-    // the end. `check` sums in another order than a plain loop would, which is fine: it only has
-    // to be finite or not.
+    // The contacts of each block fold into per-position accumulators ([`Checks`]): every update
+    // is element-wise (no loop-carried dependency), so the loops vectorise; the accumulators are
+    // reduced once at the end.
     let n = fx.len();
     let fz = &fz[..n];
     let mut q = [[0.0f64; BLOCK_CAP]; 3];
-    let mut mn = [f64::INFINITY; BLOCK];
-    let mut mx = [0.0f64; BLOCK];
-    let mut chk = [0.0f64; BLOCK];
+    let mut acc = Checks::new();
     let mut cnt = 0u64;
     let mut c0 = 0;
     while c0 < n {
         let m = (n - c0).min(BLOCK);
         let (bx, bz) = (&fx[c0..c0 + m], &fz[c0..c0 + m]);
-        if !K::CONTACT_BLOCK {
+        if K::CONTACT_BLOCK {
+            k.contact_block(i0 + c0, bx, bz, own, &mut q);
+            for j in 0..m {
+                let c = [q[0][j], q[1][j], q[2][j]];
+                acc.fold::<true>(j, &c[..K::BONDS], true);
+            }
+        } else {
             // closed-form contacts computed in the fold itself (no scratch round trip)
-            let (mn, mx, chk) = (&mut mn[..m], &mut mx[..m], &mut chk[..m]);
             for j in 0..m {
                 let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
-                let mut lo = c[0];
-                let mut hi = lo.abs();
-                let mut sum = lo;
-                for &v in &c[1..K::BONDS] {
-                    lo = if v < lo { v } else { lo };
-                    hi = if v.abs() > hi { v.abs() } else { hi };
-                    sum += v;
-                }
-                mn[j] = if lo < mn[j] { lo } else { mn[j] };
-                mx[j] = if hi > mx[j] { hi } else { mx[j] };
-                chk[j] += sum;
-            }
-            if limit > f64::NEG_INFINITY {
-                for j in 0..m {
-                    let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
-                    cnt += c[..K::BONDS].iter().filter(|&&v| v < limit).count() as u64;
+                acc.fold::<true>(j, &c[..K::BONDS], true);
+                for b in 0..K::BONDS {
+                    q[b][j] = c[b];
                 }
             }
-            c0 += m;
-            continue;
-        }
-        k.contact_block(i0 + c0, bx, bz, own, &mut q);
-        let (mn, mx, chk) = (&mut mn[..m], &mut mx[..m], &mut chk[..m]);
-        let (q0, q1, q2) = (&q[0][..m], &q[1][..m], &q[2][..m]);
-        for j in 0..m {
-            let mut lo = q0[j];
-            let mut hi = lo.abs();
-            let mut sum = lo;
-            if K::BONDS > 1 {
-                let v = q1[j];
-                lo = if v < lo { v } else { lo };
-                hi = if v.abs() > hi { v.abs() } else { hi };
-                sum += v;
-            }
-            if K::BONDS > 2 {
-                let v = q2[j];
-                lo = if v < lo { v } else { lo };
-                hi = if v.abs() > hi { v.abs() } else { hi };
-                sum += v;
-            }
-            mn[j] = if lo < mn[j] { lo } else { mn[j] };
-            mx[j] = if hi > mx[j] { hi } else { mx[j] };
-            chk[j] += sum;
         }
         if limit > f64::NEG_INFINITY {
-            // the counting pass (only for layers where some contact pulls)
+            // the counting pass (only for layers where a pulling contact is near the limit)
             for qb in &q[..K::BONDS] {
                 cnt += qb[..m].iter().filter(|&&v| v < limit).count() as u64;
             }
         }
         c0 += m;
     }
-    let mut e = Extremes {
-        mn: f64::INFINITY,
-        mx: 0.0,
+    Extremes {
+        small: reduce_smallest(&acc),
         count: cnt,
-        check: 0.0,
-    };
-    for j in 0..n.min(BLOCK) {
-        e.mn = e.mn.min(mn[j]);
-        e.mx = e.mx.max(mx[j]);
-        e.check += chk[j];
     }
-    e
 }
 
 /// Reduce the per-position accumulators of [`Kernel::split_block_checked`] (in eight lanes, so
 /// it vectorises).
-fn reduce_smallest(blk: &Block) -> Smallest {
+fn reduce_smallest(c: &Checks) -> Smallest {
     const L: usize = 8;
-    let (mn, mx, chk) = (&blk.mn, &blk.mx, &blk.chk);
-    let (mut lo, mut hi, mut sum) = ([f64::INFINITY; L], [0.0f64; L], [0.0f64; L]);
+    let mut lo = [f64::INFINITY; L];
+    let mut hi = [0.0f64; L];
+    let mut sum = [0.0f64; L];
+    let mut neg = [0.0f64; L];
+    let mut nmax = [f64::NEG_INFINITY; L];
     let full = BLOCK_CAP / L * L;
-    for c in (0..full).step_by(L) {
+    for b in (0..full).step_by(L) {
         for l in 0..L {
-            lo[l] = if mn[c + l] < lo[l] { mn[c + l] } else { lo[l] };
-            hi[l] = if mx[c + l] > hi[l] { mx[c + l] } else { hi[l] };
-            sum[l] += chk[c + l];
+            let j = b + l;
+            lo[l] = if c.mn[j] < lo[l] { c.mn[j] } else { lo[l] };
+            hi[l] = if c.mx[j] > hi[l] { c.mx[j] } else { hi[l] };
+            sum[l] += c.chk[j];
+            neg[l] += c.neg[j];
+            nmax[l] = if c.nmax[j] > nmax[l] {
+                c.nmax[j]
+            } else {
+                nmax[l]
+            };
         }
     }
-    let mut small = Smallest::default();
+    let mut r = Smallest::default();
+    let mut negatives = 0.0;
     for j in full..BLOCK_CAP {
-        small.mn = small.mn.min(mn[j]);
-        small.mx = small.mx.max(mx[j]);
-        small.check += chk[j];
+        r.mn = r.mn.min(c.mn[j]);
+        r.mx = r.mx.max(c.mx[j]);
+        r.check += c.chk[j];
+        negatives += c.neg[j];
+        r.neg_max = r.neg_max.max(c.nmax[j]);
     }
     for l in 0..L {
-        small.mn = small.mn.min(lo[l]);
-        small.mx = small.mx.max(hi[l]);
-        small.check += sum[l];
+        r.mn = r.mn.min(lo[l]);
+        r.mx = r.mx.max(hi[l]);
+        r.check += sum[l];
+        negatives += neg[l];
+        r.neg_max = r.neg_max.max(nmax[l]);
     }
-    small
+    // exact: counts are integers far below 2^53
+    r.negatives = negatives as u64;
+    r
 }

@@ -126,19 +126,25 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     }
 
     /// [`Kernel::split_block`] that also folds each grain's contact forces
-    /// ([`Kernel::contact_forces`]) into the per-position accumulators of `out`: `out.mn[j]`
-    /// takes the smallest contact magnitude of grain `i0 + j` if smaller, `out.mx[j]` the largest
-    /// absolute one if larger, `out.chk[j]` adds their sum (finite iff every contact is). The first pass of the per-layer checks, fused into the
-    /// bulk. The default computes both in one loop (the compiler shares their common arithmetic);
-    /// the bond outputs must be the bits of `split_block`.
+    /// ([`Kernel::contact_forces`]) into the per-position accumulators `out.checks` (position `j`
+    /// for grain `i0 + j`, see [`Checks::fold`]; with `COUNT` the pulling contacts are counted too,
+    /// except those of grains before `from`, which another block folds as well): the first pass of
+    /// the per-layer checks, fused into the bulk.
+    /// The default computes both in one loop (the compiler shares their common arithmetic); the
+    /// bond outputs must be the bits of `split_block`.
     #[inline(always)]
-    fn split_block_checked(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+    fn split_block_checked<const COUNT: bool>(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
         let n = fx.len().min(BLOCK_CAP);
         let (fx, fz) = (&fx[..n], &fz[..n]);
-        let Block {
-            x, z, mn, mx, chk, ..
-        } = out;
-        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
+        let Block { x, z, checks, .. } = out;
         for j in 0..n {
             let o = self.split(i0 + j, [fx[j], fz[j]], own);
             let m = self.along(i0 + j, [fx[j], fz[j]], own);
@@ -153,17 +159,7 @@ pub trait Kernel: Clone + Send + Sync + 'static {
                 z[b][j] = o[b][1];
             }
             let c = self.contact_forces(i0 + j, [fx[j], fz[j]], own);
-            let mut lo = c[0];
-            let mut hi = lo.abs();
-            let mut sum = lo;
-            for &v in &c[1..Self::BONDS] {
-                lo = if v < lo { v } else { lo };
-                hi = if v.abs() > hi { v.abs() } else { hi };
-                sum += v;
-            }
-            mn[j] = if lo < mn[j] { lo } else { mn[j] };
-            mx[j] = if hi > mx[j] { hi } else { mx[j] };
-            chk[j] += sum;
+            checks.fold::<COUNT>(j, &c[..Self::BONDS], j >= from);
         }
     }
 
@@ -232,12 +228,8 @@ pub struct Block {
     pub z: [[f64; BLOCK_CAP]; 3],
     /// Scratch for the contact magnitudes of the block (the per-layer checks).
     pub q: [[f64; BLOCK_CAP]; 3],
-    /// Per-position accumulators of the checks: smallest contact magnitude.
-    pub mn: [f64; BLOCK_CAP],
-    /// Per-position accumulators of the checks: largest absolute contact magnitude.
-    pub mx: [f64; BLOCK_CAP],
-    /// Per-position accumulators of the checks: finiteness sum.
-    pub chk: [f64; BLOCK_CAP],
+    /// The checks' per-position accumulators.
+    pub checks: Checks,
 }
 
 impl Block {
@@ -247,10 +239,84 @@ impl Block {
             x: [[0.0; BLOCK_CAP]; 3],
             z: [[0.0; BLOCK_CAP]; 3],
             q: [[0.0; BLOCK_CAP]; 3],
+            checks: Checks::new(),
+        }
+    }
+}
+
+/// Per-position accumulators of the per-layer contact checks: position `j` folds the contacts of
+/// the grains at offset `j` of successive blocks. Every update is element-wise, so loops over `j`
+/// vectorise; the engine reduces the positions once per layer.
+#[derive(Clone, Debug)]
+pub struct Checks {
+    /// Smallest signed contact magnitude.
+    pub mn: [f64; BLOCK_CAP],
+    /// Largest absolute contact magnitude.
+    pub mx: [f64; BLOCK_CAP],
+    /// Sum of the contacts: finite exactly when every contact is (unless it overflows).
+    pub chk: [f64; BLOCK_CAP],
+    /// Number of pulling contacts (magnitude < 0).
+    pub neg: [f64; BLOCK_CAP],
+    /// Largest pulling contact (the one closest to zero), −∞ if none.
+    pub nmax: [f64; BLOCK_CAP],
+}
+
+impl Checks {
+    /// Empty accumulators.
+    pub fn new() -> Checks {
+        Checks {
             mn: [f64::INFINITY; BLOCK_CAP],
             mx: [0.0; BLOCK_CAP],
             chk: [0.0; BLOCK_CAP],
+            neg: [0.0; BLOCK_CAP],
+            nmax: [f64::NEG_INFINITY; BLOCK_CAP],
         }
+    }
+
+    /// Empty the accumulators.
+    pub fn reset(&mut self) {
+        self.mn.fill(f64::INFINITY);
+        self.mx.fill(0.0);
+        self.chk.fill(0.0);
+        self.neg.fill(0.0);
+        self.nmax.fill(f64::NEG_INFINITY);
+    }
+
+    /// Fold the contact magnitudes `c` of one grain into position `j`: the extremes and the
+    /// finiteness sum, and with `COUNT` the pulling contacts (`neg`, `nmax`). A grain that is not
+    /// `owned` is folded by another block too: that changes neither the extremes nor the
+    /// finiteness of the sum, but its pulling contacts are not counted here.
+    #[inline(always)]
+    pub fn fold<const COUNT: bool>(&mut self, j: usize, c: &[f64], owned: bool) {
+        let mut lo = c[0];
+        let mut hi = lo.abs();
+        let mut sum = lo;
+        let mut neg = if lo < 0.0 { 1.0 } else { 0.0 };
+        let mut nmax = if lo < 0.0 { lo } else { f64::NEG_INFINITY };
+        for &v in &c[1..] {
+            lo = if v < lo { v } else { lo };
+            hi = if v.abs() > hi { v.abs() } else { hi };
+            sum += v;
+            neg += if v < 0.0 { 1.0 } else { 0.0 };
+            nmax = if v < 0.0 && v > nmax { v } else { nmax };
+        }
+        self.mn[j] = if lo < self.mn[j] { lo } else { self.mn[j] };
+        self.mx[j] = if hi > self.mx[j] { hi } else { self.mx[j] };
+        self.chk[j] += sum;
+        if COUNT {
+            self.neg[j] += if owned { neg } else { 0.0 };
+            self.nmax[j] = if nmax > self.nmax[j] {
+                nmax
+            } else {
+                self.nmax[j]
+            };
+        }
+    }
+}
+
+impl Default for Checks {
+    fn default() -> Self {
+        Checks::new()
     }
 }
 

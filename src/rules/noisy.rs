@@ -248,27 +248,22 @@ impl Kernel for NoisyThreeNeighbour {
     }
 
     #[inline(always)]
-    fn split_block_checked(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+    fn split_block_checked<const COUNT: bool>(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
         // split_block and the contacts (f1, α·sum, f3) in one loop: one division per grain
         let n = fx.len().min(BLOCK_CAP);
         let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
-        let Block {
-            x, z, mn, mx, chk, ..
-        } = out;
+        let Block { x, z, checks, .. } = out;
         let ([x0, _, x2], [z0, z1, z2]) = (x, z);
-        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
         let mut fold = |j: usize, f1: f64, down: f64, f3: f64| {
-            let lo = if down < f1 { down } else { f1 };
-            let lo = if f3 < lo { f3 } else { lo };
-            let hi = if down.abs() > f1.abs() {
-                down.abs()
-            } else {
-                f1.abs()
-            };
-            let hi = if f3.abs() > hi { f3.abs() } else { hi };
-            mn[j] = if lo < mn[j] { lo } else { mn[j] };
-            mx[j] = if hi > mx[j] { hi } else { mx[j] };
-            chk[j] += (f1 + down) + f3;
+            checks.fold::<COUNT>(j, &[f1, down, f3], j >= from)
         };
         match self.fixed {
             Some((sin, cos, inv_sin)) => {
@@ -447,15 +442,20 @@ impl Kernel for NoisyAlphaThreeNeighbour {
     }
 
     #[inline(always)]
-    fn split_block_checked(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+    fn split_block_checked<const COUNT: bool>(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
         let n = fx.len().min(BLOCK_CAP);
         let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
         let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
-        let Block {
-            x, z, mn, mx, chk, ..
-        } = out;
+        let Block { x, z, checks, .. } = out;
         let ([_, _, x2], [z0, z1, z2]) = (x, z);
-        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
         for j in 0..n {
             let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
             let sum = gz * (1.0 / (cos + a[j]));
@@ -466,18 +466,7 @@ impl Kernel for NoisyAlphaThreeNeighbour {
             z1[j] = down;
             x2[j] = gx - -f1 * sin;
             z2[j] = (gz - down) - f1 * cos;
-            let f3 = 0.5 * (sum + diff);
-            let lo = if down < f1 { down } else { f1 };
-            let lo = if f3 < lo { f3 } else { lo };
-            let hi = if down.abs() > f1.abs() {
-                down.abs()
-            } else {
-                f1.abs()
-            };
-            let hi = if f3.abs() > hi { f3.abs() } else { hi };
-            mn[j] = if lo < mn[j] { lo } else { mn[j] };
-            mx[j] = if hi > mx[j] { hi } else { mx[j] };
-            chk[j] += (f1 + down) + f3;
+            checks.fold::<COUNT>(j, &[f1, down, 0.5 * (sum + diff)], j >= from);
         }
     }
 }
@@ -682,27 +671,25 @@ impl<const N: usize> Kernel for NoisyQModel<N> {
     }
 
     #[inline(always)]
-    fn split_block_checked(&self, i0: usize, _fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+    fn split_block_checked<const COUNT: bool>(
+        &self,
+        i0: usize,
+        _fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
         // the contact magnitudes are the shares themselves
         self.shares(i0, fz, own, &mut out.z);
         let n = fz.len().min(BLOCK_CAP);
-        let Block { z, mn, mx, chk, .. } = out;
-        let (z0, z1, z2) = (&z[0][..n], &z[1][..n], &z[2][..n]);
-        let (mn, mx, chk) = (&mut mn[..n], &mut mx[..n], &mut chk[..n]);
+        let Block { z, checks, .. } = out;
         for j in 0..n {
-            let (a, b) = (z0[j], z1[j]);
-            let mut lo = if b < a { b } else { a };
-            let mut hi = if b.abs() > a.abs() { b.abs() } else { a.abs() };
-            let mut sum = a + b;
             if N > 2 {
-                let c = z2[j];
-                lo = if c < lo { c } else { lo };
-                hi = if c.abs() > hi { c.abs() } else { hi };
-                sum += c;
+                checks.fold::<COUNT>(j, &[z[0][j], z[1][j], z[2][j]], j >= from);
+            } else {
+                checks.fold::<COUNT>(j, &[z[0][j], z[1][j]], j >= from);
             }
-            mn[j] = if lo < mn[j] { lo } else { mn[j] };
-            mx[j] = if hi > mx[j] { hi } else { mx[j] };
-            chk[j] += sum;
         }
     }
 }
