@@ -6,7 +6,8 @@
 //! `/proc/self/stat`, Linux only: on a shared machine this is the better per-core figure).
 //! Noisy rules run SAMPLES realisations (default 4) per repetition through the ensemble engine on
 //! THREADS threads (default 1). `TENSION=unchecked` (or `forbid`) sets the scenario's `tension` key
-//! (default `allow`: the per-layer contact diagnostics run). Used to iterate on kernels; the criterion benches in `benches/` are the reference.
+//! (default `allow`: the per-layer contact diagnostics run); `SIDES=walls` gives the slab walls
+//! (Trollope's rule needs them). Used to iterate on kernels; the criterion benches in `benches/` are the reference.
 
 use forcelattice::ensemble::{self, EnsembleOptions};
 use forcelattice::propagation::propagate;
@@ -24,7 +25,7 @@ fn main() {
     let sc = Scenario::from_value(
         serde_json::json!({
             "name": "probe",
-            "lattice": {"kind": "slab", "width": width, "layers": layers, "sides": "periodic"},
+            "lattice": {"kind": "slab", "width": width, "layers": layers, "sides": std::env::var("SIDES").unwrap_or_else(|_| "periodic".into())},
             "rule": rule,
             "load": {"grain_weight": 1.0},
             "samples": samples,

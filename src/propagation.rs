@@ -1202,16 +1202,25 @@ impl<'a, K: Kernel> Engine<'a, K> {
             // bulk grains lo..hi (from the high end for Trollope, whose row force runs that way)
             let (fx, fz) = (&cur.fx[lo..hi.max(lo)], &cur.fz[lo..hi.max(lo)]);
             if K::ROW {
-                let mut bulk = Scan::default();
+                // the row force r runs grain by grain; the folds go to per-position
+                // accumulators, so they do not form one long dependency chain
+                let mut acc = crate::rules::Checks::new();
+                let mut count = 0u64;
                 for j in (0..fx.len()).rev() {
                     let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
-                    for &q in &m[..K::BONDS] {
-                        bulk.merge(Scan::one(q, limit));
-                    }
                     r += k.row_push(lo + j, own);
-                    bulk.merge(Scan::one(r, limit));
+                    let mut c = [0.0; 4];
+                    c[..K::BONDS].copy_from_slice(&m[..K::BONDS]);
+                    c[K::BONDS] = r;
+                    let c = &c[..=K::BONDS];
+                    acc.fold::<true>(j % crate::rules::BLOCK_CAP, c, true);
+                    count += c.iter().filter(|&&q| q < limit).count() as u64;
                 }
-                sc.merge(bulk);
+                let used = fx.len().min(crate::rules::BLOCK_CAP);
+                sc.merge(Scan {
+                    small: bulk::reduce_checks(&acc, used),
+                    count,
+                });
             } else {
                 // the bulk already folded its sources into `fused` (first pass only)
                 let skip = match self.fused[p] {

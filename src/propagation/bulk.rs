@@ -128,7 +128,23 @@ impl Default for Smallest {
     }
 }
 
+/// Below this many grains the separate pass folds contacts one by one.
+const SHORT_RUN: usize = 32;
+
 impl Smallest {
+    /// One contact magnitude `q`.
+    #[inline(always)]
+    pub fn of(q: f64) -> Smallest {
+        Smallest {
+            mn: q,
+            mx: q.abs(),
+            check: q,
+            negatives: u64::from(q < 0.0),
+            neg_max: if q < 0.0 { q } else { f64::NEG_INFINITY },
+            counted: true,
+        }
+    }
+
     /// The folds of both.
     pub fn merge(self, o: Smallest) -> Smallest {
         Smallest {
@@ -305,8 +321,10 @@ fn gather_body<K: Kernel>(
     t0: usize,
     blk: &mut Block,
 ) -> Smallest {
+    // accumulator positions the blocks touch (a block's sources)
+    let used = BLOCK_CAP.min(nfx.len() + 2);
     if src.check {
-        blk.checks.reset();
+        blk.checks.reset(used);
     }
     let len = nfx.len();
     assert_eq!(nfz.len(), len);
@@ -426,7 +444,7 @@ fn gather_body<K: Kernel>(
     if src.check {
         Smallest {
             counted: src.count,
-            ..reduce_smallest(&blk.checks)
+            ..reduce_smallest(&blk.checks, used)
         }
     } else {
         Smallest::default()
@@ -505,6 +523,19 @@ fn extremes_body<K: Kernel>(
     // reduced once at the end.
     let n = fx.len();
     let fz = &fz[..n];
+    if n <= SHORT_RUN {
+        // the ends of a row: a few grains, folded directly
+        let mut small = Smallest::default();
+        let mut cnt = 0u64;
+        for j in 0..n {
+            let c = k.contact_forces(i0 + j, [fx[j], fz[j]], own);
+            for &v in &c[..K::BONDS] {
+                small = small.merge(Smallest::of(v));
+                cnt += u64::from(v < limit);
+            }
+        }
+        return Extremes { small, count: cnt };
+    }
     let mut q = [[0.0f64; BLOCK_CAP]; 3];
     let mut acc = Checks::new();
     let mut cnt = 0u64;
@@ -537,21 +568,27 @@ fn extremes_body<K: Kernel>(
         c0 += m;
     }
     Extremes {
-        small: reduce_smallest(&acc),
+        small: reduce_smallest(&acc, n.min(BLOCK_CAP)),
         count: cnt,
     }
 }
 
+/// Reduce the first `used` per-position accumulators of `c` into a [`Smallest`].
+pub(super) fn reduce_checks(c: &Checks, used: usize) -> Smallest {
+    reduce_smallest(c, used)
+}
+
 /// Reduce the per-position accumulators of [`Kernel::split_block_checked`] (in eight lanes, so
 /// it vectorises).
-fn reduce_smallest(c: &Checks) -> Smallest {
+fn reduce_smallest(c: &Checks, used: usize) -> Smallest {
     const L: usize = 8;
+    let used = used.min(BLOCK_CAP);
     let mut lo = [f64::INFINITY; L];
     let mut hi = [0.0f64; L];
     let mut sum = [0.0f64; L];
     let mut neg = [0.0f64; L];
     let mut nmax = [f64::NEG_INFINITY; L];
-    let full = BLOCK_CAP / L * L;
+    let full = used / L * L;
     for b in (0..full).step_by(L) {
         for l in 0..L {
             let j = b + l;
@@ -568,7 +605,7 @@ fn reduce_smallest(c: &Checks) -> Smallest {
     }
     let mut r = Smallest::default();
     let mut negatives = 0.0;
-    for j in full..BLOCK_CAP {
+    for j in full..used {
         r.mn = r.mn.min(c.mn[j]);
         r.mx = r.mx.max(c.mx[j]);
         r.check += c.chk[j];

@@ -273,13 +273,14 @@ impl Checks {
         }
     }
 
-    /// Empty the accumulators.
-    pub fn reset(&mut self) {
-        self.mn.fill(f64::INFINITY);
-        self.mx.fill(0.0);
-        self.chk.fill(0.0);
-        self.neg.fill(0.0);
-        self.nmax.fill(f64::NEG_INFINITY);
+    /// Empty the first `used` positions.
+    pub fn reset(&mut self, used: usize) {
+        let u = used.min(BLOCK_CAP);
+        self.mn[..u].fill(f64::INFINITY);
+        self.mx[..u].fill(0.0);
+        self.chk[..u].fill(0.0);
+        self.neg[..u].fill(0.0);
+        self.nmax[..u].fill(f64::NEG_INFINITY);
     }
 
     /// Fold the contact magnitudes `c` of one grain into position `j`: the extremes and the
