@@ -1862,13 +1862,26 @@ impl<'a, K: Kernel> Engine<'a, K> {
         } else {
             let part = d.parts[0];
             let row = rows[0];
-            let mut v: Vec<(f64, Force)> = (0..row.len())
+            let v: Vec<(f64, Force)> = (0..row.len())
                 .map(|i| (part.x_real(n, row.lo + i as i64), get(0, i)))
                 .collect();
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-            for (x, f) in v {
-                xs.push(x);
-                fs.push(f);
+            // Positions increase along the row; a periodic row wraps once, so the sorted order
+            // is a rotation (O(width) instead of a sort, which weighs on short wide ensembles).
+            let start = (1..v.len()).find(|&i| v[i].0 < v[i - 1].0).unwrap_or(0);
+            let at = |k: usize| v[(start + k) % v.len()];
+            if (1..v.len()).all(|k| at(k - 1).0 <= at(k).0) {
+                for k in 0..v.len() {
+                    let (x, f) = at(k);
+                    xs.push(x);
+                    fs.push(f);
+                }
+            } else {
+                let mut v = v;
+                v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                for (x, f) in v {
+                    xs.push(x);
+                    fs.push(f);
+                }
             }
         }
         let m = xs.len();
