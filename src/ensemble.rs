@@ -12,7 +12,7 @@
 //! The rounding is below 1e-20 of the total load for every realistic run.
 
 use crate::noise::{QParam, Sampler};
-use crate::propagation::{propagate_with, Domain, Outcome, Profile, PropagationError};
+use crate::propagation::{propagate_without_field, Domain, Outcome, Profile, PropagationError};
 use crate::report::{write_atomic, ReportError};
 use crate::rng::block_stream;
 use crate::rules::Force;
@@ -527,7 +527,8 @@ fn realisation(
         k: [K; 2],
         rng: &mut crate::rng::BlockRng,
     ) -> Result<Outcome, PropagationError> {
-        propagate_with(d, sc, k, Some(rng))
+        // the ensemble averages profiles: no realisation needs a stress field
+        propagate_without_field(d, sc, k, Some(rng))
     }
     match plan.clone() {
         NoisyPlan::Two(l, r, tied, sieved) => go(

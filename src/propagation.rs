@@ -539,6 +539,20 @@ pub fn propagate_with<K: Kernel>(
     Engine::new(domain, sc, kernels)?.run(rng)
 }
 
+/// [`propagate_with`] without the stress-field observer (the `field` of the outcome is `None`):
+/// for callers that do not use it, such as the ensembles, which average profiles only. Saves the
+/// coarse-graining work (the internal sample costs a few grain updates per grain it visits).
+pub fn propagate_without_field<K: Kernel>(
+    domain: &Domain,
+    sc: &Scenario,
+    kernels: [K; 2],
+    rng: Option<&mut BlockRng>,
+) -> Result<Outcome, PropagationError> {
+    let mut e = Engine::new(domain, sc, kernels)?;
+    e.field = None;
+    e.run(rng)
+}
+
 /// Check that every point load falls on the lattice (what [`propagate`] would refuse), without
 /// running anything. Cost: one pass over each loaded layer.
 pub fn check_point_loads(sc: &Scenario) -> Result<(), PropagationError> {
