@@ -23,7 +23,13 @@ fn noisy(c: &mut Criterion) {
         for tension in TENSION {
             let mut g = c.benchmark_group(format!("noisy/{name}/{tension}"));
             for width in WIDTHS {
-                let layers = (UPDATES / (width * SAMPLES as usize)).max(16);
+                let mut layers = (UPDATES / (width * SAMPLES as usize)).max(16);
+                if name == "symmetric_angle" || name == "asymmetric_angles" {
+                    // a random contact angle in a two-neighbour rule gives a negative diffusion
+                    // constant: a tensile alternating pattern grows with depth and leaves the exact
+                    // accumulator's range after a few hundred layers (see README, noise section)
+                    layers = layers.min(300);
+                }
                 let sc = slab_with(&rule, width, layers, walls, SAMPLES, tension);
                 let updates = ensemble::run(&sc, &opts, None)
                     .expect("runs")
