@@ -160,14 +160,7 @@ impl Scan {
     /// One contact magnitude `q`, counted against `limit`.
     fn one(q: f64, limit: f64) -> Scan {
         Scan {
-            small: bulk::Smallest {
-                mn: q,
-                mx: q.abs(),
-                check: q,
-                negatives: u64::from(q < 0.0),
-                neg_max: if q < 0.0 { q } else { f64::NEG_INFINITY },
-                counted: true,
-            },
+            small: bulk::Smallest::of(q),
             count: u64::from(q < limit),
         }
     }

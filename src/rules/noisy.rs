@@ -142,6 +142,81 @@ impl NoisyThreeNeighbour {
     }
 }
 
+/// One grain of the three-neighbour rule with incident-plus-own force `g`, in the arithmetic of
+/// [`ThreeNeighbour::split`](super::ThreeNeighbour) and `contact_forces`: the bond forces
+/// `(lx, lz, down, rx, rz)` (the right diagonal takes the remainder) and the contacts
+/// `(f1, down, f3)`.
+#[inline(always)]
+fn three_grain(
+    g: Force,
+    inv_sum: f64,
+    inv_sin: f64,
+    sin: f64,
+    cos: f64,
+    a: f64,
+) -> ([f64; 5], [f64; 3]) {
+    let sum = g[1] * inv_sum;
+    let diff = g[0] * inv_sin;
+    let f1 = 0.5 * (sum - diff);
+    let (lx, lz) = (-f1 * sin, f1 * cos);
+    let down = a * sum;
+    (
+        [lx, lz, down, g[0] - lx, (g[1] - down) - lz],
+        [f1, down, 0.5 * (sum + diff)],
+    )
+}
+
+impl NoisyThreeNeighbour {
+    /// The block kernels: bond forces struct-of-arrays, and with `CHECK` the contacts folded
+    /// into `out.checks` (see [`Kernel::split_block_checked`]).
+    #[inline(always)]
+    fn blocks<const CHECK: bool, const COUNT: bool>(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
+        let Block { x, z, checks, .. } = out;
+        let ([x0, _, x2], [z0, z1, z2]) = (x, z);
+        let mut put = |j: usize, (o, c): ([f64; 5], [f64; 3])| {
+            x0[j] = o[0];
+            z0[j] = o[1];
+            z1[j] = o[2];
+            x2[j] = o[3];
+            z2[j] = o[4];
+            if CHECK {
+                checks.fold::<COUNT>(j, &c, j >= from);
+            }
+        };
+        match self.fixed {
+            Some((sin, cos, inv_sin)) => {
+                for j in 0..n {
+                    let g = [fx[j] + own[0], fz[j] + own[1]];
+                    // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
+                    let inv_sum = 1.0 / (cos + a[j]);
+                    put(j, three_grain(g, inv_sum, inv_sin, sin, cos, a[j]));
+                }
+            }
+            None => {
+                let (sin, cos) = (&self.sin[i0..i0 + n], &self.cos[i0..i0 + n]);
+                let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
+                for j in 0..n {
+                    let g = [fx[j] + own[0], fz[j] + own[1]];
+                    put(
+                        j,
+                        three_grain(g, inv_sum[j], inv_sin[j], sin[j], cos[j], a[j]),
+                    );
+                }
+            }
+        }
+    }
+}
+
 impl Kernel for NoisyThreeNeighbour {
     const BONDS: usize = 3;
     const OFFSETS: [i64; 3] = [-1, 0, 1];
@@ -257,93 +332,12 @@ impl Kernel for NoisyThreeNeighbour {
         out: &mut Block,
         from: usize,
     ) {
-        // split_block and the contacts (f1, α·sum, f3) in one loop: one division per grain
-        let n = fx.len().min(BLOCK_CAP);
-        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
-        let Block { x, z, checks, .. } = out;
-        let ([x0, _, x2], [z0, z1, z2]) = (x, z);
-        let mut fold = |j: usize, f1: f64, down: f64, f3: f64| {
-            checks.fold::<COUNT>(j, &[f1, down, f3], j >= from)
-        };
-        match self.fixed {
-            Some((sin, cos, inv_sin)) => {
-                for j in 0..n {
-                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
-                    let sum = gz * (1.0 / (cos + a[j]));
-                    let diff = gx * inv_sin;
-                    let f1 = 0.5 * (sum - diff);
-                    let (lx, lz) = (-f1 * sin, f1 * cos);
-                    let down = a[j] * sum;
-                    x0[j] = lx;
-                    z0[j] = lz;
-                    z1[j] = down;
-                    x2[j] = gx - lx;
-                    z2[j] = (gz - down) - lz;
-                    fold(j, f1, down, 0.5 * (sum + diff));
-                }
-            }
-            None => {
-                let (sin, cos) = (&self.sin[i0..i0 + n], &self.cos[i0..i0 + n]);
-                let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
-                for j in 0..n {
-                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
-                    let sum = gz * inv_sum[j];
-                    let diff = gx * inv_sin[j];
-                    let f1 = 0.5 * (sum - diff);
-                    let (lx, lz) = (-f1 * sin[j], f1 * cos[j]);
-                    let down = a[j] * sum;
-                    x0[j] = lx;
-                    z0[j] = lz;
-                    z1[j] = down;
-                    x2[j] = gx - lx;
-                    z2[j] = (gz - down) - lz;
-                    fold(j, f1, down, 0.5 * (sum + diff));
-                }
-            }
-        }
+        self.blocks::<true, COUNT>(i0, fx, fz, own, out, from)
     }
 
     #[inline(always)]
     fn split_block(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
-        let n = fx.len().min(BLOCK_CAP);
-        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.a[i0..i0 + n]);
-        let Block { x, z, .. } = out;
-        let ([x0, _, x2], [z0, z1, z2]) = (x, z);
-        match self.fixed {
-            Some((sin, cos, inv_sin)) => {
-                for j in 0..n {
-                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
-                    // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
-                    let sum = gz * (1.0 / (cos + a[j]));
-                    let diff = gx * inv_sin;
-                    let f1 = 0.5 * (sum - diff);
-                    let (lx, lz) = (-f1 * sin, f1 * cos);
-                    let down = a[j] * sum;
-                    x0[j] = lx;
-                    z0[j] = lz;
-                    z1[j] = down;
-                    x2[j] = gx - lx;
-                    z2[j] = (gz - down) - lz;
-                }
-            }
-            None => {
-                let (sin, cos) = (&self.sin[i0..i0 + n], &self.cos[i0..i0 + n]);
-                let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
-                for j in 0..n {
-                    let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
-                    let sum = gz * inv_sum[j];
-                    let diff = gx * inv_sin[j];
-                    let f1 = 0.5 * (sum - diff);
-                    let (lx, lz) = (-f1 * sin[j], f1 * cos[j]);
-                    let down = a[j] * sum;
-                    x0[j] = lx;
-                    z0[j] = lz;
-                    z1[j] = down;
-                    x2[j] = gx - lx;
-                    z2[j] = (gz - down) - lz;
-                }
-            }
-        }
+        self.blocks::<false, false>(i0, fx, fz, own, out, 0)
     }
 }
 
@@ -359,6 +353,36 @@ pub struct NoisyAlphaThreeNeighbour {
 }
 
 impl NoisyAlphaThreeNeighbour {
+    /// As `NoisyThreeNeighbour`'s block kernels, storing the down-left bond's magnitude `f1`.
+    #[inline(always)]
+    fn blocks<const CHECK: bool, const COUNT: bool>(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
+        let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
+        let Block { x, z, checks, .. } = out;
+        let ([_, _, x2], [z0, z1, z2]) = (x, z);
+        for j in 0..n {
+            let g = [fx[j] + own[0], fz[j] + own[1]];
+            // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
+            let (o, c) = three_grain(g, 1.0 / (cos + a[j]), inv_sin, sin, cos, a[j]);
+            z0[j] = c[0];
+            z1[j] = o[2];
+            x2[j] = o[3];
+            z2[j] = o[4];
+            if CHECK {
+                checks.fold::<COUNT>(j, &c, j >= from);
+            }
+        }
+    }
+
     /// A rule with a fixed angle (the sampler `theta` must be a fixed value, degrees) drawing `α`
     /// per grain; `None` if the angle is random.
     pub fn new(theta: Sampler, alpha: Sampler) -> Option<Self> {
@@ -422,23 +446,7 @@ impl Kernel for NoisyAlphaThreeNeighbour {
 
     #[inline(always)]
     fn split_block(&self, i0: usize, fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
-        let n = fx.len().min(BLOCK_CAP);
-        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
-        let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
-        let Block { x, z, .. } = out;
-        let ([_, _, x2], [z0, z1, z2]) = (x, z);
-        for j in 0..n {
-            let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
-            // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
-            let sum = gz * (1.0 / (cos + a[j]));
-            let diff = gx * inv_sin;
-            let f1 = 0.5 * (sum - diff);
-            let down = a[j] * sum;
-            z0[j] = f1;
-            z1[j] = down;
-            x2[j] = gx - -f1 * sin;
-            z2[j] = (gz - down) - f1 * cos;
-        }
+        self.blocks::<false, false>(i0, fx, fz, own, out, 0)
     }
 
     #[inline(always)]
@@ -451,23 +459,7 @@ impl Kernel for NoisyAlphaThreeNeighbour {
         out: &mut Block,
         from: usize,
     ) {
-        let n = fx.len().min(BLOCK_CAP);
-        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
-        let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
-        let Block { x, z, checks, .. } = out;
-        let ([_, _, x2], [z0, z1, z2]) = (x, z);
-        for j in 0..n {
-            let (gx, gz) = (fx[j] + own[0], fz[j] + own[1]);
-            let sum = gz * (1.0 / (cos + a[j]));
-            let diff = gx * inv_sin;
-            let f1 = 0.5 * (sum - diff);
-            let down = a[j] * sum;
-            z0[j] = f1;
-            z1[j] = down;
-            x2[j] = gx - -f1 * sin;
-            z2[j] = (gz - down) - f1 * cos;
-            checks.fold::<COUNT>(j, &[f1, down, 0.5 * (sum + diff)], j >= from);
-        }
+        self.blocks::<true, COUNT>(i0, fx, fz, own, out, from)
     }
 }
 
