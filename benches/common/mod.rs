@@ -40,6 +40,11 @@ pub fn deterministic_rules() -> Vec<(&'static str, Value, bool)> {
             true,
         ),
         (
+            "trollope_rectified",
+            json!({"kind": "trollope_rectified", "theta_deg": 30, "k": 0.6}),
+            true,
+        ),
+        (
             "q_model_2",
             json!({"kind": "q_model", "neighbours": 2, "q": 0.3}),
             false,

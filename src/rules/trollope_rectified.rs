@@ -167,6 +167,27 @@ impl Kernel for TrollopeRectified {
         ]
     }
 
+    // both diagonals lie along fixed directions: −q·sin θ is q·(−sin θ) exactly
+    const ALONG: [bool; 3] = [true, true, false];
+
+    #[inline(always)]
+    fn along(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let a = (inc[1] + own[1]) * self.inv_cos;
+        let b = (inc[0] + own[0]) * self.inv_sin;
+        [0.5 * (a - b), 0.5 * (a + b), 0.0]
+    }
+
+    #[inline(always)]
+    fn directions(&self) -> [Force; 3] {
+        [[-self.sin, self.cos], [self.sin, self.cos], [0.0; 2]]
+    }
+
+    /// The contact magnitudes are the diagonal forces `q` and `p` themselves.
+    #[inline(always)]
+    fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        self.along(i, inc, own)
+    }
+
     #[inline(always)]
     fn row_out(&self, _i: usize, f: Force) -> f64 {
         // β (Fz − Fx/t) = β Fz − (β/t) Fx
