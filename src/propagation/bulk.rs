@@ -174,91 +174,65 @@ fn offsets<K: Kernel>() -> (i64, i64) {
     (K::OFFSETS[0], K::OFFSETS[K::BONDS - 1])
 }
 
-/// Add the bulk contributions to targets `t0 .. t0 + nfx.len()` (`nfx`, `nfz`: those targets),
-/// using `blk` as scratch; with `src.check`, also the smallest contact of their sources.
-pub(super) fn gather<K: Kernel>(
-    isa: Isa,
-    k: &K,
-    src: &Sources,
-    nfx: &mut [f64],
-    nfz: &mut [f64],
-    t0: usize,
-    blk: &mut Block,
-) -> Smallest {
-    match isa {
-        // SAFETY: `Isa::Avx512` and `Isa::Avx2` are only produced by `Isa::best`/`Isa::detect`
-        // after `is_x86_feature_detected!` confirmed the features on this CPU.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { gather_avx512(k, src, nfx, nfz, t0, blk) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { gather_avx2(k, src, nfx, nfz, t0, blk) },
-        _ => gather_body(k, src, nfx, nfz, t0, blk),
-    }
+/// Defines `pub(super) fn NAME<K: Kernel>(isa: Isa, ARGS) -> RET`, which runs `BODY(ARGS)`
+/// compiled for instruction-set level `isa`: portable, AVX2 or AVX-512. Rust never contracts
+/// `a * b + c` into a fused multiply-add, so every level does the same IEEE operations in the same
+/// order and gives the same bits.
+macro_rules! multiversioned {
+    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $body:path) => {
+        $(#[$m])*
+        pub(super) fn $name<K: Kernel>(isa: Isa, $($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
+            unsafe fn avx512<K: Kernel>($($arg: $ty),*) -> $ret {
+                $body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,avx,fma")]
+            unsafe fn avx2<K: Kernel>($($arg: $ty),*) -> $ret {
+                $body($($arg),*)
+            }
+            match isa {
+                // SAFETY: `Isa::Avx512` and `Isa::Avx2` are only produced by `Isa::best` /
+                // `Isa::detect` after `is_x86_feature_detected!` confirmed the features on this
+                // CPU.
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx512 => unsafe { avx512::<K>($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => unsafe { avx2::<K>($($arg),*) },
+                _ => $body($($arg),*),
+            }
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
-unsafe fn gather_avx512<K: Kernel>(
-    k: &K,
-    src: &Sources,
-    nfx: &mut [f64],
-    nfz: &mut [f64],
-    t0: usize,
-    blk: &mut Block,
-) -> Smallest {
-    gather_body(k, src, nfx, nfz, t0, blk)
+multiversioned! {
+    /// Add the bulk contributions to targets `t0 .. t0 + nfx.len()` (`nfx`, `nfz`: those
+    /// targets), using `blk` as scratch; with `src.check`, also the smallest contact of their
+    /// sources.
+    fn gather(
+        k: &K,
+        src: &Sources,
+        nfx: &mut [f64],
+        nfz: &mut [f64],
+        t0: usize,
+        blk: &mut Block
+    ) -> Smallest = gather_body
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx,fma")]
-unsafe fn gather_avx2<K: Kernel>(
-    k: &K,
-    src: &Sources,
-    nfx: &mut [f64],
-    nfz: &mut [f64],
-    t0: usize,
-    blk: &mut Block,
-) -> Smallest {
-    gather_body(k, src, nfx, nfz, t0, blk)
+multiversioned! {
+    /// [`Kernel::begin_layer`] over the window `(w0, w1)` (noisy kernels draw and convert a whole
+    /// row of random numbers there; the generator's integers and every float operation are the
+    /// same at every level).
+    fn begin_layer(k: &mut K, rng: &mut crate::rng::BlockRng, win: (usize, usize)) -> () =
+        begin_layer_body
 }
 
-/// [`Kernel::begin_layer`] compiled for `isa` (noisy kernels draw and convert a whole row of
-/// random numbers there; the generator's integers and every float operation are the same at every
-/// level).
-pub(super) fn begin_layer<K: Kernel>(
-    isa: Isa,
+#[inline(always)]
+fn begin_layer_body<K: Kernel>(
     k: &mut K,
     rng: &mut crate::rng::BlockRng,
     (w0, w1): (usize, usize),
-) {
-    match isa {
-        // SAFETY: as in `gather`, the level was confirmed by runtime feature detection.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { begin_layer_avx512(k, rng, w0, w1) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { begin_layer_avx2(k, rng, w0, w1) },
-        _ => k.begin_layer(rng, w0, w1),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
-unsafe fn begin_layer_avx512<K: Kernel>(
-    k: &mut K,
-    rng: &mut crate::rng::BlockRng,
-    w0: usize,
-    w1: usize,
-) {
-    k.begin_layer(rng, w0, w1)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx,fma")]
-unsafe fn begin_layer_avx2<K: Kernel>(
-    k: &mut K,
-    rng: &mut crate::rng::BlockRng,
-    w0: usize,
-    w1: usize,
 ) {
     k.begin_layer(rng, w0, w1)
 }
@@ -459,54 +433,19 @@ pub(super) struct Extremes {
     pub count: u64,
 }
 
-/// [`Kernel::contact_forces`] of the consecutive grains `i0 .. i0 + fx.len()` (same own load
-/// `own`), folded into [`Extremes`] with `limit` as the counting threshold (no count with
-/// `limit = −∞`). Compiled for `isa`; the fold runs into
-/// per-position accumulators, so it vectorises (min and max are exact, and `check` only needs to
-/// be finite or not).
-pub(super) fn contact_extremes<K: Kernel>(
-    isa: Isa,
-    k: &K,
-    i0: usize,
-    fx: &[f64],
-    fz: &[f64],
-    own: Force,
-    limit: f64,
-) -> Extremes {
-    match isa {
-        // SAFETY: as in `gather`, the level was confirmed by runtime feature detection.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { extremes_avx512(k, i0, fx, fz, own, limit) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { extremes_avx2(k, i0, fx, fz, own, limit) },
-        _ => extremes_body(k, i0, fx, fz, own, limit),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
-unsafe fn extremes_avx512<K: Kernel>(
-    k: &K,
-    i0: usize,
-    fx: &[f64],
-    fz: &[f64],
-    own: Force,
-    limit: f64,
-) -> Extremes {
-    extremes_body(k, i0, fx, fz, own, limit)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx,fma")]
-unsafe fn extremes_avx2<K: Kernel>(
-    k: &K,
-    i0: usize,
-    fx: &[f64],
-    fz: &[f64],
-    own: Force,
-    limit: f64,
-) -> Extremes {
-    extremes_body(k, i0, fx, fz, own, limit)
+multiversioned! {
+    /// [`Kernel::contact_forces`] of the consecutive grains `i0 .. i0 + fx.len()` (same own load
+    /// `own`), folded into [`Extremes`] with `limit` as the counting threshold (no count with
+    /// `limit = −∞`); the fold runs into per-position accumulators, so it vectorises (min and max
+    /// are exact, and `check` only needs to be finite or not).
+    fn contact_extremes(
+        k: &K,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        limit: f64
+    ) -> Extremes = extremes_body
 }
 
 #[inline(always)]
