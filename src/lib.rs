@@ -63,7 +63,6 @@ pub mod limits;
 pub mod mean_response;
 pub mod noise;
 pub mod pictures;
-pub mod plot;
 pub mod propagation;
 pub mod report;
 pub mod rng;

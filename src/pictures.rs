@@ -27,7 +27,7 @@
 //! - `q_model`: one ray along the mean drift Σ q_j dx_j per layer (vertical for symmetric q).
 
 use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
-use crate::plot::{
+use svgplot::{
     heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
     Ray, Series, PALETTE,
 };
@@ -664,13 +664,13 @@ fn profiles_plot(
             if !one_theory {
                 plot = plot.with_series(
                     Series::line(format!("{name}: {n}"), x, t)
-                        .with_color(crate::plot::Rgb(0, 0, 0))
+                        .with_color(svgplot::Rgb(0, 0, 0))
                         .dashed(),
                 );
             } else if i + 1 == all.len() {
                 plot = plot.with_series(
                     Series::line(format!("{n} (any depth)"), x, t)
-                        .with_color(crate::plot::Rgb(0, 0, 0))
+                        .with_color(svgplot::Rgb(0, 0, 0))
                         .dashed(),
                 );
             }

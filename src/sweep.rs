@@ -23,7 +23,7 @@
 //! piles of different heights are compared on one grid.
 
 use crate::ensemble::{self, EnsembleOptions};
-use crate::plot::{line_plot, Axis, LinePlot, Series};
+use svgplot::{line_plot, Axis, LinePlot, Series};
 use crate::propagation::{propagate, Profile};
 use crate::report::{write_atomic, ResultDoc};
 use crate::scenario::Scenario;

@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use forcelattice::ensemble::{self, EnsembleOptions};
 use forcelattice::pictures::{self, EnsembleInfo};
-use forcelattice::plot::{svg_ray_names, svg_series_names};
+use svgplot::{svg_ray_names, svg_series_names};
 use forcelattice::propagation::{propagate, Outcome};
 use forcelattice::report::{write_result, ResultDoc};
 use forcelattice::scenario::Scenario;

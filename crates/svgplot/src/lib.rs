@@ -51,6 +51,8 @@
 //! Heat maps also carry `<g class="heatmap-cells" data-cells="NXxNZ">` and
 //! `<g class="colorbar" data-colormap="viridis|diverging">`.
 
+#![deny(missing_docs)]
+
 use plotters::backend::SVGBackend;
 use plotters::chart::{ChartBuilder, ChartContext};
 use plotters::coord::cartesian::Cartesian2d;
