@@ -27,15 +27,15 @@
 //! - `q_model`: one ray along the mean drift Σ q_j dx_j per layer (vertical for symmetric q).
 
 use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
-use svgplot::{
-    heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
-    Ray, Series, PALETTE,
-};
 use crate::propagation::{Outcome, Profile};
 use crate::report::HistogramDoc;
 use crate::scenario::{Construction, LatticeSpec, NominalRule, RuleSpec, Scenario};
 use crate::theory;
 use std::path::{Path, PathBuf};
+use svgplot::{
+    heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
+    Ray, Series, PALETTE,
+};
 
 /// Most depths recorded for the response heat map.
 pub const HEATMAP_LAYERS: usize = 200;

@@ -23,13 +23,13 @@
 //! piles of different heights are compared on one grid.
 
 use crate::ensemble::{self, EnsembleOptions};
-use svgplot::{line_plot, Axis, LinePlot, Series};
 use crate::propagation::{propagate, Profile};
 use crate::report::{write_atomic, ResultDoc};
 use crate::scenario::Scenario;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use svgplot::{line_plot, Axis, LinePlot, Series};
 
 /// One `--param PATH=V1,V2,...` axis of the grid.
 #[derive(Clone, Debug, PartialEq)]

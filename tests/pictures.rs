@@ -5,13 +5,13 @@ mod common;
 use common::*;
 use forcelattice::ensemble::{self, EnsembleOptions};
 use forcelattice::pictures::{self, EnsembleInfo};
-use svgplot::{svg_ray_names, svg_series_names};
 use forcelattice::propagation::{propagate, Outcome};
 use forcelattice::report::{write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use svgplot::{svg_ray_names, svg_series_names};
 
 /// Checks that the document is one `<svg>` element with balanced tags and quoted attributes.
 fn assert_well_formed(svg: &str) {

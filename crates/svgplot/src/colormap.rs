@@ -7,7 +7,7 @@ use crate::validate::min_max;
 use crate::PlotError;
 
 /// Viridis, sampled at 11 equidistant points.
-pub(crate) const VIRIDIS: [Rgb; 11] = [
+const VIRIDIS: [Rgb; 11] = [
     Rgb(0x44, 0x01, 0x54),
     Rgb(0x48, 0x24, 0x75),
     Rgb(0x41, 0x44, 0x87),
@@ -23,7 +23,7 @@ pub(crate) const VIRIDIS: [Rgb; 11] = [
 
 /// Diverging blue–white–red map (ColorBrewer RdBu, reversed): negative
 /// values blue, zero white, positive values red.
-pub(crate) const DIVERGING: [Rgb; 11] = [
+const DIVERGING: [Rgb; 11] = [
     Rgb(0x05, 0x30, 0x61),
     Rgb(0x21, 0x66, 0xac),
     Rgb(0x43, 0x93, 0xc3),
@@ -73,7 +73,7 @@ pub enum ColorScale {
 
 /// How values are brought to the 0..=1 position in the colour map.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Transform {
+enum Transform {
     Linear { lo: f64, hi: f64 },
     Log { lo: f64, hi: f64 },
     SymLog { floor: f64, max: f64 },
@@ -83,7 +83,7 @@ pub(crate) enum Transform {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ColorMapping {
     /// Value to map position.
-    pub(crate) transform: Transform,
+    transform: Transform,
     /// Blue–white–red map (negative values present) instead of viridis.
     pub(crate) diverging: bool,
 }

@@ -1,5 +1,5 @@
 //! The custom plotters coordinate of every axis ([`TickAxis`]): linear over already
-//! transformed values, with the ticks and labels of [`crate::ticks`] instead of plotters' own.
+//! transformed values, with the ticks and labels of `ticks.rs` instead of plotters' own.
 
 use crate::style::px;
 use crate::ticks::Tick;

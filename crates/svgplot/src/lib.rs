@@ -22,15 +22,16 @@
 //! * **Ticks.** Tick positions and labels (1-2-5 steps, decades with minor
 //!   ticks on log axes, labels `10⁻³` written with Unicode superscripts) are
 //!   computed here (`ticks.rs`) and handed to `plotters` through a small
-//!   custom coordinate type (`coord.rs`); data on a logarithmic axis are drawn in log10 space.
+//!   custom coordinate type (`coord.rs`); data on a logarithmic axis are
+//!   drawn in log10 space.
 //! * **Clipping.** `plotters` clamps points that fall outside the plotting
 //!   area onto its edge, which bends lines; lines and rays are therefore
 //!   clipped here (Liang–Barsky, `clip.rs`) before they are drawn.
 //! * **Tagging.** `plotters` has no SVG groups. While drawing, a one-pixel
 //!   marker `<text>` is placed where a group opens or closes; after
-//!   rendering, each marker element is replaced by the raw tag
-//!   (`tags.rs`). Heat-map cells of one colour along a row are merged into one
-//!   rectangle to keep files small.
+//!   rendering, each marker element is replaced by the raw tag (`tags.rs`).
+//!   Heat-map cells of one colour along a row are merged into one rectangle
+//!   to keep files small.
 //!
 //! **Fonts.** `plotters` is built with `default-features = false` and without
 //! its `ttf`/`ab_glyph` features, so it uses its built-in "naive" text
@@ -50,6 +51,14 @@
 //! [`svg_ray_names`] recover the names, in input order, from an SVG string.
 //! Heat maps also carry `<g class="heatmap-cells" data-cells="NXxNZ">` and
 //! `<g class="colorbar" data-colormap="viridis|diverging">`.
+//!
+//! # Source layout
+//!
+//! One file per figure (`lines.rs`, `heatmap.rs` with `rays.rs`, `colormap.rs`,
+//! `colorbar.rs` and `grid.rs`, `histogram.rs`), the parts they share (`axis.rs`,
+//! `ticks.rs`, `coord.rs`, `chart.rs`, `series.rs`, `legend.rs`, `clip.rs`,
+//! `style.rs`), the SVG text around them (`tags.rs`, `text.rs`), input checks
+//! (`validate.rs`), atomic writing (`write.rs`) and the error type (`error.rs`).
 //!
 //! # Example
 //!

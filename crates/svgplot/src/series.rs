@@ -146,7 +146,7 @@ pub(crate) fn validate_series(
 }
 
 /// A data-space polyline (already transformed), clipped to the chart.
-pub(crate) fn chart_polyline(
+fn chart_polyline(
     chart: &Chart<'_, '_>,
     pts: &[(f64, f64)],
     style: ShapeStyle,

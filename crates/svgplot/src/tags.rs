@@ -40,7 +40,7 @@ fn tagged_names(svg: &str, class: &str) -> Vec<String> {
 }
 
 /// Marker text that [`Splices::apply`] replaces by raw SVG.
-pub(crate) const MARK: &str = "@@svgplot-splice@@";
+const MARK: &str = "@@svgplot-splice@@";
 
 /// Raw SVG snippets (group tags, attributes) spliced into plotters' output.
 ///
