@@ -41,7 +41,7 @@
 //!     "seed": 1, "samples": 20
 //! }"#).unwrap();
 //! noisy.validate().unwrap();
-//! let opts = ensemble::EnsembleOptions { threads: 1, shard: None, checkpoint: None, progress: false };
+//! let opts = ensemble::EnsembleOptions { threads: 1, shard: None, checkpoint: None };
 //! let partial = ensemble::run(&noisy, &opts, None).unwrap();
 //! let e = ensemble::finish(&noisy, &partial).unwrap();
 //! assert_eq!(e.samples, 20);
@@ -53,11 +53,13 @@
 //! To write the pictures of a run as the command line does, see [`pictures::write_pictures`].
 #![deny(missing_docs)]
 
+pub mod app;
 pub mod catalog;
 pub mod coarse_graining;
 pub mod comparison;
 pub mod continuum;
 pub mod ensemble;
+pub mod io;
 pub mod lattice;
 pub mod limits;
 pub mod mean_response;
@@ -69,5 +71,6 @@ pub mod report;
 pub mod rng;
 pub mod rules;
 pub mod scenario;
-pub mod sweep;
+/// `forcelattice sweep` (moved to [`app::sweep`]).
+pub use app::sweep;
 pub mod theory;

@@ -4,29 +4,16 @@
 
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
+use crate::io::{commit, create_dir, write_temp, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT};
 use crate::propagation::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
 use serde::Serialize;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use thiserror::Error;
 
-/// Errors while writing results.
-#[derive(Debug, Error)]
-pub enum ReportError {
-    /// A file could not be written.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// The output directory exists and is not ours to clobber.
-    #[error("output directory {0} already holds a result.json; pass --overwrite to replace it or choose another --out")]
-    Exists(PathBuf),
-}
+pub use crate::io::write_atomic;
+/// Errors while writing results (the crate's one writer lives in [`crate::io`]).
+pub use crate::io::WriteError as ReportError;
 
 /// Lattice facts in result.json.
 #[derive(Clone, Debug, Serialize)]
@@ -477,35 +464,6 @@ fn comparison_summary(c: &Comparison) -> String {
     s
 }
 
-/// Write `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    let tmp = write_temp(path, bytes)?;
-    commit(&tmp, path)
-}
-
-/// Write `bytes` to a temporary file beside `path` (synced to disk); [`commit`] renames it.
-fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf, ReportError> {
-    let io = |e| ReportError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(bytes).map_err(io)?;
-    f.sync_all().map_err(io)?;
-    Ok(tmp)
-}
-
-/// Move a temporary file written by [`write_temp`] into place (atomic on one file system).
-fn commit(tmp: &Path, path: &Path) -> Result<(), ReportError> {
-    std::fs::rename(tmp, path).map_err(|e| ReportError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })
-}
-
 /// Header of a profile CSV: plain column names with their units in brackets.
 ///
 /// Lengths are in layer spacings (h = 1); forces in the units of the scenario's loads (grain
@@ -536,27 +494,27 @@ pub fn profile_csv(p: &Profile) -> String {
     s
 }
 
-/// Write result.json and a CSV per profile into `dir` (created if needed).
-pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), ReportError> {
-    let io = |e| ReportError::Io {
-        path: dir.to_path_buf(),
-        source: e,
-    };
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let result = dir.join("result.json");
-    if result.exists() && !overwrite {
-        return Err(ReportError::Exists(dir.to_path_buf()));
-    }
+/// Write result.json and a CSV per profile into `dir` (created if needed); returns the files
+/// written.
+pub fn write_result(
+    dir: &Path,
+    doc: &ResultDoc,
+    overwrite: bool,
+) -> Result<Vec<PathBuf>, ReportError> {
+    create_dir(dir)?;
+    crate::io::claim_output_dir(dir, overwrite)?;
+    let result = dir.join(RESULT);
     // Every file is written to a temporary first and all are renamed at the end, result.json last:
     // an interrupted run leaves the old files or the new ones (never a truncated file), and the
     // window in which they are mixed is a few renames long. Temporaries of a killed run stay behind
     // as hidden `.NAME.tmp.PID` files.
+    let mut written = Vec::new();
     let mut staged = vec![(
-        write_temp(&dir.join("base.csv"), profile_csv(&doc.base).as_bytes())?,
-        dir.join("base.csv"),
+        write_temp(&dir.join(BASE_CSV), profile_csv(&doc.base).as_bytes())?,
+        dir.join(BASE_CSV),
     )];
     for p in &doc.profiles {
-        let path = dir.join(format!("profile_{:06}.csv", p.layer));
+        let path = dir.join(crate::io::profile_csv_name(p.layer));
         staged.push((write_temp(&path, profile_csv(p).as_bytes())?, path));
     }
     if let Some(h) = &doc.force_histogram {
@@ -582,15 +540,18 @@ pub fn write_result(dir: &Path, doc: &ResultDoc, overwrite: bool) -> Result<(), 
                 h.negative
             );
         }
-        write_atomic(&dir.join("force_histogram.csv"), s.as_bytes())?;
+        write_atomic(&dir.join(FORCE_HISTOGRAM_CSV), s.as_bytes())?;
+        written.push(dir.join(FORCE_HISTOGRAM_CSV));
     }
     if let Some(f) = &doc.field {
-        write_atomic(&dir.join("field.csv"), f.csv().as_bytes())?;
+        write_atomic(&dir.join(FIELD_CSV), f.csv().as_bytes())?;
+        written.push(dir.join(FIELD_CSV));
     }
-    let json = serde_json::to_vec_pretty(doc).expect("result serialises");
+    let json = serde_json::to_vec_pretty(doc)?;
     staged.push((write_temp(&result, &json)?, result));
     for (tmp, path) in &staged {
         commit(tmp, path)?;
     }
-    Ok(())
+    written.extend(staged.into_iter().map(|(_, path)| path));
+    Ok(written)
 }

@@ -255,7 +255,6 @@ fn ensemble_pictures_have_error_bands_and_the_exact_mean() {
         threads: 1,
         shard: None,
         checkpoint: None,
-        progress: false,
     };
     let p = ensemble::run(&sc, &opts, None).unwrap();
     let e = ensemble::finish(&sc, &p).unwrap();
@@ -304,7 +303,6 @@ fn force_histogram_is_drawn_with_its_theory_curve() {
         threads: 1,
         shard: None,
         checkpoint: None,
-        progress: false,
     };
     let p = ensemble::run(&sc, &opts, None).unwrap();
     let e = ensemble::finish(&sc, &p).unwrap();

@@ -6,9 +6,8 @@
 //! deterministic run is timed as the best of three repetitions, an ensemble once.
 //!
 //! **Error of a run**, first that applies:
-//! 1. `continuum_l1`: the run's result.json has a `comparison` section (the continuum comparison)
-//!    holding an L1 error: its first numeric field whose name contains `l1`, searched depth first
-//!    (`comparison.l1`, `comparison.base.l1_error`, ...).
+//! 1. `continuum_l1`: the run's result compares the base profile with the continuum: the
+//!    relative L1 error of its σzz, `comparison.base.sigma_zz.l1_rel` in result.json.
 //! 2. `mean_stderr`: a noisy rule (an ensemble): the mean, over the base sites, of the standard
 //!    error of the mean base σzz, in the scaled units below. It falls as 1/√samples: the error bar
 //!    of the answer.
@@ -22,14 +21,71 @@
 //! ρg (`F = χh²`) this is `σzz / (ρ g h)`, the weak radial stress-field scaling, so profiles of
 //! piles of different heights are compared on one grid.
 
-use crate::ensemble::{self, EnsembleOptions};
-use crate::plot::{line_plot, Axis, LinePlot, Series};
-use crate::propagation::{propagate, Profile};
-use crate::report::{write_atomic, ResultDoc};
-use crate::scenario::Scenario;
+use super::run::{compute, ComputeOptions};
+use super::{default_dir, load_scenario, AppError, ScenarioSource};
+use crate::ensemble::EnsembleOptions;
+use crate::io::{create_dir, write_atomic, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
+use crate::plot::{line_plot, Axis, LinePlot, PlotError, Series};
+use crate::propagation::Profile;
+use crate::report::ResultDoc;
+use crate::scenario::{Scenario, ScenarioError};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use thiserror::Error;
+
+/// Why a sweep failed.
+#[derive(Debug, Error)]
+pub enum SweepError {
+    /// A `--param` axis is not `PATH=V1,V2,...`.
+    #[error("--param {spec}: {why}")]
+    Param {
+        /// The argument as given.
+        spec: String,
+        /// What is wrong with it.
+        why: &'static str,
+    },
+    /// A grid point's scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A run of the grid failed.
+    #[error(transparent)]
+    Run(#[from] AppError),
+    /// A sweep file could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// The sweep's plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// Which error a sweep row reports (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorKind {
+    /// The relative L1 error of the base σzz against the continuum.
+    ContinuumL1,
+    /// The mean standard error of an ensemble's base σzz, in units of F/X.
+    MeanStderr,
+    /// The relative L1 distance of the scaled base profile to the most resolved run's.
+    VsMostResolved,
+}
+
+impl ErrorKind {
+    /// The name used in sweep.json and sweep.csv.
+    pub fn name(self) -> &'static str {
+        match self {
+            ErrorKind::ContinuumL1 => "continuum_l1",
+            ErrorKind::MeanStderr => "mean_stderr",
+            ErrorKind::VsMostResolved => "vs_most_resolved",
+        }
+    }
+}
+
+impl std::fmt::Display for ErrorKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// One `--param PATH=V1,V2,...` axis of the grid.
 #[derive(Clone, Debug, PartialEq)]
@@ -42,17 +98,21 @@ pub struct Axis1 {
 
 impl Axis1 {
     /// Parse `PATH=V1,V2,...`.
-    pub fn parse(spec: &str) -> anyhow::Result<Axis1> {
+    pub fn parse(spec: &str) -> Result<Axis1, SweepError> {
+        let bad = |why| SweepError::Param {
+            spec: spec.to_string(),
+            why,
+        };
         let (path, vals) = spec
             .split_once('=')
-            .ok_or_else(|| anyhow::anyhow!("--param {spec}: expected PATH=V1,V2,..."))?;
+            .ok_or_else(|| bad("expected PATH=V1,V2,..."))?;
         let values: Vec<String> = vals
             .split(',')
             .map(|v| v.trim().to_string())
             .filter(|v| !v.is_empty())
             .collect();
         if path.trim().is_empty() || values.is_empty() {
-            anyhow::bail!("--param {spec}: expected PATH=V1,V2,... with at least one value");
+            return Err(bad("expected PATH=V1,V2,... with at least one value"));
         }
         Ok(Axis1 {
             path: path.trim().to_string(),
@@ -77,7 +137,7 @@ pub struct SweepRow {
     /// The error (see the module documentation); `None` for the reference run itself.
     pub error: Option<f64>,
     /// Which error: `continuum_l1`, `mean_stderr` or `vs_most_resolved`.
-    pub error_kind: String,
+    pub error_kind: ErrorKind,
 }
 
 /// The sweep table.
@@ -139,6 +199,9 @@ fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 
 /// Relative L1 distance of two scaled profiles on a common grid over their common x̃ range.
 pub fn profile_l1(a: (&[f64], &[f64]), reference: (&[f64], &[f64])) -> f64 {
+    if a.0.is_empty() || reference.0.is_empty() {
+        return f64::NAN;
+    }
     let lo = a.0[0].max(reference.0[0]);
     let hi = a.0[a.0.len() - 1].min(reference.0[reference.0.len() - 1]);
     let (mut num, mut den) = (0.0, 0.0);
@@ -155,87 +218,36 @@ pub fn profile_l1(a: (&[f64], &[f64]), reference: (&[f64], &[f64])) -> f64 {
     }
 }
 
-/// The first numeric field whose key contains `l1`, depth first.
-fn find_l1(v: &serde_json::Value) -> Option<f64> {
-    // the base profile's σzz against the continuum, when the comparison has it
-    if let Some(l1) = v.pointer("/base/sigma_zz/l1_rel").and_then(|x| x.as_f64()) {
-        return Some(l1);
-    }
-    let map = v.as_object()?;
-    for (k, x) in map {
-        if k.to_ascii_lowercase().contains("l1") {
-            if let Some(f) = x.as_f64() {
-                return Some(f);
-            }
-        }
-    }
-    map.values().find_map(find_l1)
+/// The continuum L1 error of a run: the relative L1 error of the base σzz against the
+/// continuum (`comparison.base.sigma_zz.l1_rel`), when the run has one.
+fn continuum_l1(doc: &ResultDoc) -> Option<f64> {
+    let base = doc.comparison.as_ref()?.base.as_ref()?;
+    Some(base.sigma_zz.l1_rel).filter(|v| v.is_finite())
 }
 
-struct RunOut {
-    seconds: f64,
-    updates: u64,
-    samples: u64,
-    doc: serde_json::Value,
-    base: Profile,
-    fz_total: f64,
-    noisy: bool,
-}
-
-fn run_one(sc: &Scenario, threads: usize) -> anyhow::Result<RunOut> {
-    sc.validate()?;
-    if sc.rule.is_noisy() {
-        let opts = EnsembleOptions {
+/// One timed run of the grid: a deterministic run as the best of [`DETERMINISTIC_REPEATS`], an
+/// ensemble once.
+fn run_one(sc: &Scenario, threads: usize) -> Result<ResultDoc, AppError> {
+    let opts = ComputeOptions {
+        ensemble: EnsembleOptions {
             threads,
             ..Default::default()
-        };
-        let t0 = Instant::now();
-        let partial = ensemble::run(sc, &opts, None)?;
-        let seconds = t0.elapsed().as_secs_f64();
-        let e = ensemble::finish(sc, &partial)?;
-        let doc = ResultDoc::from_ensemble(sc, &e, (partial.start, partial.end), seconds, threads);
-        Ok(RunOut {
-            seconds,
-            updates: partial.sums.grain_updates,
-            samples: e.samples,
-            doc: serde_json::to_value(&doc)?,
-            fz_total: e.outcome.total_load.fz,
-            base: e.outcome.base,
-            noisy: true,
-        })
-    } else {
-        // deterministic runs are quick: the best of a few repetitions (the first also warms up)
-        let mut seconds = f64::INFINITY;
-        let mut out = None;
-        for _ in 0..DETERMINISTIC_REPEATS {
-            let t0 = Instant::now();
-            let o = propagate(sc)?;
-            seconds = seconds.min(t0.elapsed().as_secs_f64());
-            out = Some(o);
-        }
-        let o = out.expect("at least one repetition");
-        let doc = ResultDoc::new(sc, &o, seconds, 1);
-        Ok(RunOut {
-            seconds,
-            updates: o.grain_updates,
-            samples: 1,
-            doc: serde_json::to_value(&doc)?,
-            fz_total: o.total_load.fz,
-            base: o.base,
-            noisy: false,
-        })
-    }
+        },
+        pictures: false,
+        repeats: DETERMINISTIC_REPEATS,
+    };
+    Ok(compute(sc, &opts, None, &())?.doc)
 }
 
-/// Run the sweep: every grid point of `axes` on the scenario file `path` (with `overrides`
-/// applied first). Prints one line per run to stderr when `verbose`.
-pub fn sweep(
+/// Run the grid: every grid point of `axes` on the scenario file `path` (with `overrides`
+/// applied first). Tells `log` one line per run.
+pub fn run_grid(
     path: &Path,
     overrides: &[String],
     axes: &[Axis1],
     threads: usize,
-    verbose: bool,
-) -> anyhow::Result<SweepDoc> {
+    log: &mut dyn FnMut(&str),
+) -> Result<SweepDoc, SweepError> {
     // the cartesian product, first axis slowest
     let mut points: Vec<Vec<(String, String)>> = vec![Vec::new()];
     for a in axes {
@@ -254,29 +266,35 @@ pub fn sweep(
     for p in &points {
         let mut sets = overrides.to_vec();
         sets.extend(p.iter().map(|(k, v)| format!("{k}={v}")));
-        let sc = Scenario::load(path, &sets)?;
+        let sc = load_scenario(ScenarioSource::File {
+            path,
+            overrides: &sets,
+        })?;
         name = sc.name.clone();
-        let r = run_one(&sc, threads)?;
-        if verbose {
-            let what: Vec<String> = p.iter().map(|(k, v)| format!("{k}={v}")).collect();
-            eprintln!(
-                "{}: {:.4} s, {:.3e} grain updates",
-                what.join(" "),
-                r.seconds,
-                r.updates as f64
-            );
-        }
-        runs.push((sc.lattice.layers(), r));
+        let doc = run_one(&sc, threads)?;
+        let what: Vec<String> = p.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        log(&format!(
+            "{}: {:.4} s, {:.3e} grain updates",
+            what.join(" "),
+            doc.timing.seconds,
+            doc.timing.grain_updates as f64
+        ));
+        runs.push((sc.lattice.layers(), sc.rule.is_noisy(), doc));
     }
+    let updates = |i: usize| runs[i].2.timing.grain_updates;
     let reference = (0..runs.len())
-        .max_by_key(|&i| (runs[i].1.updates, i))
+        .max_by_key(|&i| (updates(i), i))
         .unwrap_or(0);
-    let (rx, ry) = scaled(&runs[reference].1.base, runs[reference].1.fz_total);
+    let (rx, ry) = match runs.get(reference) {
+        Some((_, _, r)) => scaled(&r.base, r.total_load.fz),
+        None => (Vec::new(), Vec::new()),
+    };
     let mut rows = Vec::new();
-    for (i, (layers, r)) in runs.iter().enumerate() {
-        let (error, kind) = if let Some(l1) = r.doc.get("comparison").and_then(find_l1) {
-            (Some(l1), "continuum_l1")
-        } else if r.noisy {
+    for (i, (layers, noisy, r)) in runs.iter().enumerate() {
+        let fz_total = r.total_load.fz;
+        let (error, kind) = if let Some(l1) = continuum_l1(r) {
+            (Some(l1), ErrorKind::ContinuumL1)
+        } else if *noisy {
             let xmax = r
                 .base
                 .x
@@ -286,23 +304,26 @@ pub fn sweep(
             let se = r.base.sigma_zz_stderr.as_deref().unwrap_or(&[]);
             let mean = se.iter().sum::<f64>() / se.len().max(1) as f64;
             (
-                Some(mean * xmax / r.fz_total.abs().max(1e-300)),
-                "mean_stderr",
+                Some(mean * xmax / fz_total.abs().max(1e-300)),
+                ErrorKind::MeanStderr,
             )
         } else if i == reference {
-            (None, "vs_most_resolved")
+            (None, ErrorKind::VsMostResolved)
         } else {
-            let (x, y) = scaled(&r.base, r.fz_total);
-            (Some(profile_l1((&x, &y), (&rx, &ry))), "vs_most_resolved")
+            let (x, y) = scaled(&r.base, fz_total);
+            (
+                Some(profile_l1((&x, &y), (&rx, &ry))),
+                ErrorKind::VsMostResolved,
+            )
         };
         rows.push(SweepRow {
             params: points[i].clone(),
-            seconds: r.seconds,
-            grain_updates: r.updates,
+            seconds: r.timing.seconds,
+            grain_updates: r.timing.grain_updates,
             samples: r.samples,
             layers: *layers,
             error,
-            error_kind: kind.to_string(),
+            error_kind: kind,
         });
     }
     Ok(SweepDoc {
@@ -324,11 +345,86 @@ pub fn sweep(
     })
 }
 
+/// What `forcelattice sweep` does (its flags, as clap parses them).
+#[derive(Clone, Debug, clap::Args)]
+pub struct SweepOptions {
+    /// Scenario file (JSON). Example: scenarios/poured_wedge.json
+    pub scenario: PathBuf,
+    /// A grid axis: dotted path and comma-separated values (repeatable: the grid is the cartesian product). Example: --param lattice.layers=100,200,400
+    #[arg(long = "param", value_name = "PATH=V1,V2,...", required = true)]
+    pub params: Vec<String>,
+    /// Override a scenario value for every run (repeatable). Example: --set output.profiles=[]
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
+    /// Output directory (default: out/<scenario name>_sweep). Example: --out out/sweep
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads for ensembles (default: all cores). Example: --threads 2
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// A finished sweep and what it wrote.
+#[derive(Clone, Debug)]
+pub struct SweepOutput {
+    /// The sweep table.
+    pub doc: SweepDoc,
+    /// The files written (sweep.json, sweep.csv and, with two or more errors, sweep.svg).
+    pub files: Vec<PathBuf>,
+    /// One line per run and the files written, for a terminal.
+    pub message: String,
+}
+
+/// `forcelattice sweep`: run the grid, write sweep.json, sweep.csv and sweep.svg. Tells `log`
+/// one line per run as it finishes.
+pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutput, SweepError> {
+    let axes = opts
+        .params
+        .iter()
+        .map(|p| Axis1::parse(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let sc = load_scenario(ScenarioSource::File {
+        path: &opts.scenario,
+        overrides: &opts.overrides,
+    })?;
+    let dir = opts.out.clone().unwrap_or_else(|| {
+        let d = default_dir(&sc, Some(&opts.scenario));
+        let name = d.file_name().and_then(|n| n.to_str()).unwrap_or("run");
+        d.with_file_name(format!("{name}_sweep"))
+    });
+    let doc = run_grid(&opts.scenario, &opts.overrides, &axes, opts.threads, log)?;
+    let mut message = String::new();
+    for r in &doc.rows {
+        let p: Vec<String> = r.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        message += &format!(
+            "{:40} {:>10.3e} s {:>11.3e} updates  error {}\n",
+            p.join(" "),
+            r.seconds,
+            r.grain_updates as f64,
+            r.error
+                .map(|e| format!("{e:.3e} ({})", r.error_kind))
+                .unwrap_or_else(|| "(reference)".into())
+        );
+    }
+    let files = write(&dir, &doc)?;
+    for f in &files {
+        message += &format!("wrote {}\n", f.display());
+    }
+    Ok(SweepOutput {
+        doc,
+        files,
+        message,
+    })
+}
+
 /// Write `sweep.json`, `sweep.csv` and `sweep.svg` into `dir`.
-pub fn write(dir: &Path, doc: &SweepDoc) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
-    let json = dir.join("sweep.json");
-    write_atomic(&json, &serde_json::to_vec_pretty(doc)?)?;
+pub fn write(dir: &Path, doc: &SweepDoc) -> Result<Vec<PathBuf>, SweepError> {
+    create_dir(dir)?;
+    let json = dir.join(SWEEP_JSON);
+    write_atomic(
+        &json,
+        &serde_json::to_vec_pretty(doc).map_err(WriteError::from)?,
+    )?;
     let mut csv = String::new();
     for (k, _) in &doc.axes {
         csv.push_str(k);
@@ -352,7 +448,7 @@ pub fn write(dir: &Path, doc: &SweepDoc) -> anyhow::Result<Vec<PathBuf>> {
             r.error_kind
         ));
     }
-    let csvp = dir.join("sweep.csv");
+    let csvp = dir.join(SWEEP_CSV);
     write_atomic(&csvp, csv.as_bytes())?;
     let mut out = vec![json, csvp];
     let pts: Vec<(f64, f64)> = doc
@@ -364,11 +460,13 @@ pub fn write(dir: &Path, doc: &SweepDoc) -> anyhow::Result<Vec<PathBuf>> {
     if pts.len() >= 2 {
         let t: Vec<f64> = pts.iter().map(|p| p.0).collect();
         let e: Vec<f64> = pts.iter().map(|p| p.1).collect();
-        let kind = &doc.rows[0].error_kind;
-        let ylabel = match kind.as_str() {
-            "mean_stderr" => "mean standard error of base σzz (units F/X)",
-            "continuum_l1" => "L1 error against the continuum",
-            _ => "relative L1 error of the base profile vs the most resolved run",
+        let kind = doc.rows[0].error_kind;
+        let ylabel = match kind {
+            ErrorKind::MeanStderr => "mean standard error of base σzz (units F/X)",
+            ErrorKind::ContinuumL1 => "L1 error against the continuum",
+            ErrorKind::VsMostResolved => {
+                "relative L1 error of the base profile vs the most resolved run"
+            }
         };
         let axes: Vec<&str> = doc.axes.iter().map(|a| a.0.as_str()).collect();
         // the Monte Carlo law: error ∝ 1/√samples ∝ 1/√time, through the longest run
@@ -379,12 +477,12 @@ pub fn write(dir: &Path, doc: &SweepDoc) -> anyhow::Result<Vec<PathBuf>> {
             Axis::new("wall time").with_unit("s").logarithmic(),
             Axis::new(ylabel).logarithmic(),
         )
-        .with_series(Series::line(kind.clone(), &t, &e))
+        .with_series(Series::line(kind.name(), &t, &e))
         .with_series(Series::points(format!("{kind} (runs)"), &t, &e));
-        if kind == "mean_stderr" {
+        if kind == ErrorKind::MeanStderr {
             plot = plot.with_series(Series::line("∝ time^(−1/2)", &t, &guide).dashed());
         }
-        let svg = dir.join("sweep.svg");
+        let svg = dir.join(SWEEP_SVG);
         line_plot(&svg, &plot)?;
         out.push(svg);
     }
@@ -415,9 +513,13 @@ mod tests {
     }
 
     #[test]
-    fn finds_an_l1_field_anywhere_in_comparison() {
-        let v = serde_json::json!({"base": {"linf": 2.0, "l1_error": 0.25}});
-        assert_eq!(find_l1(&v), Some(0.25));
-        assert_eq!(find_l1(&serde_json::json!({"x": 1})), None);
+    fn error_kinds_keep_their_names() {
+        for k in [
+            ErrorKind::ContinuumL1,
+            ErrorKind::MeanStderr,
+            ErrorKind::VsMostResolved,
+        ] {
+            assert_eq!(serde_json::to_value(k).unwrap(), k.name());
+        }
     }
 }

@@ -1,0 +1,71 @@
+//! `theory`, `validate` and `rules`: look at a scenario (or the rules) without running it.
+
+use super::{load_scenario, AppError, ScenarioSource};
+use crate::limits::{bytes, check_cost, estimate, CostEstimate, LimitsError};
+use crate::propagation::check_point_loads;
+use crate::scenario::Scenario;
+use crate::theory::{self, Theory};
+use std::path::Path;
+
+/// The continuum predictions for the scenario file `path` (with `overrides`), on the lattice's
+/// base sites: what `forcelattice theory` prints as JSON.
+pub fn theory(path: &Path, overrides: &[String]) -> Result<Theory, AppError> {
+    let sc = load_scenario(ScenarioSource::File { path, overrides })?;
+    let xs = theory::lattice_sites(&sc, sc.lattice.layers());
+    Ok(theory::predict(&sc, &xs)?)
+}
+
+/// A scenario checked without running it.
+#[derive(Debug)]
+pub struct ValidateOutput {
+    /// The valid scenario.
+    pub scenario: Scenario,
+    /// Its estimated cost.
+    pub estimate: CostEstimate,
+    /// Why `run` would refuse it without `--force`, if it would.
+    pub refusal: Option<LimitsError>,
+    /// The report for a terminal.
+    pub message: String,
+}
+
+/// `forcelattice validate`: parse and validate the scenario file, check its point loads and
+/// estimate its cost.
+pub fn validate(path: &Path, overrides: &[String]) -> Result<ValidateOutput, AppError> {
+    let sc = load_scenario(ScenarioSource::File { path, overrides })?;
+    let cost = check_cost(&sc);
+    if cost.is_ok() {
+        check_point_loads(&sc)?;
+    }
+    let e = estimate(&sc);
+    let mut message = format!(
+        "{}: valid ({} layers, rule {}{}); estimated {:.3e} grains, {:.3e} grain updates (~{:.1} s), peak memory {}, output {}\n",
+        path.display(),
+        sc.lattice.layers(),
+        serde_json::to_string(&sc.rule)?,
+        if sc.rule.is_noisy() {
+            format!(", {} realisations", sc.samples)
+        } else {
+            String::new()
+        },
+        e.grains,
+        e.grain_updates,
+        e.seconds,
+        bytes(e.memory_bytes),
+        bytes(e.output_bytes)
+    );
+    let refusal = cost.err();
+    if let Some(r) = &refusal {
+        message += &format!("note: `run` would refuse it without --force: {r}\n");
+    }
+    Ok(ValidateOutput {
+        scenario: sc,
+        estimate: e,
+        refusal,
+        message,
+    })
+}
+
+/// `forcelattice rules`: every rule, its parameters, valid ranges and continuum limit.
+pub fn rules() -> String {
+    crate::catalog::rules_text()
+}

@@ -1,0 +1,186 @@
+//! The application layer: what `forcelattice run`, `resume`, `merge`, `sweep`, `theory`,
+//! `validate` and `rules` do, as library functions taking typed options and returning typed
+//! results, so every front end (the command line, a Python module) runs the same pipeline.
+//!
+//! Nothing here prints: messages come back in the results, and progress goes to the caller's
+//! [`Progress`] (a terminal bar, a log, a callback).
+
+mod inspect;
+mod merge;
+mod progress;
+mod run;
+pub mod sweep;
+
+pub use crate::ensemble::Progress;
+pub use inspect::{rules, theory, validate, ValidateOutput};
+pub use merge::{merge, MergeOptions};
+pub use progress::TerminalBar;
+pub use run::{compute, finish, resume, run, write, ComputeOptions, Computed};
+pub use run::{ResumeOptions, RunOptions, RunOutput};
+pub use sweep::{sweep, SweepError, SweepOptions, SweepOutput};
+
+use crate::ensemble::EnsembleError;
+use crate::io::WriteError;
+use crate::limits::LimitsError;
+use crate::plot::PlotError;
+use crate::propagation::PropagationError;
+use crate::scenario::{Scenario, ScenarioError};
+use crate::theory::TheoryError;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why a command failed. The messages are the command line's.
+#[derive(Debug, Error)]
+pub enum AppError {
+    /// The scenario does not parse or is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The run is larger than the limits (and was not forced).
+    #[error(transparent)]
+    Limits(#[from] LimitsError),
+    /// A deterministic propagation failed.
+    #[error(transparent)]
+    Propagation(#[from] PropagationError),
+    /// An ensemble run, merge or checkpoint failed.
+    #[error(transparent)]
+    Ensemble(#[from] EnsembleError),
+    /// The continuum prediction failed.
+    #[error(transparent)]
+    Theory(#[from] TheoryError),
+    /// A file could not be written (or the output directory is taken).
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// The output directory could not be created.
+    #[error("creating {}", dir.display())]
+    CreateDir {
+        /// The output directory.
+        dir: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: std::io::Error,
+    },
+    /// result.json or the CSV tables could not be written into `dir`.
+    #[error("writing results to {}", dir.display())]
+    WriteResults {
+        /// The output directory.
+        dir: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: WriteError,
+    },
+    /// The pictures could not be drawn into `dir`.
+    #[error("plotting into {}", dir.display())]
+    Plot {
+        /// The output directory.
+        dir: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: PlotError,
+    },
+    /// `--shard` is not `K/N` with `0 <= K < N`.
+    #[error("--shard {spec}: {why}")]
+    Shard {
+        /// The argument as given.
+        spec: String,
+        /// What is wrong with it.
+        why: &'static str,
+        /// The number that did not parse.
+        #[source]
+        source: Option<std::num::ParseIntError>,
+    },
+    /// A document could not be turned into JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// `--shard` given for a deterministic rule.
+    #[error(
+        "--shard splits the realisations of a noisy rule; this scenario's rule is deterministic"
+    )]
+    ShardDeterministic,
+    /// Nothing to resume in the directory.
+    #[error("{} not found: nothing to resume (a finished run removes its checkpoint)", .0.display())]
+    NoCheckpoint(PathBuf),
+    /// `--resume` given together with a scenario, `--set` or `--shard`.
+    #[error("--resume continues the run recorded in {}/{}: give no scenario, --set or --shard with it", .0.display(), crate::io::CHECKPOINT)]
+    ResumeConflict(PathBuf),
+    /// `run` without a scenario file or `--resume`.
+    #[error("run needs a scenario file (or --resume DIR)")]
+    NoScenario,
+}
+
+/// Where a scenario comes from.
+#[derive(Clone, Copy, Debug)]
+pub enum ScenarioSource<'a> {
+    /// A scenario file (JSON), with `--set PATH=VALUE` overrides applied in order.
+    File {
+        /// The file.
+        path: &'a Path,
+        /// The overrides.
+        overrides: &'a [String],
+    },
+    /// The normalised scenario recorded in a partial result or checkpoint.
+    Recorded {
+        /// The recorded JSON.
+        value: &'a serde_json::Value,
+        /// Where it was read (for messages).
+        origin: &'a str,
+    },
+}
+
+/// Read a scenario and validate it: the one way every entry point (run, resume, merge, sweep,
+/// theory, validate) obtains a scenario from a file.
+pub fn load_scenario(source: ScenarioSource<'_>) -> Result<Scenario, ScenarioError> {
+    let sc = match source {
+        ScenarioSource::File { path, overrides } => Scenario::load(path, overrides)?,
+        ScenarioSource::Recorded { value, origin } => Scenario::from_value(value.clone(), origin)?,
+    };
+    sc.validate()?;
+    Ok(sc)
+}
+
+/// A partial result or checkpoint is only ever written for a noisy rule: refuse one whose
+/// (edited) scenario is deterministic.
+fn require_noisy(sc: &Scenario, origin: &str) -> Result<(), EnsembleError> {
+    if sc.rule.is_noisy() {
+        return Ok(());
+    }
+    Err(EnsembleError::Inconsistent(format!(
+        "{origin}: the recorded scenario's rule is deterministic; partial results belong to noisy rules"
+    )))
+}
+
+/// Parse `--shard K/N` (`0 <= K < N`).
+pub fn parse_shard(spec: &str) -> Result<(u64, u64), AppError> {
+    let bad = |why, source| AppError::Shard {
+        spec: spec.to_string(),
+        why,
+        source,
+    };
+    let (k, n) = spec
+        .split_once('/')
+        .ok_or_else(|| bad("expected K/N, e.g. 0/4", None))?;
+    let k: u64 = k
+        .trim()
+        .parse()
+        .map_err(|e| bad("K is not a number", Some(e)))?;
+    let n: u64 = n
+        .trim()
+        .parse()
+        .map_err(|e| bad("N is not a number", Some(e)))?;
+    if n == 0 || k >= n {
+        return Err(bad("need 0 <= K < N (shards are numbered 0 .. N-1)", None));
+    }
+    Ok((k, n))
+}
+
+/// The default output directory of a scenario: `out/<name>`, the file's stem when unnamed.
+pub fn default_dir(sc: &Scenario, path: Option<&Path>) -> PathBuf {
+    let name = if sc.name.is_empty() {
+        path.and_then(|p| p.file_stem())
+            .and_then(|s| s.to_str())
+            .unwrap_or("run")
+            .to_string()
+    } else {
+        sc.name.clone()
+    };
+    PathBuf::from("out").join(name)
+}

@@ -1,0 +1,252 @@
+//! `run` and `resume`: a scenario through the lattice (one propagation, or an ensemble of noisy
+//! realisations), then result.json, the CSV tables and the pictures into an output directory.
+
+use super::{default_dir, load_scenario, AppError, ScenarioSource};
+use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
+use crate::io::{claim_output_dir, write_atomic, CHECKPOINT, PARTIAL, RESULT};
+use crate::limits::check_cost;
+use crate::pictures::{self, ResponseField};
+use crate::propagation::{check_point_loads, propagate, Outcome};
+use crate::report::{write_result, ResultDoc};
+use crate::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// What `forcelattice run SCENARIO` does.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Scenario file (JSON).
+    pub scenario: PathBuf,
+    /// `--set PATH=VALUE` overrides, applied in order.
+    pub overrides: Vec<String>,
+    /// Output directory (default: `out/<scenario name>`).
+    pub out: Option<PathBuf>,
+    /// Replace an existing result.json.
+    pub overwrite: bool,
+    /// Draw the SVG pictures.
+    pub plots: bool,
+    /// Worker threads for ensembles (0: all cores).
+    pub threads: usize,
+    /// Run only shard `K` of `N` of an ensemble (see [`super::parse_shard`]).
+    pub shard: Option<(u64, u64)>,
+    /// Time between checkpoints of an ensemble run.
+    pub checkpoint_every: Duration,
+    /// Run even when the estimated cost is above the limits.
+    pub force: bool,
+}
+
+/// What `forcelattice run --resume DIR` does.
+#[derive(Clone, Debug)]
+pub struct ResumeOptions {
+    /// The output directory holding checkpoint.json.
+    pub dir: PathBuf,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Draw the SVG pictures.
+    pub plots: bool,
+    /// Time between checkpoints.
+    pub checkpoint_every: Duration,
+}
+
+/// A finished run (or merge) and what it wrote.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// The result document (result.json).
+    pub doc: ResultDoc,
+    /// The output directory.
+    pub dir: PathBuf,
+    /// The files written (CSV tables, result.json, pictures, partial.json).
+    pub files: Vec<PathBuf>,
+    /// The summary for a terminal, ending with the `wrote DIR/result.json` line.
+    pub message: String,
+}
+
+/// A scenario run in memory: nothing written yet.
+#[derive(Clone, Debug)]
+pub struct Computed {
+    /// The result document.
+    pub doc: ResultDoc,
+    /// The outcome (for an ensemble: the mean profiles with standard errors).
+    pub outcome: Outcome,
+    /// The response heat map of a point-load response, when pictures are drawn.
+    pub field: Option<ResponseField>,
+    /// The ensemble's sums (noisy rules).
+    pub partial: Option<Partial>,
+}
+
+/// How [`compute`] runs a scenario.
+#[derive(Clone, Debug, Default)]
+pub struct ComputeOptions {
+    /// Ensemble settings (threads, shard, checkpoints).
+    pub ensemble: EnsembleOptions,
+    /// Record what the pictures need (the heat map's layers of a point-load response).
+    pub pictures: bool,
+    /// Time a deterministic propagation as the best of this many repetitions (at least one).
+    pub repeats: usize,
+}
+
+/// Run a validated scenario: one propagation, or the ensemble of a noisy rule (continuing
+/// `resume` when given). Nothing is written but checkpoints.
+pub fn compute(
+    sc: &Scenario,
+    opts: &ComputeOptions,
+    resume: Option<Partial>,
+    progress: &dyn Progress,
+) -> Result<Computed, AppError> {
+    if sc.rule.is_noisy() {
+        let t0 = Instant::now();
+        let partial = ensemble::run_with_progress(sc, &opts.ensemble, resume, progress)?;
+        let seconds = t0.elapsed().as_secs_f64();
+        return finish(sc, partial, seconds, opts.ensemble.threads);
+    }
+    // With pictures, a point-load response also records the heat map's layers (pictures only:
+    // take_field removes them again before result.json is assembled).
+    let run_sc = if opts.pictures {
+        pictures::recording_scenario(sc)
+    } else {
+        sc.clone()
+    };
+    let t0 = Instant::now();
+    let mut outcome = propagate(&run_sc)?;
+    let mut seconds = t0.elapsed().as_secs_f64();
+    for _ in 1..opts.repeats {
+        let t0 = Instant::now();
+        outcome = propagate(&run_sc)?;
+        seconds = seconds.min(t0.elapsed().as_secs_f64());
+    }
+    let field = pictures::take_field(sc, &mut outcome);
+    let doc = ResultDoc::new(sc, &outcome, seconds, 1);
+    Ok(Computed {
+        doc,
+        outcome,
+        field,
+        partial: None,
+    })
+}
+
+/// Means and standard errors of an ensemble's sums, and their result document.
+pub fn finish(
+    sc: &Scenario,
+    partial: Partial,
+    seconds: f64,
+    threads: usize,
+) -> Result<Computed, AppError> {
+    let e = ensemble::finish(sc, &partial)?;
+    let doc = ResultDoc::from_ensemble(sc, &e, (partial.start, partial.end), seconds, threads);
+    Ok(Computed {
+        doc,
+        outcome: e.outcome,
+        field: None,
+        partial: Some(partial),
+    })
+}
+
+/// Write a computed run into `dir`: partial.json (ensembles), the CSV tables, result.json and
+/// (with `plots`) the pictures; an ensemble's checkpoint is removed.
+pub fn write(
+    sc: &Scenario,
+    dir: &Path,
+    c: Computed,
+    overwrite: bool,
+    plots: bool,
+) -> Result<RunOutput, AppError> {
+    let mut files = Vec::new();
+    if let Some(partial) = &c.partial {
+        std::fs::create_dir_all(dir).map_err(|source| AppError::CreateDir {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
+        let path = dir.join(PARTIAL);
+        write_atomic(&path, &serde_json::to_vec(partial)?)?;
+        files.push(path);
+    }
+    files.extend(write_result(dir, &c.doc, overwrite).map_err(|source| {
+        AppError::WriteResults {
+            dir: dir.to_path_buf(),
+            source,
+        }
+    })?);
+    if plots {
+        let (field, samples) = match &c.partial {
+            Some(_) => (pictures::mean_field(sc), c.doc.samples),
+            None => (c.field.clone(), 0),
+        };
+        let info = pictures::EnsembleInfo {
+            samples,
+            histogram: c.doc.force_histogram.as_ref(),
+        };
+        let drawn = pictures::write_pictures(dir, sc, &c.outcome, field.as_ref(), info).map_err(
+            |source| AppError::Plot {
+                dir: dir.to_path_buf(),
+                source,
+            },
+        )?;
+        files.extend(drawn);
+    }
+    if c.partial.is_some() {
+        let _ = std::fs::remove_file(dir.join(CHECKPOINT));
+    }
+    let message = format!("{}wrote {}\n", c.doc.summary(), dir.join(RESULT).display());
+    Ok(RunOutput {
+        doc: c.doc,
+        dir: dir.to_path_buf(),
+        files,
+        message,
+    })
+}
+
+/// `forcelattice run SCENARIO`: load and check the scenario, run it, write the results.
+pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppError> {
+    let sc = load_scenario(ScenarioSource::File {
+        path: &opts.scenario,
+        overrides: &opts.overrides,
+    })?;
+    if !opts.force {
+        check_cost(&sc)?;
+    }
+    check_point_loads(&sc)?;
+    let dir = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| default_dir(&sc, Some(&opts.scenario)));
+    claim_output_dir(&dir, opts.overwrite)?;
+    if opts.shard.is_some() && !sc.rule.is_noisy() {
+        return Err(AppError::ShardDeterministic);
+    }
+    let copts = ComputeOptions {
+        ensemble: EnsembleOptions {
+            threads: opts.threads,
+            shard: opts.shard,
+            checkpoint: Some((dir.clone(), opts.checkpoint_every)),
+        },
+        pictures: opts.plots,
+        repeats: 1,
+    };
+    let c = compute(&sc, &copts, None, progress)?;
+    write(&sc, &dir, c, opts.overwrite, opts.plots)
+}
+
+/// `forcelattice run --resume DIR`: continue the ensemble recorded in `DIR/checkpoint.json`.
+pub fn resume(opts: &ResumeOptions, progress: &dyn Progress) -> Result<RunOutput, AppError> {
+    let cp = opts.dir.join(CHECKPOINT);
+    if !cp.exists() {
+        return Err(AppError::NoCheckpoint(cp));
+    }
+    let partial = ensemble::read_partial(&cp)?;
+    let sc = load_scenario(ScenarioSource::Recorded {
+        value: &partial.scenario,
+        origin: &cp.display().to_string(),
+    })?;
+    super::require_noisy(&sc, &cp.display().to_string())?;
+    let copts = ComputeOptions {
+        ensemble: EnsembleOptions {
+            threads: opts.threads,
+            shard: None,
+            checkpoint: Some((opts.dir.clone(), opts.checkpoint_every)),
+        },
+        pictures: opts.plots,
+        repeats: 1,
+    };
+    let c = compute(&sc, &copts, Some(partial), progress)?;
+    write(&sc, &opts.dir, c, true, opts.plots)
+}
