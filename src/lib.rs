@@ -71,6 +71,6 @@ pub mod report;
 pub mod rng;
 pub mod rules;
 pub mod scenario;
-/// `forcelattice sweep` (moved to [`app::sweep`]).
+/// `forcelattice sweep` (moved to [`mod@app::sweep`]).
 pub use app::sweep;
 pub mod theory;

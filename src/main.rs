@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Parser;
-use forcelattice::app::{self, AppError, MergeOptions, ResumeOptions, RunOptions, SweepOptions};
+use forcelattice::app::{self, AppError, ResumeOptions, RunOptions, ScenarioSource};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,11 +44,11 @@ enum Command {
     Rules,
     /// Run a scenario over a grid of resolutions or sample counts: speed against error.
     #[command(verbatim_doc_comment, long_about = include_str!("cli/sweep.txt"))]
-    Sweep(SweepOptions),
+    Sweep(app::SweepOptions),
     /// Combine the partial results of shards (DIR/partial.json each) into one result.
     ///
     /// Example: forcelattice merge out/s0 out/s1 out/s2 out/s3 --out out/all
-    Merge(MergeOptions),
+    Merge(app::MergeOptions),
 }
 
 /// The flags of `forcelattice run`.
@@ -120,10 +120,12 @@ fn dispatch(command: Command) -> Result<String> {
     Ok(match command {
         Command::Run(a) => run(a)?,
         Command::Theory { scenario, set } => {
-            let theory = app::theory(&scenario, &set)?;
+            let theory = app::theory(ScenarioSource::file(&scenario, &set))?;
             format!("{}\n", serde_json::to_string_pretty(&theory)?)
         }
-        Command::Validate { scenario, set } => app::validate(&scenario, &set)?.message,
+        Command::Validate { scenario, set } => {
+            app::validate(ScenarioSource::file(&scenario, &set))?.message
+        }
         Command::Rules => app::rules(),
         Command::Sweep(o) => app::sweep(&o, &mut |line| eprintln!("{line}"))?.message,
         Command::Merge(o) => app::merge(&o)?.message,

@@ -715,7 +715,7 @@ fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> 
         }
     }
     let path = dir.join("response_sigma_zz.csv");
-    crate::report::write_atomic(&path, s.as_bytes()).map_err(|e| PlotError::Io {
+    crate::io::write_atomic(&path, s.as_bytes()).map_err(|e| PlotError::Io {
         path: path.clone(),
         source: std::io::Error::other(e.to_string()),
     })?;

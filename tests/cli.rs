@@ -237,3 +237,123 @@ fn existing_results_are_not_clobbered_without_overwrite() {
         .unwrap();
     assert!(third.status.success());
 }
+
+/// Run the bundled noisy scenario, small, as an ensemble into `out` (its partial.json is kept).
+fn small_ensemble(out: &std::path::Path) {
+    let st = Command::new(bin())
+        .arg("run")
+        .arg(scenario_path("noisy_three_neighbour.json"))
+        .args(["--set", "lattice.layers=20", "--set", "output.profiles=[]"])
+        .args(["--set", "samples=8", "--no-plots", "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+}
+
+#[test]
+fn edited_partial_results_give_a_clean_error_not_a_panic() {
+    let dir = tempdir("edited-partial");
+    let shard = dir.join("s");
+    small_ensemble(&shard);
+    let original = std::fs::read_to_string(shard.join("partial.json")).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value = serde_json::from_str(&original).unwrap();
+        f(&mut v);
+        std::fs::write(shard.join("partial.json"), v.to_string()).unwrap();
+    };
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(Edit, &str)> = vec![
+        // an invalid rule parameter: the scenario is validated like any scenario file
+        (
+            Box::new(|v| v["scenario"]["rule"]["alpha"] = serde_json::json!({"uniform": [-5, 9]})),
+            "rule.alpha",
+        ),
+        // sums that do not fit the scenario's sites
+        (
+            Box::new(|v| {
+                let fz = v["sums"]["profiles"][0]["fz"].as_array_mut().unwrap();
+                fz.truncate(3);
+            }),
+            "does not fit",
+        ),
+        // a count that does not match the realisation range
+        (Box::new(|v| v["sums"]["count"] = 5.into()), "does not fit"),
+    ];
+    for (k, (f, needle)) in cases.iter().enumerate() {
+        edit(f.as_ref());
+        let st = Command::new(bin())
+            .arg("merge")
+            .arg(&shard)
+            .arg("--out")
+            .arg(dir.join(format!("m{k}")))
+            .arg("--no-plots")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert!(!st.status.success(), "case {k} accepted");
+        assert!(
+            err.contains(needle),
+            "case {k}: `{err}` does not name {needle}"
+        );
+        assert!(!err.contains("panicked"), "case {k}: {err}");
+    }
+}
+
+#[test]
+fn the_library_run_writes_what_the_command_line_writes() {
+    use forcelattice::app;
+    let dir = tempdir("app-run");
+    let opts = app::RunOptions {
+        scenario: scenario_path("sieved_wedge.json"),
+        overrides: vec!["lattice.layers=20".into(), "output.profiles=[10]".into()],
+        out: Some(dir.join("lib")),
+        overwrite: false,
+        plots: false,
+        threads: 1,
+        shard: None,
+        checkpoint_every: std::time::Duration::from_secs(30),
+        force: false,
+    };
+    let out = app::run(&opts, &()).unwrap();
+    assert!(out.message.ends_with(&format!(
+        "wrote {}\n",
+        dir.join("lib").join("result.json").display()
+    )));
+    for f in ["result.json", "base.csv", "profile_000010.csv"] {
+        assert!(
+            out.files.contains(&dir.join("lib").join(f)),
+            "{f} not listed"
+        );
+    }
+    let st = Command::new(bin())
+        .arg("run")
+        .arg(scenario_path("sieved_wedge.json"))
+        .args([
+            "--set",
+            "lattice.layers=20",
+            "--set",
+            "output.profiles=[10]",
+        ])
+        .args(["--no-plots", "--out"])
+        .arg(dir.join("cli"))
+        .output()
+        .unwrap();
+    assert!(st.status.success());
+    let mut a = read_result(&dir.join("lib"));
+    let mut b = read_result(&dir.join("cli"));
+    a.as_object_mut().unwrap().remove("timing");
+    b.as_object_mut().unwrap().remove("timing");
+    assert_eq!(a, b);
+    // a second run into the same directory is refused, as on the command line
+    assert!(matches!(
+        app::run(&opts, &()),
+        Err(app::AppError::Write(forcelattice::io::WriteError::Exists(
+            _
+        )))
+    ));
+}

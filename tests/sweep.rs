@@ -98,3 +98,38 @@ fn sample_sweep_reports_the_error_bar_of_the_mean() {
     let ratio = e[0] / e[1];
     assert!(ratio > 1.5 && ratio < 2.7, "stderr ratio {ratio} ({e:?})");
 }
+
+#[test]
+fn the_continuum_error_is_the_base_sigma_zz_l1_error_of_the_run() {
+    let doc = sweep(
+        "scenarios/poured_wedge.json",
+        &[
+            "--set",
+            "output.profiles=[]",
+            "--param",
+            "lattice.layers=40",
+        ],
+        "sweep-l1-field",
+    );
+    let dir = tempdir("sweep-l1-run");
+    let st = Command::new(bin())
+        .args(["run", "scenarios/poured_wedge.json", "--no-plots"])
+        .args([
+            "--set",
+            "output.profiles=[]",
+            "--set",
+            "lattice.layers=40",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(st.status.success());
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    assert_eq!(doc["rows"][0]["error_kind"], "continuum_l1");
+    assert_eq!(
+        doc["rows"][0]["error"],
+        r["comparison"]["base"]["sigma_zz"]["l1_rel"]
+    );
+}

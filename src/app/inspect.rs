@@ -5,12 +5,11 @@ use crate::limits::{bytes, check_cost, estimate, CostEstimate, LimitsError};
 use crate::propagation::check_point_loads;
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
-use std::path::Path;
 
-/// The continuum predictions for the scenario file `path` (with `overrides`), on the lattice's
-/// base sites: what `forcelattice theory` prints as JSON.
-pub fn theory(path: &Path, overrides: &[String]) -> Result<Theory, AppError> {
-    let sc = load_scenario(ScenarioSource::File { path, overrides })?;
+/// The continuum predictions for a scenario, on the lattice's base sites: what
+/// `forcelattice theory` prints as JSON.
+pub fn theory(source: ScenarioSource<'_>) -> Result<Theory, AppError> {
+    let sc = load_scenario(source)?;
     let xs = theory::lattice_sites(&sc, sc.lattice.layers());
     Ok(theory::predict(&sc, &xs)?)
 }
@@ -28,10 +27,14 @@ pub struct ValidateOutput {
     pub message: String,
 }
 
-/// `forcelattice validate`: parse and validate the scenario file, check its point loads and
-/// estimate its cost.
-pub fn validate(path: &Path, overrides: &[String]) -> Result<ValidateOutput, AppError> {
-    let sc = load_scenario(ScenarioSource::File { path, overrides })?;
+/// `forcelattice validate`: parse and validate a scenario, check its point loads and estimate
+/// its cost.
+pub fn validate(source: ScenarioSource<'_>) -> Result<ValidateOutput, AppError> {
+    let sc = load_scenario(source)?;
+    let name = match source {
+        ScenarioSource::File { path, .. } => path.display().to_string(),
+        ScenarioSource::Recorded { origin, .. } => origin.to_string(),
+    };
     let cost = check_cost(&sc);
     if cost.is_ok() {
         check_point_loads(&sc)?;
@@ -39,7 +42,7 @@ pub fn validate(path: &Path, overrides: &[String]) -> Result<ValidateOutput, App
     let e = estimate(&sc);
     let mut message = format!(
         "{}: valid ({} layers, rule {}{}); estimated {:.3e} grains, {:.3e} grain updates (~{:.1} s), peak memory {}, output {}\n",
-        path.display(),
+        name,
         sc.lattice.layers(),
         serde_json::to_string(&sc.rule)?,
         if sc.rule.is_noisy() {

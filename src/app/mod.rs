@@ -126,6 +126,13 @@ pub enum ScenarioSource<'a> {
     },
 }
 
+impl<'a> ScenarioSource<'a> {
+    /// A scenario file with `--set` overrides.
+    pub fn file(path: &'a Path, overrides: &'a [String]) -> ScenarioSource<'a> {
+        ScenarioSource::File { path, overrides }
+    }
+}
+
 /// Read a scenario and validate it: the one way every entry point (run, resume, merge, sweep,
 /// theory, validate) obtains a scenario from a file.
 pub fn load_scenario(source: ScenarioSource<'_>) -> Result<Scenario, ScenarioError> {

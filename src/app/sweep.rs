@@ -356,8 +356,11 @@ pub struct SweepOptions {
     /// Override a scenario value for every run (repeatable). Example: --set output.profiles=[]
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub overrides: Vec<String>,
-    /// Output directory (default: out/<scenario name>_sweep). Example: --out out/sweep
-    #[arg(long)]
+    /// Output directory (default: `out/<scenario name>_sweep`).
+    #[arg(
+        long,
+        help = "Output directory (default: out/<scenario name>_sweep). Example: --out out/sweep"
+    )]
     pub out: Option<PathBuf>,
     /// Worker threads for ensembles (default: all cores). Example: --threads 2
     #[arg(long, default_value_t = 0)]

@@ -13,12 +13,12 @@
 //!
 //! Files: [`exact`] (fixed-point quantisation), [`sums`] (the accumulated sums), `recorder` (one
 //! realisation's contribution), [`checkpoint`] (partial results on disk, shards, merging),
-//! [`finish`] (means and standard errors), `plan` (the noisy kernels and one realisation); this
+//! [`outcome`] (means and standard errors), `plan` (the noisy kernels and one realisation); this
 //! file holds the options, the errors and the run loop.
 
 pub mod checkpoint;
 pub mod exact;
-pub mod finish;
+pub mod outcome;
 mod plan;
 mod recorder;
 pub mod sums;
@@ -27,7 +27,7 @@ pub use checkpoint::{
     merge, read_partial, shard_range, write_checkpoint, Partial, CHECKPOINT, PARTIAL,
 };
 pub use exact::{Exact, MomentScales, Scales};
-pub use finish::{finish, mean_force, q_model_load_density, EnsembleOutcome};
+pub use outcome::{finish, mean_force, q_model_load_density, EnsembleOutcome};
 pub use sums::{EnsembleSums, HistogramCounts, ProfileSums};
 
 use crate::io::WriteError;

@@ -1,5 +1,5 @@
-//! The noisy kernels of a scenario (NoisyPlan) and one realisation: reserved for the rules
-//! registry rewrite, kept together and verbatim here.
+//! The noisy kernels of a scenario ([`NoisyPlan`], prepared once per run) and one realisation
+//! propagated with them.
 
 use crate::noise::{QParam, Sampler};
 use crate::propagation::{propagate_without_field, Domain, Outcome, PropagationError};
