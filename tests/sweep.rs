@@ -107,7 +107,7 @@ fn the_continuum_error_is_the_base_sigma_zz_l1_error_of_the_run() {
             "--set",
             "output.profiles=[]",
             "--param",
-            "lattice.layers=40",
+            "lattice.layers=40,60",
         ],
         "sweep-l1-field",
     );
