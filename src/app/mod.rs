@@ -2,8 +2,10 @@
 //! `validate` and `rules` do, as library functions taking typed options and returning typed
 //! results, so every front end (the command line, a Python module) runs the same pipeline.
 //!
-//! Nothing here prints: messages come back in the results, and progress goes to the caller's
-//! [`Progress`] (a terminal bar, a log, a callback).
+//! The pipeline prints nothing: messages come back in the results, and progress goes to the
+//! caller's [`Progress`] (a log, a callback, or the [`TerminalBar`] the command line passes in).
+//! Every scenario read from a file goes through [`load_scenario`]. [`SweepOptions`] and
+//! [`MergeOptions`] are also the command line's flags (they derive `clap::Args`).
 
 mod inspect;
 mod merge;
