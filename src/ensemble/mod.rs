@@ -1,0 +1,286 @@
+//! Monte Carlo ensembles of noisy packings: reproducible, parallel, mergeable, resumable.
+//!
+//! Realisation `i` of a run with seed `s` draws every random rule parameter from the generator
+//! [`crate::rng::block_stream`]`(s, i)`, in a fixed order (layer by layer, the right part before the left,
+//! grain by grain), so a realisation is a pure function of `(scenario, i)`.
+//!
+//! **Exact, order-independent statistics.** Per-site sums of forces and squared forces are kept
+//! as 128-bit fixed-point integers (each value rounded once to a multiple of `2^-shift`, the shift
+//! chosen from the scenario's total load and sample count so nothing can overflow). Integer addition
+//! is associative, so the sums, and hence the means and standard errors, are bit-identical for any
+//! thread count, any split into shards (`--shard K/N` + `merge`) and any interruption (`--resume`).
+//! The rounding is below 1e-20 of the total load for every realistic run.
+//!
+//! Files: [`exact`] (fixed-point quantisation), [`sums`] (the accumulated sums), `recorder` (one
+//! realisation's contribution), [`checkpoint`] (partial results on disk, shards, merging),
+//! [`outcome`] (means and standard errors), `plan` (the noisy kernels and one realisation); this
+//! file holds the options, the errors and the run loop.
+
+pub mod checkpoint;
+pub mod exact;
+pub mod outcome;
+mod plan;
+mod recorder;
+pub mod sums;
+
+pub use checkpoint::{
+    merge, read_partial, shard_range, write_checkpoint, Partial, CHECKPOINT, PARTIAL,
+};
+pub use exact::{Exact, MomentScales, Scales};
+pub use outcome::{finish, mean_force, q_model_load_density, EnsembleOutcome};
+pub use sums::{EnsembleSums, HistogramCounts, ProfileSums};
+
+use crate::io::WriteError;
+use crate::propagation::{Domain, Outcome, PropagationError};
+use crate::scenario::{Scenario, ScenarioError};
+use plan::{realisation, NoisyPlan};
+use recorder::{recorded_layers, recording_scenario, Contribution, Recorder};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Errors of ensemble runs.
+#[derive(Debug, Error)]
+pub enum EnsembleError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A realisation failed.
+    #[error("realisation {index}: {source}")]
+    Realisation {
+        /// Realisation index.
+        index: u64,
+        /// What went wrong.
+        source: PropagationError,
+    },
+    /// A force exceeded the range of the exact accumulator (a sign of runaway tension).
+    #[error("realisation {index}: a site force {value:e} exceeds the exact accumulator's range ±{bound:e} (64 × total load); the packing is wildly tensile")]
+    Range {
+        /// Realisation index.
+        index: u64,
+        /// The value.
+        value: f64,
+        /// The bound.
+        bound: f64,
+    },
+    /// Partial results cannot be combined.
+    #[error("cannot merge: {0}")]
+    Merge(String),
+    /// A checkpoint or partial file is unreadable.
+    #[error("cannot read {path}: {reason}")]
+    Read {
+        /// File.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A partial result or checkpoint does not fit its scenario (an edited or foreign file).
+    #[error("{0}")]
+    Inconsistent(String),
+    /// Writing failed.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// The thread pool could not be built.
+    #[error("cannot start {0} threads")]
+    Threads(usize),
+}
+
+/// How to run an ensemble.
+#[derive(Clone, Debug, Default)]
+pub struct EnsembleOptions {
+    /// Worker threads (0: rayon's default).
+    pub threads: usize,
+    /// Run only the K-th (0-based) of N disjoint realisation ranges.
+    pub shard: Option<(u64, u64)>,
+    /// Write `checkpoint.json` into this directory at least this often.
+    pub checkpoint: Option<(PathBuf, Duration)>,
+}
+
+/// Told how far an ensemble run has come (a terminal progress bar, a log line, a Python
+/// callback). Called from the thread that called [`run_with_progress`], once per batch.
+pub trait Progress {
+    /// The run covers `len` realisations, `done` of which are already accumulated (a resume).
+    fn start(&self, len: u64, done: u64) {
+        let _ = (len, done);
+    }
+    /// `done` of the run's realisations are accumulated.
+    fn advance(&self, done: u64) {
+        let _ = done;
+    }
+    /// The run has finished every realisation (not called when it stops at an error).
+    fn finish(&self) {}
+}
+
+/// No progress reports.
+impl Progress for () {}
+
+/// What every realisation of a scenario shares: the scenario actually propagated, its domain,
+/// the prepared noisy kernels, realisation 0 (the site grids and the total load are the same in
+/// every realisation) and the empty sums of that layout.
+struct Setup {
+    rec_sc: Scenario,
+    domain: Domain,
+    plan: NoisyPlan,
+    probe: Outcome,
+    empty: EnsembleSums,
+    recorder: Recorder,
+}
+
+/// Validate `sc` and prepare its realisations.
+fn setup(sc: &Scenario) -> Result<Setup, EnsembleError> {
+    sc.validate()?;
+    let rec_sc = recording_scenario(sc);
+    let domain = Domain::new(&rec_sc);
+    let plan = NoisyPlan::new(sc);
+    // A probe realisation fixes the site grids and the total load (both deterministic).
+    let probe =
+        realisation(&rec_sc, &domain, &plan, 0).map_err(|e| EnsembleError::Realisation {
+            index: 0,
+            source: e,
+        })?;
+    let total = probe.total_load.fx.hypot(probe.total_load.fz);
+    let scales = Scales::new(total, sc.samples);
+    let layers = recorded_layers(sc);
+    let sites = layers
+        .iter()
+        .map(|&l| {
+            recorder::profile_at(&probe, l)
+                .map(|p| p.x.len())
+                .ok_or_else(|| {
+                    EnsembleError::Inconsistent(format!(
+                        "realisation 0 records no profile at layer {l}"
+                    ))
+                })
+        })
+        .collect::<Result<Vec<usize>, _>>()?;
+    let moment_scales = response_centre(sc).map(|centre| {
+        let xmax = std::iter::once(&probe.base)
+            .chain(&probe.profiles)
+            .flat_map(|p| p.x.iter())
+            .fold(0.0f64, |m, x| m.max((x - centre).abs()));
+        MomentScales::new(
+            total,
+            xmax,
+            sc.samples,
+            centre,
+            crate::mean_response::is_scalar(sc),
+        )
+    });
+    let recorder = Recorder {
+        layers,
+        hist: sc.output.force_histogram.clone(),
+        scales,
+        moments: moment_scales,
+    };
+    Ok(Setup {
+        empty: EnsembleSums::empty(sc, scales, &sites, moment_scales),
+        rec_sc,
+        domain,
+        plan,
+        probe,
+        recorder,
+    })
+}
+
+/// Run realisations `start..end` (all of them unless sharded), continuing `resume` if given.
+pub fn run(
+    sc: &Scenario,
+    opts: &EnsembleOptions,
+    resume: Option<Partial>,
+) -> Result<Partial, EnsembleError> {
+    run_with_progress(sc, opts, resume, &())
+}
+
+/// [`run`], telling `progress` how far it has come.
+pub fn run_with_progress(
+    sc: &Scenario,
+    opts: &EnsembleOptions,
+    resume: Option<Partial>,
+    progress: &dyn Progress,
+) -> Result<Partial, EnsembleError> {
+    let Setup {
+        rec_sc,
+        domain,
+        plan,
+        probe,
+        empty,
+        recorder,
+    } = setup(sc)?;
+    let (start, end) = match opts.shard {
+        Some((k, n)) => shard_range(sc.samples, k, n),
+        None => (0, sc.samples),
+    };
+    let mut partial = match resume {
+        Some(p) => {
+            p.check_fits(&empty, sc.samples)?;
+            p
+        }
+        None => Partial {
+            forcelattice_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario: sc.to_value(),
+            start,
+            end,
+            done: start,
+            sums: empty,
+        },
+    };
+    let threads = if opts.threads == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        opts.threads
+    };
+    #[cfg(feature = "parallel")]
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|_| EnsembleError::Threads(threads))?;
+    progress.start(partial.end - partial.start, partial.done - partial.start);
+    let mut last_checkpoint = Instant::now();
+    let batch = (8 * threads).max(8) as u64;
+    while partial.done < partial.end {
+        let lo = partial.done;
+        let hi = (lo + batch).min(partial.end);
+        let one = |i: u64| -> Result<Contribution, EnsembleError> {
+            if i == 0 {
+                // the probe was realisation 0
+                return recorder.contribution(0, &probe);
+            }
+            let o = realisation(&rec_sc, &domain, &plan, i).map_err(|e| {
+                EnsembleError::Realisation {
+                    index: i,
+                    source: e,
+                }
+            })?;
+            recorder.contribution(i, &o)
+        };
+        #[cfg(feature = "parallel")]
+        let contributions: Vec<Result<Contribution, EnsembleError>> = pool.install(|| {
+            use rayon::prelude::*;
+            (lo..hi).into_par_iter().map(one).collect()
+        });
+        #[cfg(not(feature = "parallel"))]
+        let contributions: Vec<Result<Contribution, EnsembleError>> = (lo..hi).map(one).collect();
+        for c in contributions {
+            partial.sums.add(&c?);
+        }
+        partial.done = hi;
+        progress.advance(hi - partial.start);
+        if let Some((dir, every)) = &opts.checkpoint {
+            if partial.done < partial.end && last_checkpoint.elapsed() >= *every {
+                write_checkpoint(dir, &partial)?;
+                last_checkpoint = Instant::now();
+            }
+        }
+    }
+    progress.finish();
+    Ok(partial)
+}
+
+/// For a point-load response (weightless grains, no overload, one point load): the load's x.
+pub fn response_centre(sc: &Scenario) -> Option<f64> {
+    let l = &sc.load;
+    (l.grain_weight == 0.0 && l.overload == 0.0 && l.point_loads.len() == 1)
+        .then(|| l.point_loads[0].x)
+}
