@@ -8,7 +8,7 @@
 mod common;
 use common::*;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use forcelattice::propagation::propagate;
+use forcelattice::engine::propagate;
 
 fn deterministic(c: &mut Criterion) {
     for (name, rule, walls) in deterministic_rules() {

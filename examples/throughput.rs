@@ -9,8 +9,8 @@
 //! (default `allow`: the per-layer contact diagnostics run); `SIDES=walls` gives the slab walls
 //! (Trollope's rule needs them). Used to iterate on kernels; the criterion benches in `benches/` are the reference.
 
+use forcelattice::engine::propagate;
 use forcelattice::ensemble::{self, EnsembleOptions};
-use forcelattice::propagation::propagate;
 use forcelattice::scenario::Scenario;
 use std::time::Instant;
 

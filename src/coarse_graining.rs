@@ -69,8 +69,7 @@
 // The observer indexes several parallel arrays at once, like the engine.
 #![allow(clippy::needless_range_loop)]
 
-use crate::lattice::{Extent, HighEnd, LowEnd, Part, Row};
-use crate::propagation::{Domain, PlacedLoad};
+use crate::lattice::{Domain, Extent, HighEnd, LowEnd, Part, PlacedLoad, Row};
 use crate::rules::{Force, Kernel};
 use crate::scenario::{FieldKernel, Scenario};
 use serde::Serialize;

@@ -47,7 +47,7 @@
 
 use crate::coarse_graining::StressField;
 use crate::continuum;
-use crate::propagation::{Outcome, Profile};
+use crate::engine::{Outcome, Profile};
 use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario};
 use crate::theory::{self, PredictedRay, Theory};
 use serde::Serialize;

@@ -8,12 +8,12 @@
 //!
 //! # From Rust
 //!
-//! A scenario is JSON (the same files `forcelattice run` reads); [`propagation::propagate`]
+//! A scenario is JSON (the same files `forcelattice run` reads); [`engine::propagate`]
 //! runs a deterministic one, [`ensemble::run`] and [`ensemble::finish`] a noisy one.
 //!
 //! ```
 //! use forcelattice::scenario::Scenario;
-//! use forcelattice::{continuum, ensemble, pictures, propagation};
+//! use forcelattice::{continuum, engine, ensemble, pictures};
 //!
 //! // A pile poured from a point: the asymmetric rule, mirrored at the centreline.
 //! let sc = Scenario::from_json_str(r#"{
@@ -23,7 +23,7 @@
 //!     "rule": {"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}
 //! }"#).unwrap();
 //! sc.validate().unwrap();
-//! let out = propagation::propagate(&sc).unwrap();
+//! let out = engine::propagate(&sc).unwrap();
 //! // Every grain's weight reaches the support.
 //! let [_, fz] = out.base.total();
 //! assert!((fz - out.total_load.fz).abs() < 1e-9 * out.total_load.fz);
@@ -53,10 +53,12 @@
 //! To write the pictures of a run as the command line does, see [`pictures::write_pictures`].
 #![deny(missing_docs)]
 
+pub mod arch;
 pub mod catalog;
 pub mod coarse_graining;
 pub mod comparison;
 pub mod continuum;
+pub mod engine;
 pub mod ensemble;
 pub mod lattice;
 pub mod limits;
@@ -64,10 +66,14 @@ pub mod mean_response;
 pub mod noise;
 pub mod pictures;
 pub mod plot;
-pub mod propagation;
 pub mod report;
 pub mod rng;
 pub mod rules;
 pub mod scenario;
 pub mod sweep;
 pub mod theory;
+
+/// The engine's former module name, kept so that `forcelattice::engine::...` paths still
+/// resolve; use [`engine`].
+#[doc(hidden)]
+pub use engine as propagation;

@@ -2,10 +2,10 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+use forcelattice::engine::{check_point_loads, propagate};
 use forcelattice::ensemble::{self, EnsembleOptions, Partial, CHECKPOINT, PARTIAL};
 use forcelattice::limits::{bytes, check_cost, estimate};
 use forcelattice::pictures;
-use forcelattice::propagation::{check_point_loads, propagate};
 use forcelattice::report::{write_atomic, write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
 use std::io::{IsTerminal, Write};

@@ -27,11 +27,11 @@
 //! - `q_model`: one ray along the mean drift Σ q_j dx_j per layer (vertical for symmetric q).
 
 use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
+use crate::engine::{Outcome, Profile};
 use crate::plot::{
     heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
     Ray, Series, PALETTE,
 };
-use crate::propagation::{Outcome, Profile};
 use crate::report::HistogramDoc;
 use crate::scenario::{Construction, LatticeSpec, NominalRule, RuleSpec, Scenario};
 use crate::theory;
@@ -378,7 +378,7 @@ pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
         }
         NominalRule::QModel { q } => {
             // Mean horizontal step per layer: Σ q_j dx_j over the bonds to the lower neighbours.
-            let shape = crate::propagation::Domain::new(sc).parts[0].shape;
+            let shape = crate::engine::Domain::new(sc).parts[0].shape;
             let drift: f64 = q.iter().zip(shape.bond_dx).map(|(qj, dx)| qj * dx).sum();
             vec![Ray::new(
                 format!("mean drift: dx/dz = {}", fmt_slope(m(drift))),
@@ -397,7 +397,7 @@ fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Scenario) -> Ray {
         Some(_) => Ray::horizontal("row (horizontal), centre grain", x0, z0),
         // Slab: toward the left wall (the leftmost grain of the row).
         None => {
-            let part = &crate::propagation::Domain::new(sc).parts[0];
+            let part = &crate::engine::Domain::new(sc).parts[0];
             let left = part.x_off + z0 * part.shape.drift;
             Ray::horizontal_to("row (horizontal) to the left wall", x0, z0, left)
         }
@@ -783,7 +783,7 @@ mod tests {
                 r#"{{"lattice": {{"kind": "wedge", "layers": 120, "surface_slope": 1.7320508075688772, "construction": "poured"}}, "rule": {rule}}}"#
             ))
             .unwrap();
-            let out = crate::propagation::propagate(&sc).unwrap();
+            let out = crate::engine::propagate(&sc).unwrap();
             let s = Scaling::of(&sc, &out);
             let (_, y, _) = curve(&s, &out.base);
             let (_, t) = theory_for(&sc, &out.base, None, s.rho_g).unwrap();

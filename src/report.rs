@@ -4,7 +4,7 @@
 
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
-use crate::propagation::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
+use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
 use serde::Serialize;

@@ -39,6 +39,7 @@
 // Lane loops index several parallel arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+use crate::arch::Isa;
 use rand::SeedableRng;
 
 /// The generator used for every random draw in forcelattice: xoshiro256++.
@@ -138,6 +139,8 @@ pub struct BlockRng {
     buf: Box<[u64; BUFFERED]>,
     /// Next unread value of `buf` (`BUFFERED`: empty).
     pos: usize,
+    /// The instruction-set level refills run at (detected once, when the generator is made).
+    isa: Isa,
 }
 
 /// The generator of realisation `index` of a run with seed `seed` (ensembles).
@@ -153,6 +156,7 @@ pub fn block_stream(seed: u64, index: u64) -> BlockRng {
         s,
         buf: Box::new([0; BUFFERED]),
         pos: BUFFERED,
+        isa: Isa::detect(),
     }
 }
 
@@ -201,37 +205,17 @@ fn generate_map(s: &mut [[u64; LANES]; 4], out: &mut [f64], f: &impl Fn(u64) -> 
     *s = [s0, s1, s2, s3];
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,avx")]
-unsafe fn refill_avx512(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
-    refill_body(s, buf)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx")]
-unsafe fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
-    refill_body(s, buf)
+crate::arch::multiversioned! {
+    /// Generate the next `BUFFERED` values of the lanes into `buf`, compiled for the level of
+    /// `isa` (integer operations only: every level gives the same values).
+    fn refill_lanes(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) -> () = refill_body
 }
 
 impl BlockRng {
     /// Generate the next `BUFFERED` values (all SIMD levels give the same integers).
     #[cold]
     fn refill(&mut self) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: each call is guarded by the runtime check of the features it enables.
-            if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512vl") {
-                unsafe { refill_avx512(&mut self.s, &mut self.buf) };
-                self.pos = 0;
-                return;
-            }
-            if is_x86_feature_detected!("avx2") {
-                unsafe { refill_avx2(&mut self.s, &mut self.buf) };
-                self.pos = 0;
-                return;
-            }
-        }
-        refill_body(&mut self.s, &mut self.buf);
+        refill_lanes(self.isa, &mut self.s, &mut self.buf);
         self.pos = 0;
     }
 

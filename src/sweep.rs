@@ -22,9 +22,9 @@
 //! ρg (`F = χh²`) this is `σzz / (ρ g h)`, the weak radial stress-field scaling, so profiles of
 //! piles of different heights are compared on one grid.
 
+use crate::engine::{propagate, Profile};
 use crate::ensemble::{self, EnsembleOptions};
 use crate::plot::{line_plot, Axis, LinePlot, Series};
-use crate::propagation::{propagate, Profile};
 use crate::report::{write_atomic, ResultDoc};
 use crate::scenario::Scenario;
 use serde::Serialize;

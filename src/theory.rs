@@ -33,8 +33,8 @@ use crate::continuum::{
     self, Construction as CConstruction, ContinuumError, OslModel, Stress, ThreeNeighbourLattice,
     TrollopeModel,
 };
+use crate::engine::Domain;
 use crate::lattice::Extent;
-use crate::propagation::Domain;
 use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides};
 use serde::Serialize;
 use thiserror::Error;

@@ -8,7 +8,7 @@ use common::*;
 use forcelattice::coarse_graining::StressField;
 use forcelattice::comparison::{self, Comparison};
 use forcelattice::continuum::{self, OslModel, TrollopeModel};
-use forcelattice::propagation::{propagate, Outcome};
+use forcelattice::engine::{propagate, Outcome};
 use forcelattice::scenario::Scenario;
 use forcelattice::theory::{self, Theory};
 use serde_json::{json, Value};
@@ -694,7 +694,7 @@ fn coarse_grained_field_converges_to_the_continuum_field() {
 /// Conservative remap of a profile onto bins of u = x/(χH): each site's force is spread over
 /// its cell, the bin value is force per unit length over ρg H (the radial shape's units).
 fn remap(
-    b: &forcelattice::propagation::Profile,
+    b: &forcelattice::engine::Profile,
     chi: f64,
     h: f64,
     rho_g: f64,

@@ -3,9 +3,9 @@
 
 mod common;
 use common::*;
+use forcelattice::engine::Profile;
 use forcelattice::ensemble::{self, EnsembleOptions, Partial};
 use forcelattice::mean_response;
-use forcelattice::propagation::Profile;
 use forcelattice::report::ResultDoc;
 use forcelattice::scenario::Scenario;
 use serde_json::json;
@@ -376,7 +376,7 @@ fn random_alpha_mean_response_matches_the_exact_mean_recursion() {
     det.rule =
         serde_json::from_value(json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 1.0}))
             .unwrap();
-    let d = forcelattice::propagation::propagate(&det).unwrap().base;
+    let d = forcelattice::engine::propagate(&det).unwrap().base;
     let mut big = 0;
     for j in 0..mc.x.len() {
         if err[j] > 0.0 && (mc.sigma_zz[j] - d.sigma_zz[j]).abs() > 6.0 * err[j] {

@@ -5,8 +5,8 @@
 
 mod common;
 use common::*;
+use forcelattice::engine::propagate;
 use forcelattice::limits::CONDITION_MAX;
-use forcelattice::propagation::propagate;
 use forcelattice::scenario::Scenario;
 use serde_json::{json, Value};
 

@@ -3,10 +3,10 @@
 
 mod common;
 use common::*;
+use forcelattice::engine::{propagate, Outcome};
 use forcelattice::ensemble::{self, EnsembleOptions};
 use forcelattice::pictures::{self, EnsembleInfo};
 use forcelattice::plot::{svg_ray_names, svg_series_names};
-use forcelattice::propagation::{propagate, Outcome};
 use forcelattice::report::{write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
 use serde_json::{json, Value};

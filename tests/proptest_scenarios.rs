@@ -3,8 +3,8 @@
 
 mod common;
 use common::conservation_error;
+use forcelattice::engine::{propagate, PropagationError};
 use forcelattice::limits::check_cost;
-use forcelattice::propagation::{propagate, PropagationError};
 use forcelattice::scenario::{apply_override, Scenario};
 use proptest::prelude::*;
 use serde_json::{json, Value};

@@ -27,7 +27,7 @@
 
 mod common;
 use common::*;
-use forcelattice::propagation::{propagate_on, Isa, Outcome};
+use forcelattice::engine::{propagate_on, Isa, Outcome};
 use serde_json::{json, Value};
 
 type F2 = [f64; 2];
@@ -904,7 +904,7 @@ fn wedges_match_the_reference_bit_for_bit() {
 #[test]
 fn wide_rows_split_across_threads_match_the_reference() {
     // wider than PARALLEL_MIN_WIDTH, so the bulk of each layer is split across the threads
-    let width = forcelattice::propagation::PARALLEL_MIN_WIDTH * 2 + 77;
+    let width = forcelattice::engine::PARALLEL_MIN_WIDTH * 2 + 77;
     for rule in [
         json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": 0.7}),
         json!({"kind": "symmetric", "theta_deg": 30}),
@@ -933,7 +933,7 @@ fn check_noisy<K: forcelattice::rules::Kernel>(
     index: u64,
     rules_of: impl FnMut(&mut forcelattice::rng::BlockRng, usize, usize, usize) -> Vec<Rule>,
 ) {
-    use forcelattice::propagation::{propagate_with, Domain as Layout};
+    use forcelattice::engine::{propagate_with, Domain as Layout};
     use forcelattice::rng::block_stream;
     const SEED: u64 = 5;
     let mut rules_of = rules_of;

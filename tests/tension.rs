@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use forcelattice::propagation::{propagate, PropagationError};
+use forcelattice::engine::{propagate, PropagationError};
 use serde_json::json;
 
 #[test]
@@ -176,8 +176,8 @@ fn with_zero_loads(load: &serde_json::Value, layers: usize, x: f64) -> serde_jso
 }
 
 fn assert_same_diagnostics(
-    a: &forcelattice::propagation::Diagnostics,
-    b: &forcelattice::propagation::Diagnostics,
+    a: &forcelattice::engine::Diagnostics,
+    b: &forcelattice::engine::Diagnostics,
     what: &str,
 ) {
     assert_eq!(
@@ -254,8 +254,8 @@ fn fused_checks_agree_across_threads_inside_a_layer() {
 
 #[test]
 fn fused_checks_of_noisy_kernels_count_exactly() {
+    use forcelattice::engine::{propagate_with, Domain};
     use forcelattice::noise::Param;
-    use forcelattice::propagation::{propagate_with, Domain};
     use forcelattice::rng::block_stream;
     use forcelattice::rules::{NoisyAlphaThreeNeighbour, NoisyThreeNeighbour};
     use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE};

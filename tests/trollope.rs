@@ -7,7 +7,7 @@
 mod common;
 use common::*;
 use forcelattice::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
-use forcelattice::propagation::{propagate, Outcome, Profile, RowForces};
+use forcelattice::engine::{propagate, Outcome, Profile, RowForces};
 use forcelattice::report::ResultDoc;
 use serde_json::{json, Value};
 

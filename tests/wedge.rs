@@ -73,7 +73,7 @@ fn sieved_wedge_converges_to_the_closed_form() {
     println!("sieved wedge L1 errors {errs:?}, rate {p:.3}");
 }
 
-fn centre_and_max(o: &forcelattice::propagation::Outcome) -> (f64, f64) {
+fn centre_and_max(o: &forcelattice::engine::Outcome) -> (f64, f64) {
     let b = &o.base;
     let h = o.layers as f64;
     // average σzz over |x| < 0.03 h (centre) vs the maximum of a smoothed profile

@@ -3,7 +3,7 @@
 #![no_main]
 
 use forcelattice::limits::estimate;
-use forcelattice::propagation::propagate;
+use forcelattice::engine::propagate;
 use forcelattice::scenario::{apply_override, Scenario};
 use libfuzzer_sys::fuzz_target;
 

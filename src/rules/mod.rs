@@ -226,8 +226,6 @@ pub struct Block {
     pub x: [[f64; BLOCK_CAP]; 3],
     /// `z[b][j]`: vertical force grain `j` of the block pushes down bond `b`.
     pub z: [[f64; BLOCK_CAP]; 3],
-    /// Scratch for the contact magnitudes of the block (the per-layer checks).
-    pub q: [[f64; BLOCK_CAP]; 3],
     /// The checks' per-position accumulators.
     pub checks: Checks,
 }
@@ -238,7 +236,6 @@ impl Block {
         Block {
             x: [[0.0; BLOCK_CAP]; 3],
             z: [[0.0; BLOCK_CAP]; 3],
-            q: [[0.0; BLOCK_CAP]; 3],
             checks: Checks::new(),
         }
     }

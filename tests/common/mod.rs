@@ -1,7 +1,7 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
-use forcelattice::propagation::{propagate, Outcome};
+use forcelattice::engine::{propagate, Outcome};
 use forcelattice::scenario::Scenario;
 use serde_json::{json, Value};
 

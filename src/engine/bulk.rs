@@ -10,68 +10,15 @@
 //! block's sources into small struct-of-arrays temporaries ([`Kernel::split_block`], L1-resident),
 //! then every target of the block sums its contributions with unit-stride loads. Both loops
 //! vectorise. They are compiled three times (portable, AVX2, AVX-512) and the widest one the CPU
-//! supports is chosen once per run ([`Isa::detect`]). Rust never contracts `a * b + c` into a fused
+//! supports is chosen once per process ([`Isa::detect`], [`crate::arch`]). Rust never contracts `a * b + c` into a fused
 //! multiply-add, so every version does the same IEEE operations in the same order and gives the
 //! same bits.
 //!
 //! Targets are independent of each other, so the target range can be split across threads
 //! (`parallel` feature) without changing a single bit.
 
+use crate::arch::{multiversioned, Isa};
 use crate::rules::{Block, Checks, Force, Kernel, BLOCK, BLOCK_CAP};
-
-/// Instruction-set level of the bulk loop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Isa {
-    /// Baseline code for the target (SSE2 on x86-64).
-    Portable,
-    /// x86-64 with AVX2.
-    Avx2,
-    /// x86-64 with AVX-512 (F, DQ, VL).
-    Avx512,
-}
-
-impl Isa {
-    /// The widest level this CPU supports, unless `FORCELATTICE_ISA` (`portable`, `avx2`,
-    /// `avx512`) asks for a narrower one (for benchmarks; results do not depend on it). Decided
-    /// once per process.
-    pub fn detect() -> Isa {
-        static DETECTED: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
-        *DETECTED.get_or_init(|| {
-            let best = Isa::best();
-            match std::env::var("FORCELATTICE_ISA").as_deref() {
-                Ok("portable") => Isa::Portable,
-                Ok("avx2") if best != Isa::Portable => Isa::Avx2,
-                _ => best,
-            }
-        })
-    }
-
-    /// The widest level this CPU supports.
-    pub fn best() -> Isa {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if is_x86_feature_detected!("avx512f")
-                && is_x86_feature_detected!("avx512dq")
-                && is_x86_feature_detected!("avx512vl")
-            {
-                return Isa::Avx512;
-            }
-            if is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Portable
-    }
-
-    /// Every level this CPU can run (for tests).
-    pub fn available() -> Vec<Isa> {
-        match Isa::best() {
-            Isa::Avx512 => vec![Isa::Portable, Isa::Avx2, Isa::Avx512],
-            Isa::Avx2 => vec![Isa::Portable, Isa::Avx2],
-            Isa::Portable => vec![Isa::Portable],
-        }
-    }
-}
 
 /// The sources of one part's bulk: the incident forces of the row and the bulk range.
 pub(super) struct Sources<'a> {
@@ -174,43 +121,11 @@ fn offsets<K: Kernel>() -> (i64, i64) {
     (K::OFFSETS[0], K::OFFSETS[K::BONDS - 1])
 }
 
-/// Defines `pub(super) fn NAME<K: Kernel>(isa: Isa, ARGS) -> RET`, which runs `BODY(ARGS)`
-/// compiled for instruction-set level `isa`: portable, AVX2 or AVX-512. Rust never contracts
-/// `a * b + c` into a fused multiply-add, so every level does the same IEEE operations in the same
-/// order and gives the same bits.
-macro_rules! multiversioned {
-    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $body:path) => {
-        $(#[$m])*
-        pub(super) fn $name<K: Kernel>(isa: Isa, $($arg: $ty),*) -> $ret {
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
-            unsafe fn avx512<K: Kernel>($($arg: $ty),*) -> $ret {
-                $body($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2,avx,fma")]
-            unsafe fn avx2<K: Kernel>($($arg: $ty),*) -> $ret {
-                $body($($arg),*)
-            }
-            match isa {
-                // SAFETY: `Isa::Avx512` and `Isa::Avx2` are only produced by `Isa::best` /
-                // `Isa::detect` after `is_x86_feature_detected!` confirmed the features on this
-                // CPU.
-                #[cfg(target_arch = "x86_64")]
-                Isa::Avx512 => unsafe { avx512::<K>($($arg),*) },
-                #[cfg(target_arch = "x86_64")]
-                Isa::Avx2 => unsafe { avx2::<K>($($arg),*) },
-                _ => $body($($arg),*),
-            }
-        }
-    };
-}
-
 multiversioned! {
     /// Add the bulk contributions to targets `t0 .. t0 + nfx.len()` (`nfx`, `nfz`: those
     /// targets), using `blk` as scratch; with `src.check`, also the smallest contact of their
     /// sources.
-    fn gather(
+    pub(super) fn gather<K: Kernel>(
         k: &K,
         src: &Sources,
         nfx: &mut [f64],
@@ -224,7 +139,7 @@ multiversioned! {
     /// [`Kernel::begin_layer`] over the window `(w0, w1)` (noisy kernels draw and convert a whole
     /// row of random numbers there; the generator's integers and every float operation are the
     /// same at every level).
-    fn begin_layer(k: &mut K, rng: &mut crate::rng::BlockRng, win: (usize, usize)) -> () =
+    pub(super) fn begin_layer<K: Kernel>(k: &mut K, rng: &mut crate::rng::BlockRng, win: (usize, usize)) -> () =
         begin_layer_body
 }
 
@@ -438,7 +353,7 @@ multiversioned! {
     /// `own`), folded into [`Extremes`] with `limit` as the counting threshold (no count with
     /// `limit = −∞`); the fold runs into per-position accumulators, so it vectorises (min and max
     /// are exact, and `check` only needs to be finite or not).
-    fn contact_extremes(
+    pub(super) fn contact_extremes<K: Kernel>(
         k: &K,
         i0: usize,
         fx: &[f64],
@@ -561,4 +476,45 @@ fn reduce_smallest(c: &Checks, used: usize) -> Smallest {
     // exact: counts are integers far below 2^53
     r.negatives = negatives as u64;
     r
+}
+
+/// Bulk rows at least this wide are split across threads inside the layer (`parallel` feature).
+pub const PARALLEL_MIN_WIDTH: usize = 1 << 16;
+
+/// Run the bulk gather over targets `t0 .. t0 + nfx.len()`, split across the current rayon pool's
+/// threads when the row is wide. Every target is computed independently, so the result does not
+/// depend on the split.
+pub(super) fn targets<K: Kernel>(
+    isa: Isa,
+    k: &K,
+    src: &Sources,
+    nfx: &mut [f64],
+    nfz: &mut [f64],
+    t0: usize,
+    scratch: &mut Block,
+) -> Smallest {
+    #[cfg(feature = "parallel")]
+    {
+        let threads = rayon::current_num_threads();
+        if threads > 1 && nfx.len() >= PARALLEL_MIN_WIDTH {
+            use rayon::prelude::*;
+            // a few chunks per thread for load balance, each a whole number of blocks
+            let chunk = nfx
+                .len()
+                .div_ceil(4 * threads)
+                .next_multiple_of(crate::rules::BLOCK);
+            let parts: Vec<Smallest> = nfx
+                .par_chunks_mut(chunk)
+                .zip(nfz.par_chunks_mut(chunk))
+                .enumerate()
+                .map(|(c, (x, z))| {
+                    let mut blk = Block::new();
+                    gather(isa, k, src, x, z, t0 + c * chunk, &mut blk)
+                })
+                .collect();
+            // in chunk order (the smallest value does not depend on it anyway)
+            return parts.into_iter().fold(Smallest::default(), Smallest::merge);
+        }
+    }
+    gather(isa, k, src, nfx, nfz, t0, scratch)
 }

@@ -1,0 +1,138 @@
+//! The boundaries of a part's row: what happens to a force deposited beyond the row's ends
+//! (a wall takes it, the periodic row wraps it, the centreline hands it to the partner part, the
+//! free surface refuses it), the balance of a shared centre grain, and the walls' totals.
+
+use super::buffers::Buf;
+use super::observer::LayerObserver;
+use super::outcome::{ForceSum, Walls};
+use super::step::Engine;
+use super::PropagationError;
+use crate::lattice::{mirror, Domain, Extent, HighEnd, LowEnd, Row, SITE_EPS};
+use crate::rules::{Force, Kernel};
+
+/// Where the sites of a layer end up when deposits land on them.
+pub(super) struct Sink<'a> {
+    pub(super) d: &'a Domain,
+    pub(super) rows: &'a [Row],
+    pub(super) layer: usize,
+    pub(super) next: &'a mut [Buf],
+    pub(super) walls: &'a mut [[ForceSum; 2]],
+}
+
+impl Sink<'_> {
+    /// Deposit force `v` (own coordinates of part `p`) on lattice site `t` of the layer.
+    pub(super) fn deposit(&mut self, p: usize, t: i64, v: Force) -> Result<(), PropagationError> {
+        let part = &self.d.parts[p];
+        let row = self.rows[p];
+        if let Extent::Periodic { width } = part.extent {
+            let i = t.rem_euclid(width as i64) as usize;
+            self.next[p].add(i, v);
+            return Ok(());
+        }
+        if t >= row.lo && t < row.hi {
+            self.next[p].add((t - row.lo) as usize, v);
+            return Ok(());
+        }
+        if t >= row.hi {
+            return match part.high {
+                HighEnd::Wall => {
+                    self.walls[p][1].add(part.to_real(v));
+                    Ok(())
+                }
+                HighEnd::FreeSurface => Err(PropagationError::LeftPile {
+                    layer: self.layer - 1,
+                    x: part.x_real(self.layer, t),
+                }),
+            };
+        }
+        match part.low {
+            LowEnd::Wall => {
+                self.walls[p][0].add(part.to_real(v));
+                Ok(())
+            }
+            LowEnd::Centre => self.cross(p, t, v),
+        }
+    }
+
+    /// A bond of part `p` ends beyond the centreline, at own position x < 0.
+    fn cross(&mut self, p: usize, t: i64, v: Force) -> Result<(), PropagationError> {
+        let n = self.layer;
+        let part = self.d.parts[p];
+        let q = self.d.partner[p];
+        let qpart = self.d.parts[q];
+        let qrow = self.rows[q];
+        let y = -part.x_own(n, t); // landing point in the partner's own coordinates (> 0)
+        let vq = mirror(v);
+        let sq = qpart.shape.spacing;
+        let yq0 = qpart.x_own(n, qrow.lo);
+        if y >= yq0 - SITE_EPS * sq {
+            let u = (y - yq0) / sq;
+            let j = (u + SITE_EPS).floor();
+            let frac = u - j;
+            let j = j as i64 + qrow.lo;
+            // Near the apex of a coarse poured lattice the far grain may lie beyond the free
+            // surface: then the near grain (the partner's outermost) takes the whole force.
+            if frac <= SITE_EPS || (j + 1 >= qrow.hi && qpart.high == HighEnd::FreeSurface) {
+                return self.deposit(q, j, vq);
+            }
+            // the second share is the remainder, so the two add up to the force to rounding
+            let a = [(1.0 - frac) * vq[0], (1.0 - frac) * vq[1]];
+            self.deposit(q, j, a)?;
+            return self.deposit(q, j + 1, [vq[0] - a[0], vq[1] - a[1]]);
+        }
+        // Between our own first site (at −x_own(lo) ≤ 0 in partner coordinates) and the partner's.
+        let row = self.rows[p];
+        let y_own = -part.x_own(n, row.lo);
+        let frac = (y - y_own) / (yq0 - y_own);
+        let a = [(1.0 - frac) * v[0], (1.0 - frac) * v[1]];
+        self.deposit(p, row.lo, a)?;
+        self.deposit(q, qrow.lo, mirror([v[0] - a[0], v[1] - a[1]]))
+    }
+}
+
+impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
+    /// Share the force on a shared centre grain equally between its two halves.
+    pub(super) fn balance_centre(&mut self, rows: &[Row]) {
+        let d = self.d;
+        if !rows[0].centre {
+            return;
+        }
+        let q = d.partner[0];
+        if q == 0 && !d.aliased {
+            return;
+        }
+        let a = [self.next[0].fx[0], self.next[0].fz[0]];
+        let b = [self.next[q].fx[0], self.next[q].fz[0]];
+        let total = [a[0] - b[0], a[1] + b[1]]; // real: part 0 is unmirrored, partner mirrored
+        let half = [0.5 * total[0], 0.5 * total[1]];
+        if d.aliased {
+            // The symmetry wall takes the horizontal component.
+            self.next[0].set(0, [0.0, half[1]]);
+        } else {
+            self.next[0].set(0, half);
+            self.next[q].set(0, [-half[0], half[1]]);
+            self.next[q].mark(0, 1);
+        }
+        self.next[0].mark(0, 1);
+    }
+
+    /// The forces the side walls took, in scenario units (walled slabs only).
+    pub(super) fn walls_out(&self) -> Option<Walls> {
+        let d = self.d;
+        let part = &d.parts[0];
+        match (part.extent, d.aliased) {
+            (Extent::Box { .. }, false) => Some(Walls {
+                left: self.scaled(self.walls[0][0].value()).into(),
+                right: self.scaled(self.walls[0][1].value()).into(),
+            }),
+            (Extent::Box { .. }, true) => {
+                let r = self.scaled(self.walls[0][1].value());
+                Some(Walls {
+                    left: mirror(r).into(),
+                    right: r.into(),
+                })
+            }
+            _ => None,
+        }
+    }
+}

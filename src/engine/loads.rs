@@ -1,0 +1,244 @@
+//! Loads on single grains: point loads placed on the grain nearest their position, the overload
+//! on a slab's top row or a wedge's surface grains, and how the engine applies them (through a
+//! grain's upper contacts, or as extra weight pushed on by linearity).
+
+use super::boundary::Sink;
+use super::observer::LayerObserver;
+use super::step::Engine;
+use super::PropagationError;
+use crate::lattice::{mirror, Domain, Extent, PlacedLoad, Row, SITE_EPS};
+use crate::rules::{Force, Kernel};
+use crate::scenario::{LoadVia, Scenario};
+
+/// Every load of a run in engine units (`unit`: the engine's force unit; `overload` already
+/// divided by it), sorted by layer, part and site.
+pub(super) fn place_all(
+    d: &Domain,
+    sc: &Scenario,
+    unit: f64,
+    overload: f64,
+) -> Result<Vec<PlacedLoad>, PropagationError> {
+    let mut loads = Vec::new();
+    for (index, pl) in sc.load.point_loads.iter().enumerate() {
+        let contacts = pl.via == LoadVia::Contacts;
+        let f = [pl.fx / unit, pl.fz / unit];
+        place_load(d, index, pl.layer, pl.x, f, contacts, &mut loads)?;
+    }
+    if overload != 0.0 {
+        place_overload(d, overload, &mut loads);
+    }
+    loads.sort_by_key(|x| (x.layer, x.part, x.site));
+    Ok(loads)
+}
+
+/// The overload: on every grain of a slab's top row, on the outermost grain of each layer of a
+/// wedge (its free surface); a shared centre grain takes half in each part.
+fn place_overload(d: &Domain, overload: f64, loads: &mut Vec<PlacedLoad>) {
+    for n in 0..d.layers {
+        for (p, part) in d.parts.iter().enumerate() {
+            let row = part.row(n);
+            if row.is_empty() {
+                continue;
+            }
+            let is_slab = !matches!(part.extent, Extent::Wedge { .. });
+            if is_slab && n > 0 {
+                break;
+            }
+            let sites: Vec<i64> = if is_slab {
+                (row.lo..row.hi).collect()
+            } else {
+                vec![row.hi - 1]
+            };
+            for a in sites {
+                let half = row.centre && a == row.lo;
+                let f = if half { 0.5 * overload } else { overload };
+                loads.push(PlacedLoad {
+                    layer: n,
+                    part: p,
+                    site: a,
+                    force: [0.0, f],
+                    contacts: false,
+                });
+            }
+        }
+    }
+}
+
+/// Put a point load on the grain nearest `x` in its layer.
+///
+/// A load equidistant from two grains (within rounding) is shared equally between them, so a load
+/// on the centreline of a symmetric lattice stays symmetric. A shared centre grain gets half of the
+/// load in each of its two halves. In a half domain the mirror image of each site is a candidate too.
+pub(super) fn place_load(
+    d: &Domain,
+    index: usize,
+    layer: usize,
+    x: f64,
+    f: Force,
+    contacts: bool,
+    out: &mut Vec<PlacedLoad>,
+) -> Result<(), PropagationError> {
+    let spacing = d.parts[0].shape.spacing;
+    let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
+    // (distance, part, site, mirrored image)
+    let mut cands: Vec<(f64, usize, i64, bool)> = Vec::new();
+    let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (p, part) in d.parts.iter().enumerate() {
+        let row = part.row(layer);
+        for a in row.lo..row.hi {
+            let xr = part.x_real(layer, a);
+            let images: &[bool] = if d.aliased { &[false, true] } else { &[false] };
+            for &m in images {
+                let xi = if m { -xr } else { xr };
+                min = min.min(xi);
+                max = max.max(xi);
+                let mut dist = (xi - x).abs();
+                if periodic {
+                    let l = row.len() as f64 * spacing;
+                    dist = dist.min(l - dist);
+                }
+                cands.push((dist, p, a, m));
+            }
+        }
+    }
+    let outside = PropagationError::LoadOutside {
+        index,
+        x,
+        layer,
+        min,
+        max,
+    };
+    if cands.is_empty() || (!periodic && (x < min - 0.5 * spacing || x > max + 0.5 * spacing)) {
+        return Err(outside);
+    }
+    let best = cands.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+    let tol = SITE_EPS * spacing;
+    let mut chosen: Vec<(usize, i64, bool)> = cands
+        .iter()
+        .filter(|c| c.0 <= best + tol)
+        .map(|c| (c.1, c.2, c.3))
+        .collect();
+    // A centre grain appears in both parts (and as its own mirror image): keep one entry per grain.
+    chosen.sort_by_key(|c| (c.0, c.1, c.2));
+    chosen.dedup_by(|a, b| {
+        let ca = d.parts[a.0].row(layer);
+        let cb = d.parts[b.0].row(layer);
+        (ca.centre && a.1 == ca.lo) && (cb.centre && b.1 == cb.lo)
+    });
+    let share = 1.0 / chosen.len() as f64;
+    for (p, a, m) in chosen {
+        if m {
+            // the mirror image of a half-domain site: its share is carried by the implicit twin
+            continue;
+        }
+        let g = [share * f[0], share * f[1]];
+        let part = d.parts[p];
+        let row = part.row(layer);
+        if row.centre && a == row.lo {
+            let half = [0.5 * g[0], 0.5 * g[1]];
+            out.push(PlacedLoad {
+                layer,
+                part: p,
+                site: a,
+                force: part.to_real(half),
+                contacts,
+            });
+            if !d.aliased {
+                let q = d.partner[p];
+                let qrow = d.parts[q].row(layer);
+                out.push(PlacedLoad {
+                    layer,
+                    part: q,
+                    site: qrow.lo,
+                    force: d.parts[q].to_real(half),
+                    contacts,
+                });
+            }
+        } else {
+            out.push(PlacedLoad {
+                layer,
+                part: p,
+                site: a,
+                force: part.to_real(g),
+                contacts,
+            });
+        }
+    }
+    Ok(())
+}
+
+impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
+    /// The own load of grain `i` of part `p`'s row: its weight (half for the centre grain) plus the
+    /// point loads on it.
+    pub(super) fn own_load(&self, p: usize, row: Row, loads: &[PlacedLoad], i: usize) -> Force {
+        let w = if row.centre && i == 0 {
+            0.5 * self.weight
+        } else {
+            self.weight
+        };
+        let a = row.lo + i as i64;
+        let mut own = [0.0, w];
+        // loads through the contacts (and every load of a ROW_IN_SUM rule) are in the incident force
+        for l in loads
+            .iter()
+            .filter(|l| l.part == p && l.site == a && !(l.contacts || K::ROW_IN_SUM))
+        {
+            own[0] += l.force[0];
+            own[1] += l.force[1];
+        }
+        own
+    }
+
+    /// Loads through the upper contacts (and every load of a ROW_IN_SUM rule) join the incident
+    /// force of their grain before the layer is stepped.
+    pub(super) fn apply_contact_loads(&mut self, p: usize, row: Row, loads: &[PlacedLoad]) {
+        for l in loads.iter().filter(|l| l.part == p) {
+            if l.contacts || K::ROW_IN_SUM {
+                let i = (l.site - row.lo) as usize;
+                self.cur[p].add(i, l.force);
+            }
+        }
+    }
+
+    /// Extra weight on single grains of part `p`, by linearity (loads through the contacts, and
+    /// every load of a ROW_IN_SUM rule, are already in the incident force); every load of the
+    /// part joins the total.
+    pub(super) fn push_point_loads(
+        &mut self,
+        p: usize,
+        n: usize,
+        row: Row,
+        rows_next: &[Row],
+        loads: &[PlacedLoad],
+        row_push: &mut super::outcome::Accumulator,
+    ) -> Result<(), PropagationError> {
+        let d = self.d;
+        let part = d.parts[p];
+        let k = &self.kernels[p.min(1)];
+        let mut sink = Sink {
+            d,
+            rows: rows_next,
+            layer: n + 1,
+            next: &mut self.next[..],
+            walls: &mut self.walls[..],
+        };
+        for l in loads.iter().filter(|l| l.part == p) {
+            if !(l.contacts || K::ROW_IN_SUM) {
+                let li = (l.site - row.lo) as usize;
+                let out = k.split(li, [0.0, 0.0], l.force);
+                for b in 0..K::BONDS {
+                    sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
+                }
+                if K::ROW {
+                    row_push.add(k.row_push(li, l.force));
+                }
+            }
+            let real = part.to_real(l.force);
+            self.total.add(real);
+            if d.aliased {
+                self.total.add(mirror(real));
+            }
+        }
+        Ok(())
+    }
+}
