@@ -1,11 +1,11 @@
 //! The one SIMD dispatch of the crate: the instruction-set token [`Isa`], which can only be made
-//! after the CPU was checked, and the [`multiversioned!`] macro that compiles a function for each
+//! after the CPU was checked, and the `multiversioned!` macro that compiles a function for each
 //! level and calls the version the token allows. The bulk loop of the engine and the block
 //! generator of [`crate::rng`] both go through it.
 //!
 //! A value of [`Isa`] is a proof: its level was detected on this CPU (or the caller of the one
 //! `unsafe` constructor promised it). The `unsafe` calls into `#[target_feature]` code in
-//! [`multiversioned!`] rely on that and on nothing else. `FORCELATTICE_ISA` (`portable`, `avx2`,
+//! `multiversioned!` rely on that and on nothing else. `FORCELATTICE_ISA` (`portable`, `avx2`,
 //! `avx512`) may lower the level [`Isa::detect`] picks, never raise it. Rust never contracts
 //! `a * b + c` into a fused multiply-add, so every level does the same IEEE operations in the same
 //! order and gives the same bits; integer code gives the same bits anyway.
@@ -22,18 +22,7 @@ pub enum Level {
     Avx512,
 }
 
-impl Level {
-    /// The `FORCELATTICE_ISA` spelling of the level.
-    pub fn name(self) -> &'static str {
-        match self {
-            Level::Portable => "portable",
-            Level::Avx2 => "avx2",
-            Level::Avx512 => "avx512",
-        }
-    }
-}
-
-/// A verified instruction-set level: every CPU feature [`multiversioned!`] enables at this level
+/// A verified instruction-set level: every CPU feature `multiversioned!` enables at this level
 /// was detected on the running CPU. Only [`Isa::detect`], [`Isa::best`], [`Isa::available`] and
 /// [`Isa::portable`] make one (or [`Isa::new_unchecked`], whose caller vouches for the CPU).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -103,7 +92,7 @@ impl Isa {
     /// A token for `level` without checking the CPU.
     ///
     /// # Safety
-    /// The running CPU must support every feature [`multiversioned!`] enables at `level`:
+    /// The running CPU must support every feature `multiversioned!` enables at `level`:
     /// `avx2`, `avx` and `fma` for [`Level::Avx2`]; those and `avx512f`, `avx512dq`, `avx512vl`
     /// for [`Level::Avx512`]. Code run through a token that breaks this is undefined behaviour.
     pub unsafe fn new_unchecked(level: Level) -> Isa {

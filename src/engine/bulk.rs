@@ -9,10 +9,10 @@
 //! Work is done in blocks of [`BLOCK`] targets: the kernel first writes the bond outputs of the
 //! block's sources into small struct-of-arrays temporaries ([`Kernel::split_block`], L1-resident),
 //! then every target of the block sums its contributions with unit-stride loads. Both loops
-//! vectorise. They are compiled three times (portable, AVX2, AVX-512) and the widest one the CPU
-//! supports is chosen once per process ([`Isa::detect`], [`crate::arch`]). Rust never contracts `a * b + c` into a fused
-//! multiply-add, so every version does the same IEEE operations in the same order and gives the
-//! same bits.
+//! vectorise. They are compiled three times (portable, AVX2, AVX-512) by
+//! [`crate::arch::multiversioned!`], and the widest level the CPU supports is chosen once per
+//! process ([`Isa::detect`]). Rust never contracts `a * b + c` into a fused multiply-add, so every
+//! version does the same IEEE operations in the same order and gives the same bits.
 //!
 //! Targets are independent of each other, so the target range can be split across threads
 //! (`parallel` feature) without changing a single bit.
@@ -139,8 +139,11 @@ multiversioned! {
     /// [`Kernel::begin_layer`] over the window `(w0, w1)` (noisy kernels draw and convert a whole
     /// row of random numbers there; the generator's integers and every float operation are the
     /// same at every level).
-    pub(super) fn begin_layer<K: Kernel>(k: &mut K, rng: &mut crate::rng::BlockRng, win: (usize, usize)) -> () =
-        begin_layer_body
+    pub(super) fn begin_layer<K: Kernel>(
+        k: &mut K,
+        rng: &mut crate::rng::BlockRng,
+        win: (usize, usize)
+    ) -> () = begin_layer_body
 }
 
 #[inline(always)]
@@ -484,7 +487,7 @@ pub const PARALLEL_MIN_WIDTH: usize = 1 << 16;
 /// Run the bulk gather over targets `t0 .. t0 + nfx.len()`, split across the current rayon pool's
 /// threads when the row is wide. Every target is computed independently, so the result does not
 /// depend on the split.
-pub(super) fn targets<K: Kernel>(
+pub(super) fn gather_targets<K: Kernel>(
     isa: Isa,
     k: &K,
     src: &Sources,

@@ -17,29 +17,45 @@ use crate::scenario::{Scenario, TensionMode};
 
 /// The state of one run: the domain, the kernels, the double buffers and what is recorded.
 pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
+    /// The domain: its parts and how they connect.
     pub(super) d: &'a Domain,
+    /// The kernels of the right part (or only part) and of the left, mirrored part.
     pub(super) kernels: [K; 2],
     /// Weight of a grain in engine units: 1, or 0 for weightless grains.
     pub(super) weight: f64,
-    /// The engine's force unit in scenario units (see [`super::force_unit`]); results are scaled by it.
+    /// The engine's force unit in scenario units (see [`super::force_unit`]); results are
+    /// scaled by it.
     pub(super) unit: f64,
+    /// Weightless grains and no overload: only grains holding force are visited.
     pub(super) light_cone: bool,
+    /// Point loads and overload on grains, sorted by layer, part and site.
     pub(super) loads: Vec<PlacedLoad>,
+    /// Layers whose profile is recorded (`output.profiles`), ascending.
     pub(super) profile_layers: Vec<usize>,
+    /// Layers whose row forces are recorded (`output.row_forces`, Trollope's rules), ascending.
     pub(super) row_layers: Vec<usize>,
-    /// Per-part scratch: the row force of each grain of the layer being recorded (ROW_IN_SUM rules).
+    /// Per-part scratch: the row force of each grain of the layer being recorded (ROW_IN_SUM
+    /// rules).
     pub(super) row_r: Vec<Vec<f64>>,
     /// Whether the layer being stepped is one of `row_layers`.
     pub(super) recording: bool,
+    /// Per part: the forces arriving on the layer being stepped (read).
     pub(super) cur: Vec<Buf>,
+    /// Per part: the forces arriving on the next layer (written).
     pub(super) next: Vec<Buf>,
+    /// Per part: the forces taken by its low-end and high-end walls.
     pub(super) walls: Vec<[ForceSum; 2]>,
+    /// Every load applied so far (real coordinates).
     pub(super) total: ForceSum,
+    /// Trollope's rules: rows whose meeting row forces differed.
     pub(super) row_balance: RowBalance,
+    /// Grain updates so far.
     pub(super) updates: u64,
     /// The layer observer (the stress-field accumulator), if any.
     pub(super) observer: Option<O>,
+    /// How pulling contacts are treated (`unchecked`: no per-layer checks).
     pub(super) tension: TensionMode,
+    /// What the checks found so far.
     pub(super) diag: Diagnostics,
     /// Per part: the source window of the layer being diagnosed.
     pub(super) windows: Vec<(usize, usize)>,
@@ -414,7 +430,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         nb.stale = (0, 0); // the bulk writes every stale site
         let (t0, t1) = src.targets::<K>();
         let (nfx, nfz) = (&mut nb.fx[t0..t1], &mut nb.fz[t0..t1]);
-        let small = bulk::targets(self.isa, k, &src, nfx, nfz, t0, &mut self.scratch);
+        let small = bulk::gather_targets(self.isa, k, &src, nfx, nfz, t0, &mut self.scratch);
         self.fused[p] = check.then_some((b0, b1, small));
         nb.mark(t0, t1);
         if K::ROW && !K::ROW_IN_SUM {
