@@ -3,12 +3,10 @@
 //! free surface refuses it), the balance of a shared centre grain, and the walls' totals.
 
 use super::buffers::Buf;
-use super::observer::LayerObserver;
+use super::error::PropagationError;
 use super::outcome::{ForceSum, Walls};
-use super::step::Engine;
-use super::PropagationError;
 use crate::lattice::{mirror, Domain, Extent, HighEnd, LowEnd, Row, SITE_EPS};
-use crate::rules::{Force, Kernel};
+use crate::rules::Force;
 
 /// Where the sites of a layer end up when deposits land on them.
 pub(super) struct Sink<'a> {
@@ -90,49 +88,48 @@ impl Sink<'_> {
     }
 }
 
-impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
-    /// Share the force on a shared centre grain equally between its two halves.
-    pub(super) fn balance_centre(&mut self, rows: &[Row]) {
-        let d = self.d;
-        if !rows[0].centre {
-            return;
-        }
-        let q = d.partner[0];
-        if q == 0 && !d.aliased {
-            return;
-        }
-        let a = [self.next[0].fx[0], self.next[0].fz[0]];
-        let b = [self.next[q].fx[0], self.next[q].fz[0]];
-        let total = [a[0] - b[0], a[1] + b[1]]; // real: part 0 is unmirrored, partner mirrored
-        let half = [0.5 * total[0], 0.5 * total[1]];
-        if d.aliased {
-            // The symmetry wall takes the horizontal component.
-            self.next[0].set(0, [0.0, half[1]]);
-        } else {
-            self.next[0].set(0, half);
-            self.next[q].set(0, [-half[0], half[1]]);
-            self.next[q].mark(0, 1);
-        }
-        self.next[0].mark(0, 1);
+/// Share the force on a shared centre grain of the next layer (`next`, rows `rows`) equally
+/// between its two halves.
+pub(super) fn balance_centre(d: &Domain, next: &mut [Buf], rows: &[Row]) {
+    if !rows[0].centre {
+        return;
     }
+    let q = d.partner[0];
+    if q == 0 && !d.aliased {
+        return;
+    }
+    let a = [next[0].fx[0], next[0].fz[0]];
+    let b = [next[q].fx[0], next[q].fz[0]];
+    let total = [a[0] - b[0], a[1] + b[1]]; // real: part 0 is unmirrored, partner mirrored
+    let half = [0.5 * total[0], 0.5 * total[1]];
+    if d.aliased {
+        // The symmetry wall takes the horizontal component.
+        next[0].set(0, [0.0, half[1]]);
+    } else {
+        next[0].set(0, half);
+        next[q].set(0, [-half[0], half[1]]);
+        next[q].mark(0, 1);
+    }
+    next[0].mark(0, 1);
+}
 
-    /// The forces the side walls took, in scenario units (walled slabs only).
-    pub(super) fn walls_out(&self) -> Option<Walls> {
-        let d = self.d;
-        let part = &d.parts[0];
-        match (part.extent, d.aliased) {
-            (Extent::Box { .. }, false) => Some(Walls {
-                left: self.scaled(self.walls[0][0].value()).into(),
-                right: self.scaled(self.walls[0][1].value()).into(),
-            }),
-            (Extent::Box { .. }, true) => {
-                let r = self.scaled(self.walls[0][1].value());
-                Some(Walls {
-                    left: mirror(r).into(),
-                    right: r.into(),
-                })
-            }
-            _ => None,
+/// The forces the side walls took (`walls`, per part: low end, high end), in scenario units
+/// (`unit`: the engine's force unit); walled slabs only.
+pub(super) fn walls_out(d: &Domain, walls: &[[ForceSum; 2]], unit: f64) -> Option<Walls> {
+    let scaled = |f: Force| [unit * f[0], unit * f[1]];
+    let part = &d.parts[0];
+    match (part.extent, d.aliased) {
+        (Extent::Box { .. }, false) => Some(Walls {
+            left: scaled(walls[0][0].value()).into(),
+            right: scaled(walls[0][1].value()).into(),
+        }),
+        (Extent::Box { .. }, true) => {
+            let r = scaled(walls[0][1].value());
+            Some(Walls {
+                left: mirror(r).into(),
+                right: r.into(),
+            })
         }
+        _ => None,
     }
 }

@@ -1,67 +1,17 @@
 //! Per-layer contact checks: every contact force of a layer's grains as a signed magnitude,
-//! scanned for NaN and infinity (which stop the run) and for tension (counted in the
-//! [`Diagnostics`], or an error with `tension = "forbid"`); and the final check of the base.
+//! scanned for NaN and infinity (which stop the run) and for tension (counted in the run's
+//! `Diagnostics`, defined with the outcome in `outcome.rs`, or an error with
+//! `tension = "forbid"`); and the final check of the base.
 
 use super::bulk::{contact_extremes, reduce_checks, Smallest};
+use super::error::PropagationError;
+use super::loads::own_load;
 use super::observer::LayerObserver;
+use super::outcome::{ContactAt, TENSION_RTOL};
 use super::step::Engine;
-use super::PropagationError;
 use crate::lattice::{Extent, PlacedLoad, Row};
 use crate::rules::{Force, Kernel};
 use crate::scenario::TensionMode;
-use serde::Serialize;
-
-/// A contact counts as tensile when its force is below `−TENSION_RTOL` times the largest contact
-/// force magnitude in its layer: smaller pulls are indistinguishable from rounding (a bond that
-/// should carry exactly nothing, e.g. beside a ray, carries ±1e-16 of its neighbours' forces).
-pub const TENSION_RTOL: f64 = 1e-9;
-
-/// Where a contact force was found.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
-pub struct ContactAt {
-    /// Layer of the grain that pushes through the contact.
-    pub layer: usize,
-    /// Position of that grain.
-    pub x: f64,
-    /// Which contact, in real space: `down-left`, `down-right`, `vertical` or `row` (Trollope's
-    /// horizontal row force passed by the grain).
-    pub contact: &'static str,
-    /// The contact force magnitude (negative: pulling).
-    pub force: f64,
-}
-
-/// Per-run diagnostics: tension and conditioning.
-///
-/// A contact force's magnitude has the sign of its bond force's z component (bonds point down);
-/// Trollope's row force is compressive when ≥ 0.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Diagnostics {
-    /// Contact forces checked: every bond of every grain visited, plus Trollope's row forces.
-    pub contacts: u64,
-    /// Contacts that pull (see [`TENSION_RTOL`]).
-    pub tensile_contacts: u64,
-    /// Smallest contact force magnitude (negative: tensile); `None` if no contact was checked.
-    pub min_force: Option<f64>,
-    /// The first tensile contact: topmost layer, leftmost grain.
-    pub first_tensile: Option<ContactAt>,
-    /// The relative tolerance used for tension ([`TENSION_RTOL`]).
-    pub tension_rtol: f64,
-    /// Condition number of the rule's decomposition ([`crate::limits::condition_number`]).
-    pub condition_number: f64,
-}
-
-impl Default for Diagnostics {
-    fn default() -> Self {
-        Diagnostics {
-            contacts: 0,
-            tensile_contacts: 0,
-            min_force: None,
-            first_tensile: None,
-            tension_rtol: TENSION_RTOL,
-            condition_number: 1.0,
-        }
-    }
-}
 
 /// What one diagnostic pass over a row found: the first-pass folds and the count below a limit.
 #[derive(Clone, Copy, Debug, Default)]
@@ -147,7 +97,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         let nc = K::BONDS + usize::from(K::ROW);
         let mut r = 0.0;
         for i in (w0..w1).rev() {
-            let own = self.own_load(p, row, loads, i);
+            let own = own_load::<K>(self.weight, p, row, loads, i);
             let (cs, r2, finite) = self.contacts(p, i, own, r);
             r = r2;
             f(i, &cs[..nc], finite);
@@ -238,7 +188,8 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
                 }
             }
             if let Some(i) = seg {
-                let (cs, r2, _) = self.contacts(p, i, self.own_load(p, row, loads, i), r);
+                let (cs, r2, _) =
+                    self.contacts(p, i, own_load::<K>(self.weight, p, row, loads, i), r);
                 r = r2;
                 for &q in &cs[..K::BONDS + usize::from(K::ROW)] {
                     sc.merge(Scan::one(q, limit));
@@ -333,7 +284,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             });
             if let Some(i) = bad {
                 let inc = self.scaled([self.cur[p].fx[i], self.cur[p].fz[i]]);
-                let own = self.scaled(self.own_load(p, rows[p], loads, i));
+                let own = self.scaled(own_load::<K>(self.weight, p, rows[p], loads, i));
                 let what = if inc.iter().chain(&own).any(|v| v.is_nan()) {
                     "NaN"
                 } else if inc.iter().chain(&own).any(|v| v.is_infinite()) {

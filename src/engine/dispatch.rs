@@ -1,8 +1,10 @@
 //! Which kernel a deterministic scenario runs, and the lattice shape of its rule: the one place
 //! of the engine that names particular rules (a rule registry is to replace both matches).
 
+use super::error::PropagationError;
+use super::observer::with_field;
+use super::outcome::Outcome;
 use super::step::Engine;
-use super::{Outcome, PropagationError};
 use crate::arch::Isa;
 use crate::coarse_graining::FieldAccumulator;
 use crate::lattice::Domain;
@@ -91,5 +93,5 @@ fn run<K: Kernel>(
     let engine = Engine::new(domain, sc, kernels)?
         .observed_by(FieldAccumulator::for_scenario(sc, domain)?)
         .on(isa);
-    super::finish_field(engine.run(None)?)
+    with_field(engine.run(None)?)
 }

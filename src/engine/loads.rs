@@ -2,11 +2,9 @@
 //! on a slab's top row or a wedge's surface grains, and how the engine applies them (through a
 //! grain's upper contacts, or as extra weight pushed on by linearity).
 
-use super::boundary::Sink;
-use super::observer::LayerObserver;
-use super::step::Engine;
-use super::PropagationError;
-use crate::lattice::{mirror, Domain, Extent, PlacedLoad, Row, SITE_EPS};
+use super::buffers::Buf;
+use super::error::PropagationError;
+use crate::lattice::{Domain, Extent, PlacedLoad, Row, SITE_EPS};
 use crate::rules::{Force, Kernel};
 use crate::scenario::{LoadVia, Scenario};
 
@@ -167,78 +165,67 @@ pub(super) fn place_load(
     Ok(())
 }
 
-impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
-    /// The own load of grain `i` of part `p`'s row: its weight (half for the centre grain) plus the
-    /// point loads on it.
-    pub(super) fn own_load(&self, p: usize, row: Row, loads: &[PlacedLoad], i: usize) -> Force {
-        let w = if row.centre && i == 0 {
-            0.5 * self.weight
-        } else {
-            self.weight
-        };
-        let a = row.lo + i as i64;
-        let mut own = [0.0, w];
-        // loads through the contacts (and every load of a ROW_IN_SUM rule) are in the incident force
-        for l in loads
-            .iter()
-            .filter(|l| l.part == p && l.site == a && !(l.contacts || K::ROW_IN_SUM))
-        {
-            own[0] += l.force[0];
-            own[1] += l.force[1];
-        }
-        own
+/// The own load of grain `i` of part `p`'s row: its weight (half for the centre grain; `weight`:
+/// a grain's) plus the point loads on it that are not in its incident force already.
+pub(super) fn own_load<K: Kernel>(
+    weight: f64,
+    p: usize,
+    row: Row,
+    loads: &[PlacedLoad],
+    i: usize,
+) -> Force {
+    let w = if row.centre && i == 0 {
+        0.5 * weight
+    } else {
+        weight
+    };
+    let a = row.lo + i as i64;
+    let mut own = [0.0, w];
+    // loads through the contacts (and every load of a ROW_IN_SUM rule) are in the incident force
+    for l in loads
+        .iter()
+        .filter(|l| l.part == p && l.site == a && !(l.contacts || K::ROW_IN_SUM))
+    {
+        own[0] += l.force[0];
+        own[1] += l.force[1];
     }
+    own
+}
 
-    /// Loads through the upper contacts (and every load of a ROW_IN_SUM rule) join the incident
-    /// force of their grain before the layer is stepped.
-    pub(super) fn apply_contact_loads(&mut self, p: usize, row: Row, loads: &[PlacedLoad]) {
-        for l in loads.iter().filter(|l| l.part == p) {
-            if l.contacts || K::ROW_IN_SUM {
-                let i = (l.site - row.lo) as usize;
-                self.cur[p].add(i, l.force);
-            }
+/// Loads through the upper contacts (and every load of a ROW_IN_SUM rule) join the incident
+/// force of their grain (in `cur`, part `p`'s buffer) before the layer is stepped.
+pub(super) fn apply_contact_loads<K: Kernel>(
+    cur: &mut Buf,
+    p: usize,
+    row: Row,
+    loads: &[PlacedLoad],
+) {
+    for l in loads.iter().filter(|l| l.part == p) {
+        if l.contacts || K::ROW_IN_SUM {
+            let i = (l.site - row.lo) as usize;
+            cur.add(i, l.force);
         }
     }
+}
 
-    /// Extra weight on single grains of part `p`, by linearity (loads through the contacts, and
-    /// every load of a ROW_IN_SUM rule, are already in the incident force); every load of the
-    /// part joins the total.
-    pub(super) fn push_point_loads(
-        &mut self,
-        p: usize,
-        n: usize,
-        row: Row,
-        rows_next: &[Row],
-        loads: &[PlacedLoad],
-        row_push: &mut super::outcome::Accumulator,
-    ) -> Result<(), PropagationError> {
-        let d = self.d;
-        let part = d.parts[p];
-        let k = &self.kernels[p.min(1)];
-        let mut sink = Sink {
-            d,
-            rows: rows_next,
-            layer: n + 1,
-            next: &mut self.next[..],
-            walls: &mut self.walls[..],
-        };
-        for l in loads.iter().filter(|l| l.part == p) {
-            if !(l.contacts || K::ROW_IN_SUM) {
-                let li = (l.site - row.lo) as usize;
-                let out = k.split(li, [0.0, 0.0], l.force);
-                for b in 0..K::BONDS {
-                    sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
-                }
-                if K::ROW {
-                    row_push.add(k.row_push(li, l.force));
-                }
-            }
-            let real = part.to_real(l.force);
-            self.total.add(real);
-            if d.aliased {
-                self.total.add(mirror(real));
-            }
-        }
-        Ok(())
+/// The engine's internal force unit, in scenario units: the grain weight when grains have weight.
+///
+/// Internally every grain then weighs exactly 1, so the weight a column accumulates over the layers
+/// is summed without the systematic rounding that adding the same non-dyadic weight (say 0.7) to a
+/// large force causes layer after layer (a relative error growing like depth × 1e-16; see "Hard
+/// cases" in the README). Loads are divided by the unit on the way in and results multiplied by it
+/// on the way out: one rounding each, independent of depth. Falls back to 1 for weightless grains or
+/// when a scaled load would not be finite.
+pub fn force_unit(sc: &Scenario) -> f64 {
+    let w = sc.load.grain_weight;
+    if !(w.is_finite() && w > 0.0) {
+        return 1.0;
+    }
+    let ok = |f: f64| (f / w).is_finite();
+    let loads_ok = ok(sc.load.overload) && sc.load.point_loads.iter().all(|p| ok(p.fx) && ok(p.fz));
+    if loads_ok {
+        w
+    } else {
+        1.0
     }
 }

@@ -14,7 +14,8 @@
 //!
 //! | file | concept |
 //! | --- | --- |
-//! | `mod.rs` | the entry points ([`propagate`], [`propagate_with`], ...) and [`PropagationError`] |
+//! | `mod.rs` | the entry points ([`propagate`], [`propagate_with`], ...) |
+//! | `error.rs` | [`PropagationError`] |
 //! | `dispatch.rs` | which kernel a scenario's rule runs (the one place naming particular rules) |
 //! | `step.rs` | the `Engine`: its state and the layer loop (stepping one part of a layer) |
 //! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing |
@@ -22,8 +23,8 @@
 //! | `boundary.rs` | deposits beyond a row's ends: walls, centreline, periodic wrap |
 //! | `loads.rs` | point loads and overload placed on grains, a grain's own load |
 //! | `rows.rs` | Trollope's horizontal row forces (sweep, ends, recorded layers) |
-//! | `checks.rs` | per-layer contact checks: tension, NaN/infinity, [`Diagnostics`] |
-//! | `outcome.rs` | what a run produces: [`Outcome`], [`Profile`], [`Walls`], [`RowForces`], sums |
+//! | `checks.rs` | per-layer contact checks: tension, NaN/infinity (found: [`Diagnostics`]) |
+//! | `outcome.rs` | what a run produces: [`Outcome`], [`Profile`], [`Diagnostics`], sums |
 //! | `observer.rs` | `LayerObserver`, the interface the stress-field accumulator implements |
 //!
 //! The SIMD level of the bulk loop is an [`Isa`] token ([`crate::arch`]).
@@ -36,6 +37,7 @@ mod buffers;
 mod bulk;
 mod checks;
 mod dispatch;
+mod error;
 mod loads;
 mod observer;
 mod outcome;
@@ -45,77 +47,19 @@ mod step;
 pub use crate::arch::Isa;
 pub use crate::lattice::Domain;
 pub use bulk::PARALLEL_MIN_WIDTH;
-pub use checks::{ContactAt, Diagnostics, TENSION_RTOL};
-pub use outcome::{Accumulator, ForceSum, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
+pub use error::PropagationError;
+pub use loads::force_unit;
+pub use outcome::{
+    Accumulator, ContactAt, Diagnostics, ForceSum, ForceXZ, Outcome, Profile, RowBalance,
+    RowForces, Walls, TENSION_RTOL,
+};
 
-use crate::coarse_graining::{FieldAccumulator, FieldError};
+use crate::coarse_graining::FieldAccumulator;
 use crate::rng::BlockRng;
 use crate::rules::Kernel;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::Scenario;
+use observer::with_field;
 use step::Engine;
-use thiserror::Error;
-
-/// Errors raised while propagating forces.
-#[derive(Debug, Error)]
-pub enum PropagationError {
-    /// The scenario failed validation.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// A bond pointed out of a pile through its free surface (a geometry the validator should stop).
-    #[error("layer {layer}: a force left the pile through its free surface at x = {x:.6}; make lattice.surface_slope larger than the bonds' reach")]
-    LeftPile {
-        /// Layer of the grain that pushed.
-        layer: usize,
-        /// Where the bond would have ended.
-        x: f64,
-    },
-    /// The requested stress field cannot be recorded.
-    #[error(transparent)]
-    Field(#[from] FieldError),
-    /// A noisy rule was given to the deterministic engine.
-    #[error("rule parameters drawn per grain need the ensemble engine (forcelattice::ensemble); propagate() runs fixed rules only")]
-    NoisyRule,
-    /// A force became NaN or infinite: an overflow or a singular rule, never a result.
-    #[error("a force became {what} at layer {layer}, x = {x:.6} ({detail}); stopping: this is an overflow or a degenerate rule, not a result. Check the load magnitudes (forces must stay far below 1e308) and the rule's parameters")]
-    NonFinite {
-        /// Layer of the grain where it first appeared.
-        layer: usize,
-        /// Position of that grain.
-        x: f64,
-        /// "NaN" or "infinite".
-        what: &'static str,
-        /// Which force.
-        detail: String,
-    },
-    /// `tension = "forbid"` and a contact would pull.
-    #[error("tension = \"forbid\": the grain at layer {layer}, x = {x:.6} would pull on its {contact} contact (force {force:.6e}, below -{rtol:e} times the layer's largest contact force); cohesionless grains cannot hold this load with this rule. Remove \"tension\": \"forbid\" to run anyway and count tensile contacts in diagnostics.tensile_contacts")]
-    Tension {
-        /// Layer of the grain.
-        layer: usize,
-        /// Position of the grain.
-        x: f64,
-        /// Which contact (down-left, down-right, vertical, row).
-        contact: &'static str,
-        /// The contact force magnitude (negative: pulling).
-        force: f64,
-        /// The relative tolerance ([`TENSION_RTOL`]).
-        rtol: f64,
-    },
-    /// A point load does not fall on the lattice.
-    #[error("load.point_loads[{index}]: x = {x} is outside layer {layer}, whose grains span [{min:.6}, {max:.6}]")]
-    LoadOutside {
-        /// Index in the scenario's list.
-        index: usize,
-        /// Requested position.
-        x: f64,
-        /// Requested layer.
-        layer: usize,
-        /// Leftmost grain.
-        min: f64,
-        /// Rightmost grain.
-        max: f64,
-    },
-}
 
 /// Run a scenario with the given kernels (right part, left/mirrored part) and generator.
 ///
@@ -129,7 +73,7 @@ pub fn propagate_with<K: Kernel>(
 ) -> Result<Outcome, PropagationError> {
     let engine =
         Engine::new(domain, sc, kernels)?.observed_by(FieldAccumulator::for_scenario(sc, domain)?);
-    finish_field(engine.run(rng)?)
+    with_field(engine.run(rng)?)
 }
 
 /// [`propagate_with`] without the stress-field observer (the `field` of the outcome is `None`):
@@ -179,36 +123,4 @@ pub fn propagate_on(sc: &Scenario, isa: Isa) -> Result<Outcome, PropagationError
     }
     let domain = Domain::new(sc);
     dispatch::propagate_nominal(&domain, sc, isa)
-}
-
-/// The engine's internal force unit, in scenario units: the grain weight when grains have weight.
-///
-/// Internally every grain then weighs exactly 1, so the weight a column accumulates over the layers
-/// is summed without the systematic rounding that adding the same non-dyadic weight (say 0.7) to a
-/// large force causes layer after layer (a relative error growing like depth × 1e-16; see "Hard
-/// cases" in the README). Loads are divided by the unit on the way in and results multiplied by it
-/// on the way out: one rounding each, independent of depth. Falls back to 1 for weightless grains or
-/// when a scaled load would not be finite.
-pub fn force_unit(sc: &Scenario) -> f64 {
-    let w = sc.load.grain_weight;
-    if !(w.is_finite() && w > 0.0) {
-        return 1.0;
-    }
-    let ok = |f: f64| (f / w).is_finite();
-    let loads_ok = ok(sc.load.overload) && sc.load.point_loads.iter().all(|p| ok(p.fx) && ok(p.fz));
-    if loads_ok {
-        w
-    } else {
-        1.0
-    }
-}
-
-/// The outcome of a run with its stress field, finished from the observer.
-fn finish_field(
-    (outcome, field): (Outcome, Option<FieldAccumulator>),
-) -> Result<Outcome, PropagationError> {
-    Ok(Outcome {
-        field: field.map(FieldAccumulator::finish),
-        ..outcome
-    })
 }

@@ -3,9 +3,10 @@
 //! before they are overwritten. The engine is generic over the observer, so this costs no
 //! dispatch; the hot loop does not see it.
 
-use super::step::Engine;
+use super::error::PropagationError;
+use super::outcome::Outcome;
 use crate::coarse_graining::{FieldAccumulator, LayerState};
-use crate::lattice::{Domain, PlacedLoad, Row};
+use crate::lattice::Domain;
 use crate::rules::Kernel;
 
 /// Something that watches a run layer by layer (the engine calls it once per layer).
@@ -26,34 +27,12 @@ impl LayerObserver for FieldAccumulator {
     }
 }
 
-impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
-    /// Hand the incident forces of layer `n` to the observer, if it wants that layer.
-    pub(super) fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
-        let Some(mut field) = self.observer.take() else {
-            return;
-        };
-        if field.wants(n) {
-            let last = self.cur.len() - 1;
-            let window = |p: usize| {
-                let len = rows[p].len();
-                let (a, b) = if self.light_cone {
-                    self.cur[p].dirty
-                } else {
-                    (0, len)
-                };
-                (a.min(len), b.min(len))
-            };
-            let st = LayerState {
-                n,
-                rows,
-                fx: [&self.cur[0].fx, &self.cur[last].fx],
-                fz: [&self.cur[0].fz, &self.cur[last].fz],
-                windows: [window(0), window(last)],
-                weight: self.weight,
-                loads,
-            };
-            field.observe(self.d, &self.kernels, &st);
-        }
-        self.observer = Some(field);
-    }
+/// The outcome of a run with its stress field, finished from the observer.
+pub(super) fn with_field(
+    (outcome, field): (Outcome, Option<FieldAccumulator>),
+) -> Result<Outcome, PropagationError> {
+    Ok(Outcome {
+        field: field.map(FieldAccumulator::finish),
+        ..outcome
+    })
 }

@@ -1,13 +1,11 @@
 //! What a run produces: the [`Outcome`] with its [`Profile`]s (forces crossing a horizontal cut),
-//! wall forces, Trollope's row forces and balance; the compensated sums the engine totals with;
-//! and how a profile is read off the engine's buffers.
+//! wall forces, Trollope's row forces and balance, the [`Diagnostics`] of the contact checks; the
+//! compensated sums the engine totals with; and how a profile is read off the engine's buffers.
 
-use super::checks::Diagnostics;
-use super::observer::LayerObserver;
-use super::step::Engine;
+use super::buffers::Buf;
 use crate::coarse_graining::StressField;
-use crate::lattice::{mirror, Extent, Row};
-use crate::rules::{Force, Kernel};
+use crate::lattice::{mirror, Domain, Extent, Row};
+use crate::rules::Force;
 use serde::Serialize;
 
 /// Neumaier-compensated sum (accurate totals over millions of grains).
@@ -156,6 +154,58 @@ pub struct RowForces {
     pub r: Vec<f64>,
 }
 
+/// A contact counts as tensile when its force is below `−TENSION_RTOL` times the largest contact
+/// force magnitude in its layer: smaller pulls are indistinguishable from rounding (a bond that
+/// should carry exactly nothing, e.g. beside a ray, carries ±1e-16 of its neighbours' forces).
+pub const TENSION_RTOL: f64 = 1e-9;
+
+/// Where a contact force was found.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct ContactAt {
+    /// Layer of the grain that pushes through the contact.
+    pub layer: usize,
+    /// Position of that grain.
+    pub x: f64,
+    /// Which contact, in real space: `down-left`, `down-right`, `vertical` or `row` (Trollope's
+    /// horizontal row force passed by the grain).
+    pub contact: &'static str,
+    /// The contact force magnitude (negative: pulling).
+    pub force: f64,
+}
+
+/// Per-run diagnostics: tension and conditioning.
+///
+/// A contact force's magnitude has the sign of its bond force's z component (bonds point down);
+/// Trollope's row force is compressive when ≥ 0.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Diagnostics {
+    /// Contact forces checked: every bond of every grain visited, plus Trollope's row forces.
+    pub contacts: u64,
+    /// Contacts that pull (see [`TENSION_RTOL`]).
+    pub tensile_contacts: u64,
+    /// Smallest contact force magnitude (negative: tensile); `None` if no contact was checked.
+    pub min_force: Option<f64>,
+    /// The first tensile contact: topmost layer, leftmost grain.
+    pub first_tensile: Option<ContactAt>,
+    /// The relative tolerance used for tension ([`TENSION_RTOL`]).
+    pub tension_rtol: f64,
+    /// Condition number of the rule's decomposition ([`crate::limits::condition_number`]).
+    pub condition_number: f64,
+}
+
+impl Default for Diagnostics {
+    fn default() -> Self {
+        Diagnostics {
+            contacts: 0,
+            tensile_contacts: 0,
+            min_force: None,
+            first_tensile: None,
+            tension_rtol: TENSION_RTOL,
+            condition_number: 1.0,
+        }
+    }
+}
+
 /// Everything one propagation produces.
 #[derive(Clone, Debug, Serialize)]
 pub struct Outcome {
@@ -188,84 +238,82 @@ pub struct Outcome {
     pub diagnostics: Diagnostics,
 }
 
-impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
-    /// Real-space profile of the forces arriving on layer `n` (in `self.cur`).
-    pub(super) fn profile(&self, n: usize, rows: &[Row]) -> Profile {
-        let d = self.d;
-        let mut xs = Vec::new();
-        let mut fs: Vec<Force> = Vec::new();
-        let get = |p: usize, i: usize| self.scaled([self.cur[p].fx[i], self.cur[p].fz[i]]);
-        let spacing = d.parts[0].shape.spacing;
-        if d.parts.len() == 2 || d.aliased {
-            let (p0, p1) = (0, d.partner[0]);
-            let r0 = rows[p0];
-            let r1 = rows[p1];
-            let part1 = d.parts[p1];
-            let skip1 = usize::from(r1.centre);
-            for i in (skip1..r1.len()).rev() {
-                xs.push(-part1.x_own(n, r1.lo + i as i64));
-                let f = get(p1, i);
-                fs.push(mirror(f));
+/// Real-space profile of the forces arriving on layer `n` (in `cur`, rows `rows`), in scenario
+/// units (`unit`: the engine's force unit).
+pub(super) fn read_profile(d: &Domain, cur: &[Buf], rows: &[Row], unit: f64, n: usize) -> Profile {
+    let mut xs = Vec::new();
+    let mut fs: Vec<Force> = Vec::new();
+    let get = |p: usize, i: usize| [unit * cur[p].fx[i], unit * cur[p].fz[i]];
+    let spacing = d.parts[0].shape.spacing;
+    if d.parts.len() == 2 || d.aliased {
+        let (p0, p1) = (0, d.partner[0]);
+        let r0 = rows[p0];
+        let r1 = rows[p1];
+        let part1 = d.parts[p1];
+        let skip1 = usize::from(r1.centre);
+        for i in (skip1..r1.len()).rev() {
+            xs.push(-part1.x_own(n, r1.lo + i as i64));
+            let f = get(p1, i);
+            fs.push(mirror(f));
+        }
+        for i in 0..r0.len() {
+            xs.push(d.parts[p0].x_own(n, r0.lo + i as i64));
+            let mut f = get(p0, i);
+            if i == 0 && r0.centre {
+                let g = mirror(get(p1, 0));
+                f = [f[0] + g[0], f[1] + g[1]];
             }
-            for i in 0..r0.len() {
-                xs.push(d.parts[p0].x_own(n, r0.lo + i as i64));
-                let mut f = get(p0, i);
-                if i == 0 && r0.centre {
-                    let g = mirror(get(p1, 0));
-                    f = [f[0] + g[0], f[1] + g[1]];
-                }
+            fs.push(f);
+        }
+    } else {
+        let part = d.parts[0];
+        let row = rows[0];
+        let v: Vec<(f64, Force)> = (0..row.len())
+            .map(|i| (part.x_real(n, row.lo + i as i64), get(0, i)))
+            .collect();
+        // Positions increase along the row; a periodic row wraps once, so the sorted order
+        // is a rotation (O(width) instead of a sort, which weighs on short wide ensembles).
+        let start = (1..v.len()).find(|&i| v[i].0 < v[i - 1].0).unwrap_or(0);
+        let at = |k: usize| v[(start + k) % v.len()];
+        if (1..v.len()).all(|k| at(k - 1).0 <= at(k).0) {
+            for k in 0..v.len() {
+                let (x, f) = at(k);
+                xs.push(x);
                 fs.push(f);
             }
         } else {
-            let part = d.parts[0];
-            let row = rows[0];
-            let v: Vec<(f64, Force)> = (0..row.len())
-                .map(|i| (part.x_real(n, row.lo + i as i64), get(0, i)))
-                .collect();
-            // Positions increase along the row; a periodic row wraps once, so the sorted order
-            // is a rotation (O(width) instead of a sort, which weighs on short wide ensembles).
-            let start = (1..v.len()).find(|&i| v[i].0 < v[i - 1].0).unwrap_or(0);
-            let at = |k: usize| v[(start + k) % v.len()];
-            if (1..v.len()).all(|k| at(k - 1).0 <= at(k).0) {
-                for k in 0..v.len() {
-                    let (x, f) = at(k);
-                    xs.push(x);
-                    fs.push(f);
-                }
-            } else {
-                let mut v = v;
-                v.sort_by(|a, b| a.0.total_cmp(&b.0));
-                for (x, f) in v {
-                    xs.push(x);
-                    fs.push(f);
-                }
+            let mut v = v;
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (x, f) in v {
+                xs.push(x);
+                fs.push(f);
             }
         }
-        let m = xs.len();
-        let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
-        let cell = |j: usize| -> f64 {
-            if periodic || m < 3 || j == 0 || j + 1 == m {
-                spacing
-            } else {
-                0.5 * (xs[j + 1] - xs[j - 1])
-            }
-        };
-        let cell_width: Vec<f64> = (0..m).map(cell).collect();
-        let sigma_zz = (0..m).map(|j| fs[j][1] / cell_width[j]).collect();
-        let sigma_xz = (0..m).map(|j| fs[j][0] / cell_width[j]).collect();
-        Profile {
-            layer: n,
-            z: n as f64,
-            force_x: fs.iter().map(|f| f[0]).collect(),
-            force_z: fs.iter().map(|f| f[1]).collect(),
-            x: xs,
-            cell_width,
-            sigma_zz,
-            sigma_xz,
-            sigma_zz_mean: None,
-            sigma_zz_stderr: None,
-            sigma_xz_mean: None,
-            sigma_xz_stderr: None,
+    }
+    let m = xs.len();
+    let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
+    let cell = |j: usize| -> f64 {
+        if periodic || m < 3 || j == 0 || j + 1 == m {
+            spacing
+        } else {
+            0.5 * (xs[j + 1] - xs[j - 1])
         }
+    };
+    let cell_width: Vec<f64> = (0..m).map(cell).collect();
+    let sigma_zz = (0..m).map(|j| fs[j][1] / cell_width[j]).collect();
+    let sigma_xz = (0..m).map(|j| fs[j][0] / cell_width[j]).collect();
+    Profile {
+        layer: n,
+        z: n as f64,
+        force_x: fs.iter().map(|f| f[0]).collect(),
+        force_z: fs.iter().map(|f| f[1]).collect(),
+        x: xs,
+        cell_width,
+        sigma_zz,
+        sigma_xz,
+        sigma_zz_mean: None,
+        sigma_zz_stderr: None,
+        sigma_xz_mean: None,
+        sigma_xz_stderr: None,
     }
 }

@@ -5,10 +5,10 @@
 //! ([`Engine::sweep_row`]). Also the row forces recorded for `output.row_forces`.
 
 use super::boundary::Sink;
+use super::error::PropagationError;
 use super::observer::LayerObserver;
 use super::outcome::{Accumulator, RowForces};
 use super::step::Engine;
-use super::PropagationError;
 use crate::lattice::{Extent, LowEnd, PlacedLoad, Row};
 use crate::rules::Kernel;
 

@@ -2,15 +2,19 @@
 //! (the bulk through the gather loop, the few grains at the row's ends through the boundary
 //! code). Trollope's row forces, the checks, the loads and the observer are in their own files.
 
-use super::boundary::Sink;
+use super::boundary::{balance_centre, walls_out, Sink};
 use super::buffers::Buf;
 use super::bulk::{self, Smallest, Sources};
-use super::checks::Diagnostics;
+use super::error::PropagationError;
+
+use super::loads::{self, apply_contact_loads, force_unit};
 use super::observer::LayerObserver;
-use super::outcome::{Accumulator, ForceSum, Outcome, Profile, RowBalance, RowForces};
-use super::{force_unit, loads, PropagationError};
+use super::outcome::{
+    read_profile, Accumulator, Diagnostics, ForceSum, Outcome, Profile, RowBalance, RowForces,
+};
 use crate::arch::Isa;
-use crate::lattice::{Domain, PlacedLoad, Row};
+use crate::coarse_graining::LayerState;
+use crate::lattice::{mirror, Domain, PlacedLoad, Row};
 use crate::rng::BlockRng;
 use crate::rules::{Block, Kernel};
 use crate::scenario::{Scenario, TensionMode};
@@ -23,7 +27,7 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) kernels: [K; 2],
     /// Weight of a grain in engine units: 1, or 0 for weightless grains.
     pub(super) weight: f64,
-    /// The engine's force unit in scenario units (see [`super::force_unit`]); results are
+    /// The engine's force unit in scenario units (see [`force_unit`]); results are
     /// scaled by it.
     pub(super) unit: f64,
     /// Weightless grains and no overload: only grains holding force are visited.
@@ -186,7 +190,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             if self.tension != TensionMode::Unchecked {
                 self.diagnose(n, &rows, &loads)?;
             }
-            self.balance_centre(&rows_next);
+            balance_centre(self.d, &mut self.next, &rows_next);
             std::mem::swap(&mut self.cur, &mut self.next);
             rows = rows_next;
             if self.profile_layers.binary_search(&(n + 1)).is_ok() {
@@ -256,7 +260,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             }
         }
         for p in 0..np {
-            self.apply_contact_loads(p, rows[p], loads);
+            apply_contact_loads::<K>(&mut self.cur[p], p, rows[p], loads);
             let win = self.window(p, rows[p], loads);
             if win.0 < win.1 {
                 if let Some(rng) = rng.as_deref_mut() {
@@ -282,7 +286,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             _ => self.profile(d.layers, rows),
         };
         self.check_base(rows)?;
-        let walls = self.walls_out();
+        let walls = walls_out(d, &self.walls, self.unit);
         let row_balance = K::ROW.then_some(RowBalance {
             max_mismatch: self.unit * self.row_balance.max_mismatch,
             ..self.row_balance
@@ -333,6 +337,11 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             w0 = 0;
         }
         (w0, w1)
+    }
+
+    /// The profile of the forces arriving on layer `n` (in `cur`, rows `rows`).
+    fn profile(&self, n: usize, rows: &[Row]) -> Profile {
+        read_profile(self.d, &self.cur, rows, self.unit, n)
     }
 
     /// A force in scenario units.
@@ -479,6 +488,78 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             }
         }
         Ok(())
+    }
+
+    /// Extra weight on single grains of part `p`, by linearity (loads through the contacts, and
+    /// every load of a ROW_IN_SUM rule, are already in the incident force); every load of the
+    /// part joins the total.
+    fn push_point_loads(
+        &mut self,
+        p: usize,
+        n: usize,
+        row: Row,
+        rows_next: &[Row],
+        loads: &[PlacedLoad],
+        row_push: &mut Accumulator,
+    ) -> Result<(), PropagationError> {
+        let d = self.d;
+        let part = d.parts[p];
+        let k = &self.kernels[p.min(1)];
+        let mut sink = Sink {
+            d,
+            rows: rows_next,
+            layer: n + 1,
+            next: &mut self.next[..],
+            walls: &mut self.walls[..],
+        };
+        for l in loads.iter().filter(|l| l.part == p) {
+            if !(l.contacts || K::ROW_IN_SUM) {
+                let li = (l.site - row.lo) as usize;
+                let out = k.split(li, [0.0, 0.0], l.force);
+                for b in 0..K::BONDS {
+                    sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
+                }
+                if K::ROW {
+                    row_push.add(k.row_push(li, l.force));
+                }
+            }
+            let real = part.to_real(l.force);
+            self.total.add(real);
+            if d.aliased {
+                self.total.add(mirror(real));
+            }
+        }
+        Ok(())
+    }
+
+    /// Hand the incident forces of layer `n` to the observer, if it wants that layer.
+    fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
+        let Some(mut field) = self.observer.take() else {
+            return;
+        };
+        if field.wants(n) {
+            let last = self.cur.len() - 1;
+            let window = |p: usize| {
+                let len = rows[p].len();
+                let (a, b) = if self.light_cone {
+                    self.cur[p].dirty
+                } else {
+                    (0, len)
+                };
+                (a.min(len), b.min(len))
+            };
+            let st = LayerState {
+                n,
+                rows,
+                fx: [&self.cur[0].fx, &self.cur[last].fx],
+                fz: [&self.cur[0].fz, &self.cur[last].fz],
+                windows: [window(0), window(last)],
+                weight: self.weight,
+                loads,
+            };
+            field.observe(self.d, &self.kernels, &st);
+        }
+        self.observer = Some(field);
     }
 }
 
