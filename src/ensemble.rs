@@ -11,7 +11,8 @@
 //! thread count, any split into shards (`--shard K/N` + `merge`) and any interruption (`--resume`).
 //! The rounding is below 1e-20 of the total load for every realistic run.
 
-use crate::engine::{propagate_without_field, Domain, Outcome, Profile, PropagationError};
+use crate::engine::{propagate_without_field, Outcome, Profile, PropagationError};
+use crate::lattice::Domain;
 use crate::noise::{QParam, Sampler};
 use crate::report::{write_atomic, ReportError};
 use crate::rng::block_stream;

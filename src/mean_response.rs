@@ -10,7 +10,8 @@
 //! expansion of each eigenvalue `λ(k) ≈ exp(−i v k − D k²)` gives each mean ray's speed `v`
 //! (horizontal distance per layer) and diffusion constant `D` (its variance grows by `2D` per layer).
 
-use crate::engine::{propagate_with, Domain, Outcome, Profile, PropagationError};
+use crate::engine::{propagate_with, Outcome, Profile, PropagationError};
+use crate::lattice::Domain;
 use crate::noise::Sampler;
 use crate::rules::{
     LatticeShape, LinearCoefs, LinearKernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope,
@@ -244,7 +245,7 @@ pub fn symbol_rays(
 /// Mean rays of a scenario's rule (right part's rule, own coordinates = real for x > 0).
 pub fn mean_rays(sc: &Scenario) -> Vec<RayTheory> {
     let [c, _] = mean_coefs(sc);
-    let shape = crate::engine::Domain::new(sc).parts[0].shape;
+    let shape = crate::lattice::Domain::new(sc).parts[0].shape;
     match &sc.rule {
         RuleSpec::ThreeNeighbour { .. } => symbol_rays(&c, &shape, 3, false),
         RuleSpec::QModel { neighbours, .. } => symbol_rays(&c, &shape, *neighbours, true),

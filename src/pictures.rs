@@ -378,7 +378,7 @@ pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
         }
         NominalRule::QModel { q } => {
             // Mean horizontal step per layer: Σ q_j dx_j over the bonds to the lower neighbours.
-            let shape = crate::engine::Domain::new(sc).parts[0].shape;
+            let shape = crate::lattice::Domain::new(sc).parts[0].shape;
             let drift: f64 = q.iter().zip(shape.bond_dx).map(|(qj, dx)| qj * dx).sum();
             vec![Ray::new(
                 format!("mean drift: dx/dz = {}", fmt_slope(m(drift))),
@@ -397,7 +397,7 @@ fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Scenario) -> Ray {
         Some(_) => Ray::horizontal("row (horizontal), centre grain", x0, z0),
         // Slab: toward the left wall (the leftmost grain of the row).
         None => {
-            let part = &crate::engine::Domain::new(sc).parts[0];
+            let part = &crate::lattice::Domain::new(sc).parts[0];
             let left = part.x_off + z0 * part.shape.drift;
             Ray::horizontal_to("row (horizontal) to the left wall", x0, z0, left)
         }

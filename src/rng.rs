@@ -131,7 +131,9 @@ const BLOCK_TAG: u64 = 0x424C_4F43_4B52_4E47; // "BLOCKRNG"
 ///
 /// A scalar xoshiro256++ has a serial dependency from one output to the next (about 1 ns per
 /// value here); eight independent lanes advance together in one 512-bit (or two 256-bit) vector
-/// registers, a tenth of that cost per value.
+/// registers, a tenth of that cost per value. Refills run at the instruction-set level of the
+/// [`Isa`] token detected once when the generator is made ([`Isa::detect`]: `FORCELATTICE_ISA`
+/// applies); the lane arithmetic is integer, so every level gives the same values.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct BlockRng {
     /// State word `w` of lane `l` is `s[w][l]`.

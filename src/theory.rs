@@ -33,7 +33,7 @@ use crate::continuum::{
     self, Construction as CConstruction, ContinuumError, OslModel, Stress, ThreeNeighbourLattice,
     TrollopeModel,
 };
-use crate::engine::Domain;
+use crate::lattice::Domain;
 use crate::lattice::Extent;
 use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides};
 use serde::Serialize;

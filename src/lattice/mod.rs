@@ -1,8 +1,9 @@
 //! Lattice geometry: which grains exist in each layer, where they sit, and what bounds them.
 //!
-//! The bond directions fix the lattice (Δx/Δz = tan θ per bond): a rule's [`LatticeShape`] gives the
-//! spacing of grains within a layer and the drift from one layer to the next, so that every bond
-//! ends on a grain. A domain is made of one or two *parts*:
+//! The bond directions fix the lattice (Δx/Δz = tan θ per bond): a rule's
+//! [`LatticeShape`](crate::rules::LatticeShape) gives the spacing of grains within a layer and the
+//! drift from one layer to the next, so that every bond ends on a grain. A domain is made of one
+//! or two *parts*:
 //!
 //! - a periodic slab or a walled slab: one part, in real coordinates;
 //! - a wedge: a right part (x ≥ 0, real coordinates) and a left part (x ≤ 0) stored in mirrored
