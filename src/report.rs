@@ -4,8 +4,8 @@
 
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
+use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::io::{commit, create_dir, write_temp, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT};
-use crate::propagation::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
 use serde::Serialize;

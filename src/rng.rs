@@ -39,6 +39,7 @@
 // Lane loops index several parallel arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+use crate::arch::Isa;
 use rand::SeedableRng;
 
 /// The generator used for every random draw in forcelattice: xoshiro256++.
@@ -130,7 +131,9 @@ const BLOCK_TAG: u64 = 0x424C_4F43_4B52_4E47; // "BLOCKRNG"
 ///
 /// A scalar xoshiro256++ has a serial dependency from one output to the next (about 1 ns per
 /// value here); eight independent lanes advance together in one 512-bit (or two 256-bit) vector
-/// registers, a tenth of that cost per value.
+/// registers, a tenth of that cost per value. Refills run at the instruction-set level of the
+/// [`Isa`] token detected once when the generator is made ([`Isa::detect`]: `FORCELATTICE_ISA`
+/// applies); the lane arithmetic is integer, so every level gives the same values.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct BlockRng {
     /// State word `w` of lane `l` is `s[w][l]`.
@@ -138,6 +141,8 @@ pub struct BlockRng {
     buf: Box<[u64; BUFFERED]>,
     /// Next unread value of `buf` (`BUFFERED`: empty).
     pos: usize,
+    /// The instruction-set level refills run at (detected once, when the generator is made).
+    isa: Isa,
 }
 
 /// The generator of realisation `index` of a run with seed `seed` (ensembles).
@@ -153,6 +158,7 @@ pub fn block_stream(seed: u64, index: u64) -> BlockRng {
         s,
         buf: Box::new([0; BUFFERED]),
         pos: BUFFERED,
+        isa: Isa::detect(),
     }
 }
 
@@ -201,37 +207,17 @@ fn generate_map(s: &mut [[u64; LANES]; 4], out: &mut [f64], f: &impl Fn(u64) -> 
     *s = [s0, s1, s2, s3];
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,avx")]
-unsafe fn refill_avx512(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
-    refill_body(s, buf)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx")]
-unsafe fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
-    refill_body(s, buf)
+crate::arch::multiversioned! {
+    /// Generate the next `BUFFERED` values of the lanes into `buf`, compiled for the level of
+    /// `isa` (integer operations only: every level gives the same values).
+    fn refill_lanes(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) -> () = refill_body
 }
 
 impl BlockRng {
     /// Generate the next `BUFFERED` values (all SIMD levels give the same integers).
     #[cold]
     fn refill(&mut self) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: each call is guarded by the runtime check of the features it enables.
-            if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512vl") {
-                unsafe { refill_avx512(&mut self.s, &mut self.buf) };
-                self.pos = 0;
-                return;
-            }
-            if is_x86_feature_detected!("avx2") {
-                unsafe { refill_avx2(&mut self.s, &mut self.buf) };
-                self.pos = 0;
-                return;
-            }
-        }
-        refill_body(&mut self.s, &mut self.buf);
+        refill_lanes(self.isa, &mut self.s, &mut self.buf);
         self.pos = 0;
     }
 

@@ -3,9 +3,9 @@
 
 mod common;
 use common::*;
+use forcelattice::engine::{propagate, Outcome};
 use forcelattice::ensemble::{self, EnsembleOptions};
 use forcelattice::pictures::{self, EnsembleInfo};
-use forcelattice::propagation::{propagate, Outcome};
 use forcelattice::report::{write_result, ResultDoc};
 use forcelattice::scenario::Scenario;
 use serde_json::{json, Value};

@@ -1,8 +1,8 @@
 //! `theory`, `validate` and `rules`: look at a scenario (or the rules) without running it.
 
 use super::{load_scenario, AppError, ScenarioSource};
+use crate::engine::check_point_loads;
 use crate::limits::{bytes, check_cost, estimate, CostEstimate, LimitsError};
-use crate::propagation::check_point_loads;
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
 

@@ -21,10 +21,10 @@ pub use run::{compute, finish, resume, run, write, ComputeOptions, Computed};
 pub use run::{ResumeOptions, RunOptions, RunOutput};
 pub use sweep::{sweep, SweepError, SweepOptions, SweepOutput};
 
+use crate::engine::PropagationError;
 use crate::ensemble::EnsembleError;
 use crate::io::WriteError;
 use crate::limits::LimitsError;
-use crate::propagation::PropagationError;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::theory::TheoryError;
 use std::path::{Path, PathBuf};

@@ -2,11 +2,11 @@
 //! realisations), then result.json, the CSV tables and the pictures into an output directory.
 
 use super::{default_dir, load_scenario, AppError, ScenarioSource};
+use crate::engine::{check_point_loads, propagate, Outcome};
 use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
 use crate::io::{claim_output_dir, write_atomic, CHECKPOINT, PARTIAL, RESULT};
 use crate::limits::check_cost;
 use crate::pictures::{self, ResponseField};
-use crate::propagation::{check_point_loads, propagate, Outcome};
 use crate::report::{write_result, ResultDoc};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};

@@ -23,9 +23,9 @@
 
 use super::run::{compute, ComputeOptions};
 use super::{default_dir, load_scenario, AppError, ScenarioSource};
+use crate::engine::Profile;
 use crate::ensemble::EnsembleOptions;
 use crate::io::{create_dir, write_atomic, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
-use crate::propagation::Profile;
 use crate::report::ResultDoc;
 use crate::scenario::{Scenario, ScenarioError};
 use serde::Serialize;

@@ -30,8 +30,9 @@ pub use exact::{Exact, MomentScales, Scales};
 pub use outcome::{finish, mean_force, q_model_load_density, EnsembleOutcome};
 pub use sums::{EnsembleSums, HistogramCounts, ProfileSums};
 
+use crate::engine::{Outcome, PropagationError};
 use crate::io::WriteError;
-use crate::propagation::{Domain, Outcome, PropagationError};
+use crate::lattice::Domain;
 use crate::scenario::{Scenario, ScenarioError};
 use plan::{realisation, NoisyPlan};
 use recorder::{recorded_layers, recording_scenario, Contribution, Recorder};

@@ -5,7 +5,7 @@ use super::checkpoint::Partial;
 use super::exact::PAIRS;
 use super::sums::{HistogramCounts, ProfileSums};
 use super::EnsembleError;
-use crate::propagation::{Outcome, Profile};
+use crate::engine::{Outcome, Profile};
 use crate::rules::Force;
 use crate::scenario::Scenario;
 

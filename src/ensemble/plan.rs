@@ -1,8 +1,9 @@
 //! The noisy kernels of a scenario ([`NoisyPlan`], prepared once per run) and one realisation
 //! propagated with them.
 
+use crate::engine::{propagate_without_field, Outcome, PropagationError};
+use crate::lattice::Domain;
 use crate::noise::{QParam, Sampler};
-use crate::propagation::{propagate_without_field, Domain, Outcome, PropagationError};
 use crate::rng::block_stream;
 use crate::rules::{
     Kernel, NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,

@@ -4,7 +4,7 @@
 use super::exact::{pow2, round_to_i128, MomentScales, Scales, PAIRS};
 use super::sums::HistogramCounts;
 use super::EnsembleError;
-use crate::propagation::{Outcome, Profile};
+use crate::engine::{Outcome, Profile};
 use crate::scenario::Scenario;
 
 /// One realisation's contribution.
