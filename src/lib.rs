@@ -62,6 +62,7 @@ pub mod lattice;
 pub mod limits;
 pub mod mean_response;
 pub mod noise;
+pub mod numerics;
 pub mod pictures;
 pub mod plot;
 pub mod propagation;

@@ -1,4 +1,5 @@
 use super::*;
+use crate::numerics::special::{normal_mass, normal_upper_tail};
 use crate::rng::stream;
 
 const THETA: ValidRange = ValidRange::open(0.0, 90.0);
@@ -359,77 +360,6 @@ fn normal_is_truncated_and_refused_when_mostly_outside() {
     }
     .validate("k", K)
     .is_err());
-}
-
-// ---------------------------------------------------------------- special functions
-
-#[test]
-fn erfc_matches_reference_values() {
-    // Reference: CPython math.erfc (correctly rounded to ~1 ulp).
-    for (x, want) in [
-        (0.0, 1.0),
-        (0.1, 0.8875370839817152),
-        (0.5, 0.4795001221869535),
-        (1.0, 0.15729920705028513),
-        (1.4999, 0.03390674833770473),
-        (1.5, 0.033894853524689274),
-        (2.0, 0.004677734981047265),
-        (3.0, 2.2090496998585438e-05),
-        (5.0, 1.5374597944280351e-12),
-        (10.0, 2.088487583762545e-45),
-        (26.0, 5.663192408856143e-296),
-        (-1.0, 1.842700792949715),
-        (-3.0, 1.9999779095030015),
-    ] {
-        let tol = if x > 4.0 { 1e-14 } else { 2e-15 };
-        assert_rel(erfc(x), want, tol);
-    }
-    assert_eq!(erfc(f64::INFINITY), 0.0);
-    assert_eq!(erfc(f64::NEG_INFINITY), 2.0);
-    assert_rel(normal_mass(-1.0, 1.0), 0.6826894921370859, 1e-15);
-    assert_rel(normal_mass(f64::NEG_INFINITY, f64::INFINITY), 1.0, 1e-16);
-}
-
-#[test]
-fn gauss_legendre_is_exact_for_polynomials() {
-    let rule = gauss_legendre(16);
-    let wsum: f64 = rule.iter().map(|r| r.1).sum();
-    assert_rel(wsum, 2.0, 1e-15);
-    for k in 0..32 {
-        let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(k)).sum();
-        let want = if k % 2 == 1 {
-            0.0
-        } else {
-            2.0 / (k as f64 + 1.0)
-        };
-        assert!((got - want).abs() < 1e-15, "x^{k}: {got} vs {want}");
-    }
-    // Degree 32 is not integrated exactly by 16 points.
-    let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(32)).sum();
-    assert!((got - 2.0 / 33.0).abs() > 1e-12);
-}
-
-#[test]
-fn gauss_jacobi_integrates_beta_moments_exactly() {
-    for (a, b) in [
-        (0.5, 0.5),
-        (0.3, 2.7),
-        (2.0, 5.0),
-        (1.0, 1.0),
-        (7.5, 0.2),
-        (0.05, 0.05),
-    ] {
-        let rule = gauss_jacobi_beta(a, b, 96);
-        assert!(rule
-            .iter()
-            .all(|&(y, w)| (0.0..=1.0).contains(&y) && w >= 0.0));
-        let mut want = 1.0;
-        for k in 0..40 {
-            let got: f64 = rule.iter().map(|&(y, w)| w * y.powi(k)).sum();
-            assert_rel(got, want, 1e-13);
-            want *= (a + k as f64) / (a + b + k as f64);
-        }
-    }
 }
 
 // ---------------------------------------------------------------- exact statistics

@@ -1,0 +1,245 @@
+//! Quadrature: Gauss–Legendre rules, adaptive Gauss–Legendre integration on an interval, and
+//! Gauss–Jacobi rules for expectations under Beta laws (integrable endpoint singularities of the
+//! density are built into the weights).
+
+use super::eigen::symmetric_tridiagonal_eigen;
+
+/// Nodes and weights `(x_i, w_i)` of the n-point Gauss–Legendre rule on \[−1, 1\], nodes in
+/// ascending order, by Newton's method on the Legendre recurrence: Σ w_i p(x_i) = ∫ p exactly
+/// for polynomials p of degree < 2n.
+pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    let mut rule = vec![(0.0, 0.0); n];
+    let nf = n as f64;
+    for i in 0..n.div_ceil(2) {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let kf = k as f64;
+                let p2 = ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = nf * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        let w = 2.0 / ((1.0 - x * x) * dp * dp);
+        rule[i] = (-x, w);
+        rule[n - 1 - i] = (x, w);
+    }
+    rule
+}
+
+/// Nodes per panel of [`adaptive_legendre`].
+const PANEL_NODES: usize = 16;
+
+/// One panel `[a, b]` of `rule`: (∫_a^b f, ∫_a^b |f|).
+fn legendre_panel(f: &dyn Fn(f64) -> f64, rule: &[(f64, f64)], a: f64, b: f64) -> (f64, f64) {
+    let c = 0.5 * (a + b);
+    let h = 0.5 * (b - a);
+    let (mut s, mut s_abs) = (0.0, 0.0);
+    for &(x, w) in rule {
+        let v = f(c + h * x);
+        s += w * v;
+        s_abs += w * v.abs();
+    }
+    (h * s, h * s_abs)
+}
+
+/// ∫_a^b f by adaptive 16-point Gauss–Legendre, starting from `panels` equal
+/// panels, each bisected until its two halves agree with it to 1e-14 of the
+/// crude ∫|f| (at most 40 levels). Needs `a < b` (for `a > b` the tolerance is negative and
+/// every panel is bisected 40 levels deep); 0 if `f` vanishes at every first-level node.
+pub fn adaptive_legendre(f: &dyn Fn(f64) -> f64, a: f64, b: f64, panels: usize) -> f64 {
+    fn refine(
+        f: &dyn Fn(f64) -> f64,
+        rule: &[(f64, f64)],
+        a: f64,
+        b: f64,
+        whole: f64,
+        tol: f64,
+        depth: u32,
+    ) -> f64 {
+        let m = 0.5 * (a + b);
+        let (l, _) = legendre_panel(f, rule, a, m);
+        let (r, _) = legendre_panel(f, rule, m, b);
+        if depth == 0 || (l + r - whole).abs() <= tol {
+            l + r
+        } else {
+            refine(f, rule, a, m, l, tol, depth - 1) + refine(f, rule, m, b, r, tol, depth - 1)
+        }
+    }
+    let rule = gauss_legendre(PANEL_NODES);
+    let h = (b - a) / panels as f64;
+    let edges: Vec<(f64, f64)> = (0..panels)
+        .map(|i| {
+            let lo = a + h * i as f64;
+            let hi = if i + 1 == panels { b } else { lo + h };
+            (lo, hi)
+        })
+        .collect();
+    let crude: Vec<(f64, f64)> = edges
+        .iter()
+        .map(|&(lo, hi)| legendre_panel(f, &rule, lo, hi))
+        .collect();
+    let scale: f64 = crude.iter().map(|&(_, abs)| abs).sum();
+    if scale == 0.0 {
+        return 0.0;
+    }
+    let tol = 1e-14 * scale;
+    edges
+        .iter()
+        .zip(&crude)
+        .map(|(&(lo, hi), &(whole, _))| refine(f, &rule, lo, hi, whole, tol, 40))
+        .sum()
+}
+
+/// Gauss–Jacobi rule for the Beta(a, b) law on \[0, 1\]: nodes `y_i` and
+/// probability weights `w_i` (Σ w_i = 1) with Σ w_i p(y_i) = E\[p(Y)\] exactly
+/// for polynomials p of degree < 2n.
+///
+/// Golub–Welsch: the nodes are the eigenvalues of the Jacobi matrix of the
+/// monic Jacobi polynomials P^(α,β) on \[−1, 1\] (α = b − 1, β = a − 1, weight
+/// (1−x)^α (1+x)^β), the weights the squared first components of its
+/// normalised eigenvectors; x is mapped to y = (1 + x)/2. Nodes in ascending order.
+///
+/// # Panics
+/// If `n == 0`, or if the eigen-solver does not converge (see
+/// [`symmetric_tridiagonal_eigen`]).
+pub fn gauss_jacobi_beta(a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
+    let (al, be) = (b - 1.0, a - 1.0);
+    let ab = al + be;
+    let mut diag = vec![0.0; n];
+    let mut off = vec![0.0; n]; // off[i] couples i and i + 1; off[n-1] = 0
+    diag[0] = (be - al) / (ab + 2.0);
+    for k in 1..n {
+        let kf = k as f64;
+        let s = 2.0 * kf + ab;
+        diag[k] = (be * be - al * al) / (s * (s + 2.0));
+        let b2 = if k == 1 {
+            4.0 * (1.0 + al) * (1.0 + be) / ((2.0 + ab) * (2.0 + ab) * (3.0 + ab))
+        } else {
+            4.0 * kf * (kf + al) * (kf + be) * (kf + ab) / (s * s * (s + 1.0) * (s - 1.0))
+        };
+        off[k - 1] = b2.sqrt();
+    }
+    let first = symmetric_tridiagonal_eigen(&mut diag, &mut off);
+    let mut rule: Vec<(f64, f64)> = diag
+        .iter()
+        .zip(&first)
+        .map(|(&x, &z)| (0.5 * (1.0 + x), z * z))
+        .collect();
+    rule.sort_by(|p, q| p.0.total_cmp(&q.0));
+    rule
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[track_caller]
+    fn assert_rel(got: f64, want: f64, tol: f64) {
+        assert!(
+            (got - want).abs() <= tol * want.abs().max(f64::MIN_POSITIVE),
+            "got {got:e}, want {want:e}, relative error {:e} > {tol:e}",
+            ((got - want) / want).abs()
+        );
+    }
+
+    #[test]
+    fn gauss_legendre_is_exact_for_polynomials() {
+        let rule = gauss_legendre(16);
+        let wsum: f64 = rule.iter().map(|r| r.1).sum();
+        assert_rel(wsum, 2.0, 1e-15);
+        for k in 0..32 {
+            let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(k)).sum();
+            let want = if k % 2 == 1 {
+                0.0
+            } else {
+                2.0 / (k as f64 + 1.0)
+            };
+            assert!((got - want).abs() < 1e-15, "x^{k}: {got} vs {want}");
+        }
+        // Degree 32 is not integrated exactly by 16 points.
+        let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(32)).sum();
+        assert!((got - 2.0 / 33.0).abs() > 1e-12);
+    }
+
+    #[test]
+    fn every_gauss_legendre_rule_is_exact_to_degree_2n_minus_1() {
+        for n in 1..=24 {
+            let rule = gauss_legendre(n);
+            assert_eq!(rule.len(), n);
+            for (i, &(x, w)) in rule.iter().enumerate() {
+                assert!(x > -1.0 && x < 1.0 && w > 0.0, "n = {n}: {x}, {w}");
+                // Ascending and symmetric about 0.
+                assert!(i == 0 || rule[i - 1].0 < x, "n = {n}");
+                let mirror = rule[n - 1 - i];
+                assert!(mirror.0 + x == 0.0 || (mirror.0 + x).abs() < 1e-16, "n = {n}");
+                assert_eq!(mirror.1, w, "n = {n}");
+            }
+            for k in 0..2 * n as i32 {
+                let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(k)).sum();
+                let want = if k % 2 == 1 { 0.0 } else { 2.0 / (k as f64 + 1.0) };
+                assert!((got - want).abs() < 1e-14, "n = {n}, x^{k}: {got} vs {want}");
+            }
+        }
+        assert!(gauss_legendre(0).is_empty());
+        assert_eq!(gauss_legendre(1), vec![(0.0, 2.0)]);
+    }
+
+    #[test]
+    fn adaptive_legendre_integrates_known_integrals() {
+        let pi = std::f64::consts::PI;
+        assert_rel(adaptive_legendre(&f64::sin, 0.0, pi, 4), 2.0, 1e-14);
+        let e = std::f64::consts::E;
+        assert_rel(adaptive_legendre(&f64::exp, -1.0, 2.0, 1), e * e - 1.0 / e, 1e-14);
+        // An infinite derivative at 0 is resolved by bisection.
+        assert_rel(adaptive_legendre(&f64::sqrt, 0.0, 1.0, 1), 2.0 / 3.0, 1e-12);
+        // A polynomial of degree 31 is exact on a single panel.
+        assert_rel(adaptive_legendre(&|x: f64| x.powi(31), 0.0, 2.0, 1), 2f64.powi(32) / 32.0, 1e-14);
+        assert_eq!(adaptive_legendre(&|_| 0.0, 0.0, 1.0, 3), 0.0);
+    }
+
+    #[test]
+    fn gauss_jacobi_integrates_beta_moments_exactly() {
+        for (a, b) in [
+            (0.5, 0.5),
+            (0.3, 2.7),
+            (2.0, 5.0),
+            (1.0, 1.0),
+            (7.5, 0.2),
+            (0.05, 0.05),
+        ] {
+            let rule = gauss_jacobi_beta(a, b, 96);
+            assert!(rule
+                .iter()
+                .all(|&(y, w)| (0.0..=1.0).contains(&y) && w >= 0.0));
+            let mut want = 1.0;
+            for k in 0..40 {
+                let got: f64 = rule.iter().map(|&(y, w)| w * y.powi(k)).sum();
+                assert_rel(got, want, 1e-13);
+                want *= (a + k as f64) / (a + b + k as f64);
+            }
+        }
+    }
+
+    #[test]
+    fn gauss_jacobi_for_beta_1_1_is_gauss_legendre_on_the_unit_interval() {
+        for n in [1, 2, 5, 16] {
+            let jacobi = gauss_jacobi_beta(1.0, 1.0, n);
+            let legendre = gauss_legendre(n);
+            assert_eq!(jacobi.len(), n);
+            for (&(y, w), &(x, v)) in jacobi.iter().zip(&legendre) {
+                assert!((y - 0.5 * (1.0 + x)).abs() < 1e-14, "n = {n}: {y} vs {x}");
+                assert!((w - 0.5 * v).abs() < 1e-14, "n = {n}: {w} vs {v}");
+            }
+        }
+    }
+}
