@@ -1,0 +1,455 @@
+//! Prepared samplers ([`Sampler`]): a [`Param`] validated against its [`ValidRange`] by the
+//! truncation rule, drawing a layer of grains at once, and the exact mean, variance and
+//! expectations of the law it samples. [`UniformF64`] is the uniform law written out over raw bits.
+
+use rand_distr::{Beta, Distribution, Normal};
+
+use super::{NoiseError, Param, ValidRange};
+use crate::numerics::quadrature::{adaptive_legendre, gauss_jacobi_beta};
+use crate::numerics::special::{normal_mass, std_normal_pdf};
+use crate::rng::Draws;
+
+/// Smallest probability mass a truncated normal may keep inside its valid
+/// range; below it the parameter is refused (rejection would also need more
+/// than 1/MIN_ACCEPTANCE draws per sample).
+pub const MIN_ACCEPTANCE: f64 = 1e-3;
+
+impl Param {
+    /// Checks the parameter named `name` against its valid range, by the
+    /// truncation rule of the module documentation.
+    pub fn validate(&self, name: &str, range: ValidRange) -> Result<(), NoiseError> {
+        self.sampler(name, range).map(|_| ())
+    }
+
+    /// Validates the parameter (see [`Param::validate`]) and prepares a
+    /// sampler for it, to be built once per run.
+    pub fn sampler(&self, name: &str, range: ValidRange) -> Result<Sampler, NoiseError> {
+        self.check_form().map_err(|reason| NoiseError::Malformed {
+            name: name.to_string(),
+            reason,
+        })?;
+        let support_error = |lo: f64, hi: f64| NoiseError::SupportOutsideRange {
+            name: name.to_string(),
+            law: self.to_string(),
+            lo,
+            hi,
+            range,
+        };
+        let fixed = |value: f64| {
+            if range.contains(value) {
+                Ok(Kind::Fixed(value))
+            } else {
+                Err(NoiseError::OutOfRange {
+                    name: name.to_string(),
+                    value,
+                    range,
+                })
+            }
+        };
+        let kind = match *self {
+            Param::Fixed(x) => fixed(x)?,
+            Param::Uniform { lo, hi } if lo == hi => fixed(lo)?,
+            Param::Normal { mean, std: 0.0 } => fixed(mean)?,
+            Param::Uniform { lo, hi } => {
+                if !range.admits_support(lo, hi) {
+                    return Err(support_error(lo, hi));
+                }
+                Kind::Uniform {
+                    dist: UniformF64::new_inclusive(lo, hi).ok_or_else(|| {
+                        NoiseError::Malformed {
+                            name: name.to_string(),
+                            reason: format!("uniform [{lo}, {hi}]: not a finite, ordered range"),
+                        }
+                    })?,
+                    accept: Accept::new(range, lo, hi),
+                }
+            }
+            Param::Normal { mean, std } => {
+                let mass = normal_mass((range.lo() - mean) / std, (range.hi() - mean) / std);
+                if mass.is_nan() || mass < MIN_ACCEPTANCE {
+                    return Err(NoiseError::TruncationTooSevere {
+                        name: name.to_string(),
+                        law: self.to_string(),
+                        range,
+                        acceptance: mass,
+                        min: MIN_ACCEPTANCE,
+                    });
+                }
+                let (lo_c, hi_c) = range.closed_bounds();
+                Kind::Normal {
+                    dist: Normal::new(mean, std).map_err(|e| NoiseError::Malformed {
+                        name: name.to_string(),
+                        reason: format!("normal(mean = {mean}, std = {std}): {e}"),
+                    })?,
+                    accept: Accept {
+                        lo: lo_c,
+                        hi: hi_c,
+                        needed: range.lo().is_finite() || range.hi().is_finite(),
+                    },
+                    mean,
+                    std,
+                    mass,
+                }
+            }
+            Param::Beta { a, b, lo, hi } => {
+                if !range.admits_support(lo, hi) {
+                    return Err(support_error(lo, hi));
+                }
+                Kind::Beta {
+                    dist: Beta::new(a, b).map_err(|e| NoiseError::Malformed {
+                        name: name.to_string(),
+                        reason: format!("beta(a = {a}, b = {b}): {e}"),
+                    })?,
+                    lo,
+                    hi,
+                    width: hi - lo,
+                    accept: Accept::new(range, lo, hi),
+                }
+            }
+        };
+        Ok(Sampler {
+            param: *self,
+            range,
+            kind,
+        })
+    }
+}
+
+/// Closed acceptance bounds; `needed` is false when no draw can fall outside.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Accept {
+    lo: f64,
+    hi: f64,
+    pub(super) needed: bool,
+}
+
+impl Accept {
+    /// Acceptance for a law with support `[a, b]` inside the closure of
+    /// `range`: a check is needed only where the support touches an open end.
+    pub(super) fn new(range: ValidRange, a: f64, b: f64) -> Accept {
+        let (lo, hi) = range.closed_bounds();
+        Accept {
+            lo,
+            hi,
+            needed: (range.lo_open() && a <= range.lo()) || (range.hi_open() && b >= range.hi()),
+        }
+    }
+    #[inline(always)]
+    pub(super) fn ok(&self, x: f64) -> bool {
+        x >= self.lo && x <= self.hi
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Fixed(f64),
+    Uniform {
+        dist: UniformF64,
+        accept: Accept,
+    },
+    Normal {
+        dist: Normal<f64>,
+        accept: Accept,
+        mean: f64,
+        std: f64,
+        mass: f64,
+    },
+    Beta {
+        dist: Beta<f64>,
+        lo: f64,
+        hi: f64,
+        width: f64,
+        accept: Accept,
+    },
+}
+
+/// Uniform law on `[lo, hi]`, sampled exactly as `rand`'s `Uniform::new_inclusive(lo, hi)`
+/// (rand 0.10): 52 random bits make `v ∈ [0, 1)`, the draw is `v · scale + low`, with `scale` the
+/// largest value for which the draw never exceeds `hi`. Written out so that a whole layer can be
+/// filled from raw 64-bit values in one vectorised loop ([`Draws::fill_map`]); a test checks it
+/// against `rand`'s sampler.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UniformF64 {
+    low: f64,
+    scale: f64,
+}
+
+impl UniformF64 {
+    /// The law on `[lo, hi]` (`None` unless both are finite, `lo ≤ hi` and `hi − lo` is finite).
+    pub fn new_inclusive(lo: f64, hi: f64) -> Option<UniformF64> {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi && (hi - lo).is_finite()) {
+            return None;
+        }
+        let max_rand = 1.0 - f64::EPSILON;
+        let mut scale = (hi - lo) / max_rand;
+        while scale * max_rand + lo > hi {
+            scale = f64::from_bits(scale.to_bits() - 1);
+        }
+        Some(UniformF64 { low: lo, scale })
+    }
+
+    /// The draw made from the 64 random bits `u`.
+    #[inline(always)]
+    pub fn from_bits(&self, u: u64) -> f64 {
+        let v = f64::from_bits((u >> 12) | 0x3FF0_0000_0000_0000) - 1.0;
+        v * self.scale + self.low
+    }
+}
+
+/// A validated [`Param`] prepared for sampling over a whole run, with the
+/// exact statistics of the law it samples (the truncated law for a normal).
+#[derive(Debug, Clone, Copy)]
+pub struct Sampler {
+    param: Param,
+    range: ValidRange,
+    kind: Kind,
+}
+
+/// Draws from `draw` until `accept` holds (a no-op loop when not needed).
+#[inline(always)]
+fn draw_accepted(accept: Accept, mut draw: impl FnMut() -> f64) -> f64 {
+    loop {
+        let x = draw();
+        if accept.ok(x) {
+            return x;
+        }
+    }
+}
+
+impl Sampler {
+    /// A sampler that always gives `v` (and never touches a generator).
+    pub fn fixed(v: f64) -> Sampler {
+        Param::Fixed(v)
+            .sampler("fixed", ValidRange::REAL)
+            .expect("a finite fixed value is valid on the real line")
+    }
+
+    /// The parameter this sampler was built from.
+    pub fn param(&self) -> Param {
+        self.param
+    }
+    /// The valid range it was validated against.
+    pub fn range(&self) -> ValidRange {
+        self.range
+    }
+    /// Whether every draw gives the same value (no RNG is used then).
+    pub fn is_fixed(&self) -> bool {
+        matches!(self.kind, Kind::Fixed(_))
+    }
+    /// The value of a fixed parameter.
+    pub fn fixed_value(&self) -> Option<f64> {
+        match self.kind {
+            Kind::Fixed(x) => Some(x),
+            _ => None,
+        }
+    }
+    /// Probability mass of the untruncated law inside the valid range: below 1
+    /// only for a truncated normal (expected draws per sample = 1/acceptance).
+    pub fn acceptance(&self) -> f64 {
+        match self.kind {
+            Kind::Normal { mass, .. } => mass,
+            _ => 1.0,
+        }
+    }
+    /// The closed interval containing all samples (infinite ends possible for
+    /// a normal on an unbounded range).
+    pub fn support(&self) -> (f64, f64) {
+        match self.kind {
+            Kind::Fixed(x) => (x, x),
+            Kind::Uniform { .. } => match self.param {
+                Param::Uniform { lo, hi } => (lo, hi),
+                _ => unreachable!("uniform sampler from a uniform param"),
+            },
+            Kind::Normal { .. } => (self.range.lo(), self.range.hi()),
+            Kind::Beta { lo, hi, .. } => (lo, hi),
+        }
+    }
+
+    /// One draw. Consumes no randomness for a fixed parameter.
+    #[inline]
+    pub fn sample<R: Draws>(&self, rng: &mut R) -> f64 {
+        match self.kind {
+            Kind::Fixed(x) => x,
+            Kind::Uniform { dist, accept } => {
+                if accept.needed {
+                    draw_accepted(accept, || dist.from_bits(rng.next_u64()))
+                } else {
+                    dist.from_bits(rng.next_u64())
+                }
+            }
+            Kind::Normal { dist, accept, .. } => {
+                if accept.needed {
+                    draw_accepted(accept, || dist.sample(rng))
+                } else {
+                    dist.sample(rng)
+                }
+            }
+            Kind::Beta {
+                dist,
+                lo,
+                hi,
+                width,
+                accept,
+            } => {
+                let mut draw = || (lo + width * dist.sample(rng)).clamp(lo, hi);
+                if accept.needed {
+                    draw_accepted(accept, draw)
+                } else {
+                    draw()
+                }
+            }
+        }
+    }
+
+    /// Fills `out` with independent draws (one per grain of a layer), in
+    /// order; the values are exactly those of `out.len()` calls to
+    /// [`Sampler::sample`]. The law is dispatched once, outside the loop. (Always inlined, so the
+    /// loops are compiled for the caller's instruction set.)
+    #[inline(always)]
+    pub fn fill<R: Draws>(&self, rng: &mut R, out: &mut [f64]) {
+        match self.kind {
+            Kind::Fixed(x) => out.fill(x),
+            Kind::Uniform { dist, accept } => {
+                if accept.needed {
+                    for v in out {
+                        *v = draw_accepted(accept, || dist.from_bits(rng.next_u64()));
+                    }
+                } else {
+                    rng.fill_map(out, |u| dist.from_bits(u));
+                }
+            }
+            Kind::Normal { dist, accept, .. } => {
+                if accept.needed {
+                    for v in out {
+                        *v = draw_accepted(accept, || dist.sample(rng));
+                    }
+                } else {
+                    for v in out {
+                        *v = dist.sample(rng);
+                    }
+                }
+            }
+            Kind::Beta {
+                dist,
+                lo,
+                hi,
+                width,
+                accept,
+            } => {
+                if accept.needed {
+                    for v in out {
+                        *v =
+                            draw_accepted(accept, || (lo + width * dist.sample(rng)).clamp(lo, hi));
+                    }
+                } else {
+                    for v in out {
+                        *v = (lo + width * dist.sample(rng)).clamp(lo, hi);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Exact mean of the sampled law (closed form; for a truncated normal
+    /// `m + s (φ(α) − φ(β)) / Z`).
+    pub fn mean(&self) -> f64 {
+        match self.kind {
+            Kind::Fixed(x) => x,
+            Kind::Uniform { .. } => {
+                let (lo, hi) = self.support();
+                0.5 * (lo + hi)
+            }
+            Kind::Normal {
+                mean, std, mass, ..
+            } => {
+                let (al, be) = self.std_bounds(mean, std);
+                mean + std * (std_normal_pdf(al) - std_normal_pdf(be)) / mass
+            }
+            Kind::Beta { lo, width, .. } => {
+                let (a, b) = self.shapes();
+                lo + width * a / (a + b)
+            }
+        }
+    }
+
+    /// Exact variance of the sampled law (closed form; for a truncated normal
+    /// `s² [1 + (αφ(α) − βφ(β))/Z − ((φ(α) − φ(β))/Z)²]`).
+    pub fn variance(&self) -> f64 {
+        match self.kind {
+            Kind::Fixed(_) => 0.0,
+            Kind::Uniform { .. } => {
+                let (lo, hi) = self.support();
+                (hi - lo) * (hi - lo) / 12.0
+            }
+            Kind::Normal {
+                mean, std, mass, ..
+            } => {
+                let (al, be) = self.std_bounds(mean, std);
+                let xphi = |x: f64| {
+                    if x.is_finite() {
+                        x * std_normal_pdf(x)
+                    } else {
+                        0.0
+                    }
+                };
+                let d = (std_normal_pdf(al) - std_normal_pdf(be)) / mass;
+                std * std * (1.0 + (xphi(al) - xphi(be)) / mass - d * d)
+            }
+            Kind::Beta { width, .. } => {
+                let (a, b) = self.shapes();
+                width * width * a * b / ((a + b) * (a + b) * (a + b + 1.0))
+            }
+        }
+    }
+
+    /// E\[g(X)\] under the sampled law, by quadrature, to about 1e-12
+    /// relative for `g` smooth on the support:
+    ///
+    /// * uniform: adaptive Gauss–Legendre (16-point panels, bisected until two
+    ///   levels agree to 1e-14 of ∫|g|·density);
+    /// * truncated normal: the same on the truncated support intersected with
+    ///   `mean ± 40 std` (the density beyond is below the smallest f64),
+    ///   normalised by the same quadrature of the density;
+    /// * beta: 96-point Gauss–Jacobi for the weight `y^(a−1) (1−y)^(b−1)`, so
+    ///   endpoint singularities of the density are integrated exactly and only
+    ///   `g` needs to be smooth.
+    pub fn expect(&self, g: impl Fn(f64) -> f64) -> f64 {
+        match self.kind {
+            Kind::Fixed(x) => g(x),
+            Kind::Uniform { .. } => {
+                let (lo, hi) = self.support();
+                adaptive_legendre(&|x| g(x), lo, hi, 4) / (hi - lo)
+            }
+            Kind::Normal { mean, std, .. } => {
+                let lo = self.range.lo().max(mean - 40.0 * std);
+                let hi = self.range.hi().min(mean + 40.0 * std);
+                let panels = (((hi - lo) / std).ceil() as usize).clamp(4, 100);
+                let density = |x: f64| {
+                    let z = (x - mean) / std;
+                    (-0.5 * z * z).exp()
+                };
+                let num = adaptive_legendre(&|x| g(x) * density(x), lo, hi, panels);
+                let den = adaptive_legendre(&density, lo, hi, panels);
+                num / den
+            }
+            Kind::Beta { lo, width, .. } => {
+                let (a, b) = self.shapes();
+                gauss_jacobi_beta(a, b, 96)
+                    .iter()
+                    .map(|&(y, w)| w * g(lo + width * y))
+                    .sum()
+            }
+        }
+    }
+
+    fn shapes(&self) -> (f64, f64) {
+        match self.param {
+            Param::Beta { a, b, .. } => (a, b),
+            _ => unreachable!("beta sampler from a beta param"),
+        }
+    }
+
+    fn std_bounds(&self, mean: f64, std: f64) -> (f64, f64) {
+        ((self.range.lo() - mean) / std, (self.range.hi() - mean) / std)
+    }
+}
