@@ -11,6 +11,11 @@
 //! sampled, so every sampler also reports [`Sampler::mean`],
 //! [`Sampler::variance`] and [`Sampler::expect`] (E\[g(X)\] by quadrature).
 //!
+//! The code is split by concept: `range.rs` (valid ranges), `param.rs` (a parameter's law and
+//! its JSON), `sampler.rs` (validation by the truncation rule, sampling, exact statistics),
+//! `fractions.rs` (q-model fractions) and `error.rs`; the quadrature and special functions
+//! come from [`crate::numerics`].
+//!
 //! # Truncation rule
 //!
 //! * A fixed number must lie inside the valid range.

@@ -16,7 +16,7 @@ pub const MIN_ACCEPTANCE: f64 = 1e-3;
 
 impl Param {
     /// Checks the parameter named `name` against its valid range, by the
-    /// truncation rule of the module documentation.
+    /// truncation rule of the [module documentation](crate::noise).
     pub fn validate(&self, name: &str, range: ValidRange) -> Result<(), NoiseError> {
         self.sampler(name, range).map(|_| ())
     }
@@ -55,6 +55,8 @@ impl Param {
                     return Err(support_error(lo, hi));
                 }
                 Kind::Uniform {
+                    lo,
+                    hi,
                     dist: UniformF64::new_inclusive(lo, hi).ok_or_else(|| {
                         NoiseError::Malformed {
                             name: name.to_string(),
@@ -96,6 +98,8 @@ impl Param {
                     return Err(support_error(lo, hi));
                 }
                 Kind::Beta {
+                    a,
+                    b,
                     dist: Beta::new(a, b).map_err(|e| NoiseError::Malformed {
                         name: name.to_string(),
                         reason: format!("beta(a = {a}, b = {b}): {e}"),
@@ -144,6 +148,8 @@ impl Accept {
 enum Kind {
     Fixed(f64),
     Uniform {
+        lo: f64,
+        hi: f64,
         dist: UniformF64,
         accept: Accept,
     },
@@ -155,6 +161,8 @@ enum Kind {
         mass: f64,
     },
     Beta {
+        a: f64,
+        b: f64,
         dist: Beta<f64>,
         lo: f64,
         hi: f64,
@@ -256,10 +264,7 @@ impl Sampler {
     pub fn support(&self) -> (f64, f64) {
         match self.kind {
             Kind::Fixed(x) => (x, x),
-            Kind::Uniform { .. } => match self.param {
-                Param::Uniform { lo, hi } => (lo, hi),
-                _ => unreachable!("uniform sampler from a uniform param"),
-            },
+            Kind::Uniform { lo, hi, .. } => (lo, hi),
             Kind::Normal { .. } => (self.range.lo(), self.range.hi()),
             Kind::Beta { lo, hi, .. } => (lo, hi),
         }
@@ -270,7 +275,7 @@ impl Sampler {
     pub fn sample<R: Draws>(&self, rng: &mut R) -> f64 {
         match self.kind {
             Kind::Fixed(x) => x,
-            Kind::Uniform { dist, accept } => {
+            Kind::Uniform { dist, accept, .. } => {
                 if accept.needed {
                     draw_accepted(accept, || dist.from_bits(rng.next_u64()))
                 } else {
@@ -290,6 +295,7 @@ impl Sampler {
                 hi,
                 width,
                 accept,
+                ..
             } => {
                 let mut draw = || (lo + width * dist.sample(rng)).clamp(lo, hi);
                 if accept.needed {
@@ -309,7 +315,7 @@ impl Sampler {
     pub fn fill<R: Draws>(&self, rng: &mut R, out: &mut [f64]) {
         match self.kind {
             Kind::Fixed(x) => out.fill(x),
-            Kind::Uniform { dist, accept } => {
+            Kind::Uniform { dist, accept, .. } => {
                 if accept.needed {
                     for v in out {
                         *v = draw_accepted(accept, || dist.from_bits(rng.next_u64()));
@@ -335,6 +341,7 @@ impl Sampler {
                 hi,
                 width,
                 accept,
+                ..
             } => {
                 if accept.needed {
                     for v in out {
@@ -365,10 +372,9 @@ impl Sampler {
                 let (al, be) = self.std_bounds(mean, std);
                 mean + std * (std_normal_pdf(al) - std_normal_pdf(be)) / mass
             }
-            Kind::Beta { lo, width, .. } => {
-                let (a, b) = self.shapes();
-                lo + width * a / (a + b)
-            }
+            Kind::Beta {
+                a, b, lo, width, ..
+            } => lo + width * a / (a + b),
         }
     }
 
@@ -395,8 +401,7 @@ impl Sampler {
                 let d = (std_normal_pdf(al) - std_normal_pdf(be)) / mass;
                 std * std * (1.0 + (xphi(al) - xphi(be)) / mass - d * d)
             }
-            Kind::Beta { width, .. } => {
-                let (a, b) = self.shapes();
+            Kind::Beta { a, b, width, .. } => {
                 width * width * a * b / ((a + b) * (a + b) * (a + b + 1.0))
             }
         }
@@ -432,24 +437,19 @@ impl Sampler {
                 let den = adaptive_legendre(&density, lo, hi, panels);
                 num / den
             }
-            Kind::Beta { lo, width, .. } => {
-                let (a, b) = self.shapes();
-                gauss_jacobi_beta(a, b, 96)
-                    .iter()
-                    .map(|&(y, w)| w * g(lo + width * y))
-                    .sum()
-            }
-        }
-    }
-
-    fn shapes(&self) -> (f64, f64) {
-        match self.param {
-            Param::Beta { a, b, .. } => (a, b),
-            _ => unreachable!("beta sampler from a beta param"),
+            Kind::Beta {
+                a, b, lo, width, ..
+            } => gauss_jacobi_beta(a, b, 96)
+                .iter()
+                .map(|&(y, w)| w * g(lo + width * y))
+                .sum(),
         }
     }
 
     fn std_bounds(&self, mean: f64, std: f64) -> (f64, f64) {
-        ((self.range.lo() - mean) / std, (self.range.hi() - mean) / std)
+        (
+            (self.range.lo() - mean) / std,
+            (self.range.hi() - mean) / std,
+        )
     }
 }

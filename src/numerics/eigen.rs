@@ -71,7 +71,6 @@ pub fn symmetric_tridiagonal_eigen(d: &mut [f64], e: &mut [f64]) -> Vec<f64> {
     z
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -94,9 +93,15 @@ mod tests {
             let h = std::f64::consts::PI / (n + 1) as f64;
             for (k, &(l, z2)) in pairs.iter().enumerate() {
                 let t = (k + 1) as f64 * h;
-                assert!((l - (2.0 - 2.0 * t.cos())).abs() < 1e-14, "n = {n}, k = {k}: {l}");
+                assert!(
+                    (l - (2.0 - 2.0 * t.cos())).abs() < 1e-14,
+                    "n = {n}, k = {k}: {l}"
+                );
                 let want = 2.0 / (n + 1) as f64 * t.sin() * t.sin();
-                assert!((z2 - want).abs() < 1e-14, "n = {n}, k = {k}: {z2} vs {want}");
+                assert!(
+                    (z2 - want).abs() < 1e-14,
+                    "n = {n}, k = {k}: {z2} vs {want}"
+                );
             }
         }
     }

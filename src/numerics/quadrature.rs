@@ -138,7 +138,6 @@ pub fn gauss_jacobi_beta(a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
     rule
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,13 +180,23 @@ mod tests {
                 // Ascending and symmetric about 0.
                 assert!(i == 0 || rule[i - 1].0 < x, "n = {n}");
                 let mirror = rule[n - 1 - i];
-                assert!(mirror.0 + x == 0.0 || (mirror.0 + x).abs() < 1e-16, "n = {n}");
+                assert!(
+                    mirror.0 + x == 0.0 || (mirror.0 + x).abs() < 1e-16,
+                    "n = {n}"
+                );
                 assert_eq!(mirror.1, w, "n = {n}");
             }
             for k in 0..2 * n as i32 {
                 let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(k)).sum();
-                let want = if k % 2 == 1 { 0.0 } else { 2.0 / (k as f64 + 1.0) };
-                assert!((got - want).abs() < 1e-14, "n = {n}, x^{k}: {got} vs {want}");
+                let want = if k % 2 == 1 {
+                    0.0
+                } else {
+                    2.0 / (k as f64 + 1.0)
+                };
+                assert!(
+                    (got - want).abs() < 1e-14,
+                    "n = {n}, x^{k}: {got} vs {want}"
+                );
             }
         }
         assert!(gauss_legendre(0).is_empty());
@@ -199,11 +208,19 @@ mod tests {
         let pi = std::f64::consts::PI;
         assert_rel(adaptive_legendre(&f64::sin, 0.0, pi, 4), 2.0, 1e-14);
         let e = std::f64::consts::E;
-        assert_rel(adaptive_legendre(&f64::exp, -1.0, 2.0, 1), e * e - 1.0 / e, 1e-14);
+        assert_rel(
+            adaptive_legendre(&f64::exp, -1.0, 2.0, 1),
+            e * e - 1.0 / e,
+            1e-14,
+        );
         // An infinite derivative at 0 is resolved by bisection.
         assert_rel(adaptive_legendre(&f64::sqrt, 0.0, 1.0, 1), 2.0 / 3.0, 1e-12);
         // A polynomial of degree 31 is exact on a single panel.
-        assert_rel(adaptive_legendre(&|x: f64| x.powi(31), 0.0, 2.0, 1), 2f64.powi(32) / 32.0, 1e-14);
+        assert_rel(
+            adaptive_legendre(&|x: f64| x.powi(31), 0.0, 2.0, 1),
+            2f64.powi(32) / 32.0,
+            1e-14,
+        );
         assert_eq!(adaptive_legendre(&|_| 0.0, 0.0, 1.0, 3), 0.0);
     }
 

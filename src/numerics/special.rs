@@ -80,7 +80,6 @@ pub fn normal_mass(alpha: f64, beta: f64) -> f64 {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -61,7 +61,6 @@ fn fraction_values_are_stable() {
     assert_bits(&fractions(&QParam::Singular, 3, 4), &PIN_Q_SINGULAR);
 }
 
-
 // Values produced by stream(42, 0) with rand 0.10.5 / rand_distr 0.6.0.
 const PIN_Q_SCALAR: [f64; 4] = [
     0.531339953091422,
