@@ -14,6 +14,9 @@ use crate::rng::Draws;
 /// than 1/MIN_ACCEPTANCE draws per sample).
 pub const MIN_ACCEPTANCE: f64 = 1e-3;
 
+/// Nodes of the Gauss–Jacobi rule of [`Sampler::expect`] for a beta law.
+const BETA_NODES: usize = 96;
+
 impl Param {
     /// Checks the parameter named `name` against its valid range, by the
     /// truncation rule of the [module documentation](crate::noise).
@@ -96,6 +99,16 @@ impl Param {
             Param::Beta { a, b, lo, hi } => {
                 if !range.admits_support(lo, hi) {
                     return Err(support_error(lo, hi));
+                }
+                if gauss_jacobi_beta(a, b, BETA_NODES).is_none() {
+                    return Err(NoiseError::Malformed {
+                        name: name.to_string(),
+                        reason: format!(
+                            "beta(a = {a}, b = {b}): shape parameters this large make the \
+                             quadrature of its exact statistics overflow; use smaller shapes (a \
+                             beta law this concentrated is practically a fixed value)"
+                        ),
+                    });
                 }
                 Kind::Beta {
                     a,
@@ -439,10 +452,10 @@ impl Sampler {
             }
             Kind::Beta {
                 a, b, lo, width, ..
-            } => gauss_jacobi_beta(a, b, 96)
-                .iter()
-                .map(|&(y, w)| w * g(lo + width * y))
-                .sum(),
+            } => match gauss_jacobi_beta(a, b, BETA_NODES) {
+                Some(rule) => rule.iter().map(|&(y, w)| w * g(lo + width * y)).sum(),
+                None => f64::NAN, // refused when the sampler was built
+            },
         }
     }
 

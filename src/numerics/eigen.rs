@@ -10,11 +10,13 @@
 /// `e` must be as long as `d`; its last entry is not part of the matrix and, like the rest of
 /// `e`, is overwritten (used as workspace).
 ///
-/// # Panics
-/// If `d` is empty, `e` is shorter than `d`, or the iteration does not converge within 100
-/// sweeps for some eigenvalue (which happens only for non-finite entries).
-pub fn symmetric_tridiagonal_eigen(d: &mut [f64], e: &mut [f64]) -> Vec<f64> {
+/// `None` if `d` is empty, `e` is shorter than `d`, or the iteration does not converge within
+/// 100 sweeps for some eigenvalue (in practice: a non-finite entry).
+pub fn symmetric_tridiagonal_eigen(d: &mut [f64], e: &mut [f64]) -> Option<Vec<f64>> {
     let n = d.len();
+    if n == 0 || e.len() < n {
+        return None;
+    }
     let mut z = vec![0.0; n];
     z[0] = 1.0;
     for l in 0..n {
@@ -32,7 +34,9 @@ pub fn symmetric_tridiagonal_eigen(d: &mut [f64], e: &mut [f64]) -> Vec<f64> {
                 break;
             }
             iter += 1;
-            assert!(iter <= 100, "tridiagonal QL failed to converge");
+            if iter > 100 {
+                return None;
+            }
             let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
             let mut r = g.hypot(1.0);
             g = d[m] - d[l] + e[l] / (g + r.copysign(g));
@@ -68,7 +72,7 @@ pub fn symmetric_tridiagonal_eigen(d: &mut [f64], e: &mut [f64]) -> Vec<f64> {
             e[m] = 0.0;
         }
     }
-    z
+    Some(z)
 }
 
 #[cfg(test)]
@@ -78,7 +82,7 @@ mod tests {
     /// Eigenvalues with their squared first components, sorted by eigenvalue.
     fn solve(d: &[f64], e: &[f64]) -> Vec<(f64, f64)> {
         let (mut d, mut e) = (d.to_vec(), e.to_vec());
-        let z = symmetric_tridiagonal_eigen(&mut d, &mut e);
+        let z = symmetric_tridiagonal_eigen(&mut d, &mut e).expect("converges");
         let mut pairs: Vec<(f64, f64)> = d.iter().zip(&z).map(|(&l, &z)| (l, z * z)).collect();
         pairs.sort_by(|p, q| p.0.total_cmp(&q.0));
         pairs
@@ -118,7 +122,7 @@ mod tests {
     fn a_diagonal_matrix_is_left_alone() {
         let mut d = vec![3.0, -1.0, 7.0];
         let mut e = vec![0.0; 3];
-        let z = symmetric_tridiagonal_eigen(&mut d, &mut e);
+        let z = symmetric_tridiagonal_eigen(&mut d, &mut e).expect("converges");
         assert_eq!(d, [3.0, -1.0, 7.0]);
         assert_eq!(z, [1.0, 0.0, 0.0]);
     }
@@ -136,5 +140,13 @@ mod tests {
         // Σ λ_k z_k² is the (0, 0) entry of the matrix.
         let d00: f64 = pairs.iter().map(|p| p.0 * p.1).sum();
         assert!((d00 - d[0]).abs() < 1e-13, "{d00} vs {}", d[0]);
+    }
+
+    #[test]
+    fn bad_input_gives_none_instead_of_a_panic() {
+        assert!(symmetric_tridiagonal_eigen(&mut [], &mut []).is_none());
+        assert!(symmetric_tridiagonal_eigen(&mut [1.0, 2.0], &mut [0.5]).is_none());
+        let mut d = [1.0, f64::NAN, 2.0];
+        assert!(symmetric_tridiagonal_eigen(&mut d, &mut [0.5, 0.5, 0.0]).is_none());
     }
 }

@@ -108,10 +108,12 @@ pub fn adaptive_legendre(f: &dyn Fn(f64) -> f64, a: f64, b: f64, panels: usize) 
 /// (1−x)^α (1+x)^β), the weights the squared first components of its
 /// normalised eigenvectors; x is mapped to y = (1 + x)/2. Nodes in ascending order.
 ///
-/// # Panics
-/// If `n == 0`, or if the eigen-solver does not converge (see
-/// [`symmetric_tridiagonal_eigen`]).
-pub fn gauss_jacobi_beta(a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
+/// `None` if `n == 0` or the eigen-solver fails (see [`symmetric_tridiagonal_eigen`]): for
+/// shape parameters so large that the recurrence coefficients overflow.
+pub fn gauss_jacobi_beta(a: f64, b: f64, n: usize) -> Option<Vec<(f64, f64)>> {
+    if n == 0 {
+        return None;
+    }
     let (al, be) = (b - 1.0, a - 1.0);
     let ab = al + be;
     let mut diag = vec![0.0; n];
@@ -128,14 +130,14 @@ pub fn gauss_jacobi_beta(a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
         };
         off[k - 1] = b2.sqrt();
     }
-    let first = symmetric_tridiagonal_eigen(&mut diag, &mut off);
+    let first = symmetric_tridiagonal_eigen(&mut diag, &mut off)?;
     let mut rule: Vec<(f64, f64)> = diag
         .iter()
         .zip(&first)
         .map(|(&x, &z)| (0.5 * (1.0 + x), z * z))
         .collect();
     rule.sort_by(|p, q| p.0.total_cmp(&q.0));
-    rule
+    Some(rule)
 }
 
 #[cfg(test)]
@@ -234,7 +236,7 @@ mod tests {
             (7.5, 0.2),
             (0.05, 0.05),
         ] {
-            let rule = gauss_jacobi_beta(a, b, 96);
+            let rule = gauss_jacobi_beta(a, b, 96).expect("a rule");
             assert!(rule
                 .iter()
                 .all(|&(y, w)| (0.0..=1.0).contains(&y) && w >= 0.0));
@@ -250,7 +252,7 @@ mod tests {
     #[test]
     fn gauss_jacobi_for_beta_1_1_is_gauss_legendre_on_the_unit_interval() {
         for n in [1, 2, 5, 16] {
-            let jacobi = gauss_jacobi_beta(1.0, 1.0, n);
+            let jacobi = gauss_jacobi_beta(1.0, 1.0, n).expect("a rule");
             let legendre = gauss_legendre(n);
             assert_eq!(jacobi.len(), n);
             for (&(y, w), &(x, v)) in jacobi.iter().zip(&legendre) {
@@ -258,5 +260,12 @@ mod tests {
                 assert!((w - 0.5 * v).abs() < 1e-14, "n = {n}: {w} vs {v}");
             }
         }
+    }
+
+    #[test]
+    fn gauss_jacobi_refuses_what_it_cannot_build() {
+        assert!(gauss_jacobi_beta(2.0, 3.0, 0).is_none());
+        // (a − 1)² overflows: the Jacobi matrix is not finite.
+        assert!(gauss_jacobi_beta(1e300, 1.0, 96).is_none());
     }
 }

@@ -162,3 +162,17 @@ fn normal_is_truncated_and_refused_when_mostly_outside() {
     .validate("k", K)
     .is_err());
 }
+
+#[test]
+fn beta_shapes_too_large_for_the_quadrature_are_refused() {
+    // (a − 1)² overflows in the Gauss–Jacobi recurrence of `expect`: a clean refusal, not a panic.
+    let p = Param::Beta {
+        a: 1e300,
+        b: 1.0,
+        lo: 10.0,
+        hi: 60.0,
+    };
+    let e = p.validate("theta", THETA).unwrap_err();
+    assert!(matches!(e, NoiseError::Malformed { .. }), "{e}");
+    assert!(e.to_string().contains("smaller shapes"), "{e}");
+}
