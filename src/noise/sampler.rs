@@ -104,7 +104,7 @@ impl Param {
                     return Err(NoiseError::Malformed {
                         name: name.to_string(),
                         reason: format!(
-                            "beta(a = {a}, b = {b}): shape parameters this large make the \
+                            "beta shape parameters this large (a = {a:e}, b = {b:e}) make the \
                              quadrature of its exact statistics overflow; use smaller shapes (a \
                              beta law this concentrated is practically a fixed value)"
                         ),
