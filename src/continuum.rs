@@ -94,7 +94,8 @@ pub enum ContinuumError {
 /// Result type of this module.
 pub type ContinuumResult<T> = std::result::Result<T, ContinuumError>;
 
-fn finite(name: &'static str, value: f64) -> ContinuumResult<f64> {
+/// `value` if finite, else an [`ContinuumError::InvalidParameter`] naming it.
+pub fn finite(name: &'static str, value: f64) -> ContinuumResult<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -102,7 +103,8 @@ fn finite(name: &'static str, value: f64) -> ContinuumResult<f64> {
     }
 }
 
-fn positive(name: &'static str, value: f64) -> ContinuumResult<f64> {
+/// `value` if positive and finite, else an error naming it.
+pub fn positive(name: &'static str, value: f64) -> ContinuumResult<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
@@ -165,45 +167,6 @@ impl OslModel {
     /// Model from its two coefficients.
     pub fn new(eta: f64, mu: f64) -> Self {
         OslModel { eta, mu }
-    }
-
-    /// Symmetric two-neighbour rule (BCC) with bonds at `±theta` from the vertical:
-    /// `η = tan²θ`, `μ = 0`, characteristics `x = ±z tanθ`.
-    pub fn symmetric(theta: f64) -> Self {
-        let t = theta.tan();
-        OslModel {
-            eta: t * t,
-            mu: 0.0,
-        }
-    }
-
-    /// Asymmetric two-neighbour rule, left bond at `theta_l`, right bond at `theta_r`:
-    /// `η = tanθL tanθR`, `μ = tanθR − tanθL`, characteristics `x = +z tanθR`, `x = −z tanθL`.
-    pub fn asymmetric(theta_l: f64, theta_r: f64) -> Self {
-        let (tl, tr) = (theta_l.tan(), theta_r.tan());
-        OslModel {
-            eta: tl * tr,
-            mu: tr - tl,
-        }
-    }
-
-    /// Three-neighbour rule (`f2 = α (f1 + f3)`, outer bonds at `±theta`):
-    /// `η = c0² = tan²θ cosθ/(cosθ + α)`, `μ = 0`. See [`ThreeNeighbourLattice`] for the
-    /// discrete-lattice ray speed and width.
-    pub fn three_neighbour(theta: f64, alpha: f64) -> Self {
-        ThreeNeighbourLattice { theta, alpha }.continuum()
-    }
-
-    /// Rectified Trollope rule (`rules::TrollopeRectified`), diagonals at `±theta`, share `k`:
-    /// `η = tan²θ/k`, `μ = −tanθ (1−k)/k`, characteristics `λ+ = tanθ` (outward diagonal) and
-    /// `λ− = −tanθ/k`; the same continuum as the asymmetric rule with `tanθR = tanθ`,
-    /// `tanθL = tanθ/k`. `k = 1` is the symmetric rule.
-    pub fn trollope_rectified(theta: f64, k: f64) -> Self {
-        let t = theta.tan();
-        OslModel {
-            eta: t * t / k,
-            mu: -t * (1.0 - k) / k,
-        }
     }
 
     /// Fixed principal axes (FPA) for angle of repose `phi`: `η = 1`, `μ = −2 tanφ`.
@@ -295,7 +258,7 @@ impl OslModel {
 /// the free surface `x = ±chi z'` of the wedge. The line is `x' = b + slope z'` with
 /// `b = x − slope z`; it meets the right surface if `b ≥ 0`, the left one otherwise.
 /// Requires `chi − slope > 0` (if `b > 0`) or `chi + slope > 0` (if `b < 0`).
-fn surface_entry_depth(x: f64, z: f64, slope: f64, chi: f64) -> f64 {
+pub fn surface_entry_depth(x: f64, z: f64, slope: f64, chi: f64) -> f64 {
     let b = x - slope * z;
     if b >= 0.0 {
         b / (chi - slope)
@@ -673,112 +636,10 @@ pub fn point_response_poured(
     }
 }
 
-/// The three-neighbour rule (Claudin et al. 1998) on its lattice: columns spaced `tanθ`
-/// per layer (unit layer spacing), neighbours below-left, below and below-right, vertical
-/// force `f2 = α (f1 + f3)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ThreeNeighbourLattice {
-    /// Angle of the outer bonds from the vertical.
-    pub theta: f64,
-    /// Ratio α of the vertical bond force to the sum of the outer bond forces.
-    pub alpha: f64,
-}
-
-impl ThreeNeighbourLattice {
-    /// `a = α/(cosθ + α)`: the fraction of the vertical load sent down the vertical bond.
-    pub fn a(&self) -> f64 {
-        self.alpha / (self.theta.cos() + self.alpha)
-    }
-
-    /// Lattice ray speed `√(1 − a)` columns per layer (*derived* in `PHYSICS.md`; confirmed
-    /// by this module's tests from the small-k expansion and a direct lattice recursion).
-    pub fn ray_speed_columns(&self) -> f64 {
-        (1.0 - self.a()).sqrt()
-    }
-
-    /// Growth of each ray's variance, `a/2` columns² per layer (deterministic lattice, no
-    /// noise; *derived* in `PHYSICS.md`, confirmed by this module's tests).
-    pub fn variance_rate_columns2(&self) -> f64 {
-        0.5 * self.a()
-    }
-
-    /// Predicted mean position (columns from the load column) of the right ray `n` layers
-    /// below a point load: `n √(1 − a)` (the left ray is its mirror image). Asymptotic:
-    /// exact up to an `n`-independent offset.
-    pub fn ray_mean_columns(&self, n: f64) -> f64 {
-        n * self.ray_speed_columns()
-    }
-
-    /// Predicted variance (columns²) of each ray `n` layers below a point load: `n a/2`,
-    /// up to an `n`-independent offset.
-    pub fn ray_variance_columns2(&self, n: f64) -> f64 {
-        n * self.variance_rate_columns2()
-    }
-
-    /// Continuum wave speed `c0 = tanθ √(1 − a)` (`c0² = tan²θ cosθ/(cosθ + α)`).
-    pub fn c0(&self) -> f64 {
-        self.theta.tan() * self.ray_speed_columns()
-    }
-
-    /// The continuum OSL model: `η = c0²`, `μ = 0`.
-    pub fn continuum(&self) -> OslModel {
-        let t = self.theta.tan();
-        OslModel {
-            eta: t * t * self.theta.cos() / (self.theta.cos() + self.alpha),
-            mu: 0.0,
-        }
-    }
-}
-
-/// Trollope's "clastic discontinua" rule (not an OSL model: three characteristic directions,
-/// the two diagonals `dx/dz = ±tanθ` and the horizontal).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct TrollopeModel {
-    /// Angle of the diagonal contacts from the vertical.
-    pub theta: f64,
-    /// Share parameter, `0 < k ≤ 1` (`k = 1` is the symmetric rule).
-    pub k: f64,
-}
-
-impl TrollopeModel {
-    fn check(&self, chi: f64) -> ContinuumResult<f64> {
-        positive("theta", self.theta)?;
-        if !(self.k > 0.0 && self.k <= 1.0) {
-            return Err(ContinuumError::InvalidParameter {
-                name: "k",
-                value: self.k,
-            });
-        }
-        positive("chi", chi)?;
-        let t = self.theta.tan();
-        if !(t > 0.0 && t < chi) {
-            return Err(ContinuumError::RayOutsidePile { slope: t, chi });
-        }
-        Ok(t)
-    }
-}
-
-/// Continuum stress of a Trollope wedge, with its three force-chain families.
-///
-/// Each diagonal family is a stress `τ e⊗e` along its direction, so a family carrying
-/// vertical flux `F` contributes `σzz = F`, `σxz = ±T F`, `σxx = T² F`; the horizontal chains
-/// contribute `σxx = r`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct TrollopeStress {
-    /// Vertical force flux (per unit length) carried by the down-right diagonals (slope `+T`).
-    pub down_right: f64,
-    /// Vertical force flux carried by the down-left diagonals (slope `−T`).
-    pub down_left: f64,
-    /// Horizontal force per unit depth carried along the rows (`r`).
-    pub horizontal: f64,
-    /// Total stress: `σzz = F_dr + F_dl`, `σxz = T (F_dr − F_dl)`, `σxx = T² σzz + r`.
-    pub stress: Stress,
-}
-
 /// Exact integral, upward along the line of slope `slope` through `(x, z)` to the free
 /// surface, of a source per unit depth equal to `src_right` for `x' > 0` and `src_left`
 /// for `x' < 0` (the line crosses `x' = 0` at most once).
-fn integrate_upward(x: f64, z: f64, slope: f64, chi: f64, src_left: f64, src_right: f64) -> f64 {
+pub fn integrate_upward(x: f64, z: f64, slope: f64, chi: f64, src_left: f64, src_right: f64) -> f64 {
     let z_entry = surface_entry_depth(x, z, slope, chi);
     let b = x - slope * z;
     let mut cuts = vec![z_entry, z];
@@ -797,100 +658,8 @@ fn integrate_upward(x: f64, z: f64, slope: f64, chi: f64, src_left: f64, src_rig
         .sum()
 }
 
-/// Stress at `(x, z)` in a Trollope wedge, by integrating along its three characteristic
-/// directions from the free surface.
-///
-/// In the continuum (per unit area, `PHYSICS.md` item 4) the weight `ρg` enters the
-/// *outward* diagonal (pointing away from the centreline) with vertical share `1/(1+k)` and
-/// the inward one with `k/(1+k)` (forces `1/[c(1+k)]`, `k/[c(1+k)]` along the bonds), while
-/// the horizontal row force grows by `(1 − k) T ρg/(1+k)` per unit length from the free
-/// surface toward the centreline. This is exactly what force balance requires. Both halves
-/// meet at `x = 0` with equal `r` (the wedge is symmetric, so the centre row is balanced).
-pub fn trollope_wedge_stress(
-    model: &TrollopeModel,
-    chi: f64,
-    rho_g: f64,
-    x: f64,
-    z: f64,
-) -> ContinuumResult<TrollopeStress> {
-    let t = model.check(chi)?;
-    finite("rho_g", rho_g)?;
-    finite("x", x)?;
-    finite("z", z)?;
-    Ok(trollope_unchecked(model.k, t, chi, rho_g, x, z))
-}
-
-fn trollope_unchecked(k: f64, t: f64, chi: f64, rho_g: f64, x: f64, z: f64) -> TrollopeStress {
-    if z <= 0.0 || x.abs() > chi * z {
-        return TrollopeStress {
-            down_right: 0.0,
-            down_left: 0.0,
-            horizontal: 0.0,
-            stress: Stress::default(),
-        };
-    }
-    let outward = rho_g / (1.0 + k);
-    let inward = rho_g * k / (1.0 + k);
-    // Down-right chains are outward in the right half, inward in the left half.
-    let down_right = integrate_upward(x, z, t, chi, inward, outward);
-    let down_left = integrate_upward(x, z, -t, chi, outward, inward);
-    // Row force: integrate dr = (1−k) T ρg/(1+k) dx' from the surface x' = ±χz to x.
-    let horizontal = (1.0 - k) * t * rho_g / (1.0 + k) * (chi * z - x.abs());
-    let szz = down_right + down_left;
-    TrollopeStress {
-        down_right,
-        down_left,
-        horizontal,
-        stress: Stress {
-            szz,
-            sxz: t * (down_right - down_left),
-            sxx: t * t * szz + horizontal,
-        },
-    }
-}
-
-/// Base profile of a Trollope wedge of height `height`: [`trollope_wedge_stress`] at each
-/// `x` of `xs`.
-pub fn trollope_wedge_base_profile(
-    model: &TrollopeModel,
-    chi: f64,
-    rho_g: f64,
-    height: f64,
-    xs: &[f64],
-) -> ContinuumResult<Vec<TrollopeStress>> {
-    positive("height", height)?;
-    xs.iter()
-        .map(|&x| trollope_wedge_stress(model, chi, rho_g, x, height))
-        .collect()
-}
-
-/// Closed form of `PHYSICS.md` (*derived* there, confirmed by this module's tests) for `σzz`
-/// at depth `h` in a Trollope wedge, `T = tanθ < χ`:
-/// `ρg [2kχh/(χ+T) + (1−k)|x|/T]/(1+k)` for `|x| ≤ Th` (a V-shaped dip for `k < 1`),
-/// `ρg (χh − |x|)[1/(χ−T) + k/(χ+T)]/(1+k)` for `Th ≤ |x| ≤ χh`, zero outside.
-pub fn trollope_wedge_szz(
-    model: &TrollopeModel,
-    chi: f64,
-    rho_g: f64,
-    x: f64,
-    h: f64,
-) -> ContinuumResult<f64> {
-    let t = model.check(chi)?;
-    let k = model.k;
-    finite("rho_g", rho_g)?;
-    positive("h", h)?;
-    let xa = finite("x", x)?.abs();
-    Ok(if xa > chi * h {
-        0.0
-    } else if xa <= t * h {
-        rho_g * (2.0 * k * chi * h / (chi + t) + (1.0 - k) * xa / t) / (1.0 + k)
-    } else {
-        rho_g * (chi * h - xa) * (1.0 / (chi - t) + k / (chi + t)) / (1.0 + k)
-    })
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use approx::{assert_abs_diff_eq, assert_relative_eq};
 
@@ -908,7 +677,7 @@ mod tests {
         ]
     }
 
-    fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    pub(crate) fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
         (0..n)
             .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
             .collect()
@@ -955,36 +724,6 @@ mod tests {
     }
 
     #[test]
-    fn continuum_constructors() {
-        let (th, al) = (35.0 * DEG, 0.4);
-        let lat = ThreeNeighbourLattice {
-            theta: th,
-            alpha: al,
-        };
-        let m = OslModel::three_neighbour(th, al);
-        let t = th.tan();
-        assert_relative_eq!(
-            m.eta,
-            t * t * th.cos() / (th.cos() + al),
-            max_relative = 1e-15
-        );
-        assert_eq!(m.mu, 0.0);
-        assert_relative_eq!(lat.a(), al / (th.cos() + al), max_relative = 1e-15);
-        assert_relative_eq!(
-            m.eta,
-            (t * lat.ray_speed_columns()).powi(2),
-            max_relative = 1e-14
-        );
-        assert_relative_eq!(m.slopes().0, lat.c0(), max_relative = 1e-14);
-        assert!(lat.c0() < t);
-        let f = OslModel::fpa(30.0 * DEG);
-        assert_eq!(f.eta, 1.0);
-        assert_relative_eq!(f.mu, -2.0 * (30.0 * DEG).tan(), max_relative = 1e-15);
-        let s = OslModel::symmetric(30.0 * DEG);
-        assert_relative_eq!(s.eta, 1.0 / 3.0, max_relative = 1e-14);
-    }
-
-    #[test]
     fn continuum_wedge_validity() {
         // Sieved: both rays inside the pile.
         let m = OslModel::symmetric(40.0 * DEG); // c0 = 0.839
@@ -1010,7 +749,7 @@ mod tests {
     /// Checks force balance, the closure and the free-surface conditions of a stress field by
     /// central differences away from the kinks (the field is piecewise linear, so the
     /// differences are exact up to rounding).
-    fn check_pde<F: Fn(f64, f64) -> Stress>(
+    pub(crate) fn check_pde<F: Fn(f64, f64) -> Stress>(
         field: F,
         closure: impl Fn(f64, f64, Stress) -> f64,
         chi: f64,
@@ -1123,7 +862,7 @@ mod tests {
             }
         }
         // The three-neighbour continuum is the symmetric rule with c0 = tanθ √(1 − a).
-        let lat = ThreeNeighbourLattice {
+        let lat = crate::rules::ThreeNeighbourLattice {
             theta: 35.0 * DEG,
             alpha: 0.4,
         };
@@ -1459,172 +1198,8 @@ mod tests {
     }
 
     #[test]
-    fn continuum_three_neighbour_lattice_rays() {
-        // Direct recursion of the discrete rule on its lattice: grain (n, j) pushes f1 onto
-        // (n+1, j−1) along (−sinθ, cosθ), f2 = α(f1+f3) onto (n+1, j) along (0, 1) and f3
-        // onto (n+1, j+1) along (sinθ, cosθ), with f1 + f3 = Fz/(cosθ+α), f3 − f1 = Fx/sinθ.
-        for (theta, alpha) in [(30.0 * DEG, 0.5), (40.0 * DEG, 0.2), (25.0 * DEG, 1.5)] {
-            let lat = ThreeNeighbourLattice { theta, alpha };
-            let (s, c) = (theta.sin(), theta.cos());
-            let n_max = 1200usize;
-            let w = 2 * n_max + 3;
-            let mid = n_max + 1;
-            let mut fx = vec![0.0; w];
-            let mut fz = vec![0.0; w];
-            fz[mid] = 1.0;
-            let mut moments = Vec::new();
-            for n in 1..=n_max {
-                let mut nfx = vec![0.0; w];
-                let mut nfz = vec![0.0; w];
-                for j in 1..w - 1 {
-                    let sum = fz[j] / (c + alpha);
-                    let diff = fx[j] / s;
-                    let (f1, f3) = (0.5 * (sum - diff), 0.5 * (sum + diff));
-                    let f2 = alpha * sum;
-                    nfx[j - 1] -= f1 * s;
-                    nfz[j - 1] += f1 * c;
-                    nfz[j] += f2;
-                    nfx[j + 1] += f3 * s;
-                    nfz[j + 1] += f3 * c;
-                }
-                fx = nfx;
-                fz = nfz;
-                if n == n_max / 2 || n == n_max {
-                    // Right ray: a window of ±10 predicted standard deviations around its
-                    // predicted centre (the load left between the rays, ~1e-5, would
-                    // otherwise dominate the variance through its large lever arm).
-                    let centre = lat.ray_mean_columns(n as f64);
-                    let half_w = 10.0 * lat.ray_variance_columns2(n as f64).sqrt() + 5.0;
-                    let (mut m0, mut m1, mut m2) = (0.0, 0.0, 0.0);
-                    for (j, f) in fz.iter().enumerate().skip(mid + 1) {
-                        let col = (j - mid) as f64;
-                        if (col - centre).abs() > half_w {
-                            continue;
-                        }
-                        m0 += f;
-                        m1 += f * col;
-                        m2 += f * col * col;
-                    }
-                    let mean = m1 / m0;
-                    moments.push((n as f64, m0, mean, m2 / m0 - mean * mean));
-                }
-            }
-            let total: f64 = fz.iter().sum();
-            assert_relative_eq!(total, 1.0, max_relative = 1e-12);
-            let (n1, w1, mean1, var1) = moments[0];
-            let (n2, w2, mean2, var2) = moments[1];
-            // Each ray carries half the vertical load.
-            assert_abs_diff_eq!(w1, 0.5, epsilon = 1e-10);
-            assert_abs_diff_eq!(w2, 0.5, epsilon = 1e-10);
-            let speed = (mean2 - mean1) / (n2 - n1);
-            let var_rate = (var2 - var1) / (n2 - n1);
-            assert_relative_eq!(speed, lat.ray_speed_columns(), max_relative = 1e-10);
-            assert_relative_eq!(var_rate, lat.variance_rate_columns2(), max_relative = 1e-8);
-            // Absolute predictions agree up to an n-independent offset.
-            assert!((mean2 - lat.ray_mean_columns(n2)).abs() < 0.5);
-            assert!((var2 - lat.ray_variance_columns2(n2)).abs() < 0.5);
-        }
-    }
-
-    /// Force balance of the Trollope continuum stress (no OSL closure: σxx = T²σzz + r with an
-    /// independent row force r).
-    #[test]
-    fn continuum_trollope_force_balance_and_total() {
-        for (theta, k, chi) in [
-            (30.0 * DEG, 0.5, 1.0),
-            (20.0 * DEG, 0.2, 0.6),
-            (35.0 * DEG, 1.0, 1.3),
-        ] {
-            let m = TrollopeModel { theta, k };
-            let t = theta.tan();
-            let rho_g = 1.6;
-            check_pde(
-                |x, z| trollope_wedge_stress(&m, chi, rho_g, x, z).unwrap().stress,
-                |x, z, s| {
-                    let r = trollope_wedge_stress(&m, chi, rho_g, x, z)
-                        .unwrap()
-                        .horizontal;
-                    t * t * s.szz + r
-                },
-                chi,
-                rho_g,
-                &[t, -t],
-            );
-            for h in [0.5, 2.0] {
-                let n = 40001;
-                let xs = linspace(-chi * h, chi * h, n);
-                let p = trollope_wedge_base_profile(&m, chi, rho_g, h, &xs).unwrap();
-                let dx = 2.0 * chi * h / (n - 1) as f64;
-                let fz: f64 = p
-                    .windows(2)
-                    .map(|q| 0.5 * (q[0].stress.szz + q[1].stress.szz) * dx)
-                    .sum();
-                let fx: f64 = p
-                    .windows(2)
-                    .map(|q| 0.5 * (q[0].stress.sxz + q[1].stress.sxz) * dx)
-                    .sum();
-                assert_relative_eq!(fz, rho_g * chi * h * h, max_relative = 1e-7);
-                assert_abs_diff_eq!(fx, 0.0, epsilon = 1e-9);
-                // Horizontal chains: zero at the surface, (1−k)Tρgχh/(1+k) at the centre.
-                assert_abs_diff_eq!(p[0].horizontal, 0.0, epsilon = 1e-12);
-                assert_relative_eq!(
-                    p[n / 2].horizontal,
-                    (1.0 - k) * t * rho_g * chi * h / (1.0 + k),
-                    max_relative = 1e-12,
-                    epsilon = 1e-15
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn continuum_trollope_reproduces_closed_form_and_dip() {
-        for (theta, k, chi) in [
-            (30.0 * DEG, 0.5, 1.0),
-            (20.0 * DEG, 0.2, 0.6),
-            (35.0 * DEG, 0.9, 1.3),
-            (30.0 * DEG, 1.0, 1.0),
-        ] {
-            let m = TrollopeModel { theta, k };
-            let t = theta.tan();
-            for h in [0.5, 1.0, 4.0] {
-                let rho_g = 1.3;
-                let xs = linspace(-1.05 * chi * h, 1.05 * chi * h, 211);
-                let p = trollope_wedge_base_profile(&m, chi, rho_g, h, &xs).unwrap();
-                for (x, s) in xs.iter().zip(&p) {
-                    let exact = trollope_wedge_szz(&m, chi, rho_g, *x, h).unwrap();
-                    assert_abs_diff_eq!(s.stress.szz, exact, epsilon = 1e-9);
-                    if k == 1.0 {
-                        let sym = symmetric_wedge_szz(t, chi, rho_g, *x, h).unwrap();
-                        assert_abs_diff_eq!(s.stress.szz, sym, epsilon = 1e-9);
-                        assert_abs_diff_eq!(s.horizontal, 0.0, epsilon = 1e-15);
-                    }
-                }
-                let centre = trollope_wedge_szz(&m, chi, rho_g, 0.0, h).unwrap();
-                let at_ray = trollope_wedge_szz(&m, chi, rho_g, t * h, h).unwrap();
-                if k < 1.0 {
-                    // V-shaped dip: slope (1−k)/(T(1+k)) ρg.
-                    assert!(centre < at_ray);
-                    assert_relative_eq!(
-                        (at_ray - centre) / (t * h),
-                        rho_g * (1.0 - k) / (t * (1.0 + k)),
-                        max_relative = 1e-12
-                    );
-                } else {
-                    assert_relative_eq!(centre, at_ray, max_relative = 1e-12);
-                }
-            }
-        }
-        assert!(
-            trollope_wedge_szz(&TrollopeModel { theta: 0.5, k: 0.0 }, 1.0, 1.0, 0.0, 1.0).is_err()
-        );
-        assert!(
-            trollope_wedge_szz(&TrollopeModel { theta: 0.9, k: 0.5 }, 1.0, 1.0, 0.0, 1.0).is_err()
-        );
-    }
-
-    #[test]
     fn continuum_serializes() {
+        use crate::rules::{trollope_wedge_stress, ThreeNeighbourLattice, TrollopeModel};
         let m = OslModel::fpa(30.0 * DEG);
         let s = wedge_stress(&m, Construction::Poured, 1.7, 1.0, 0.2, 1.0).unwrap();
         let rays = point_response_poured(&m, 0.3, 0.0, 1.0, 2.0).unwrap();

@@ -11,18 +11,12 @@
 //! thread count, any split into shards (`--shard K/N` + `merge`) and any interruption (`--resume`).
 //! The rounding is below 1e-20 of the total load for every realistic run.
 
-use crate::noise::{QParam, Sampler};
 use crate::propagation::{propagate_without_field, Domain, Outcome, Profile, PropagationError};
 use crate::report::{write_atomic, ReportError};
 use crate::rng::block_stream;
 use crate::rules::Force;
-use crate::rules::{
-    Kernel, NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,
-    NoisyTwoNeighbour,
-};
-use crate::scenario::{
-    Construction, LatticeSpec, RuleSpec, Scenario, ScenarioError, ALPHA_RANGE, ANGLE_RANGE, K_RANGE,
-};
+use crate::rules::{Kernel, KernelVisitor, NoisyPlan};
+use crate::scenario::{Construction, LatticeSpec, Scenario, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -344,68 +338,30 @@ impl MomentScales {
 }
 
 /// The noisy kernels of a scenario, prepared once per run.
-#[derive(Clone)]
-enum NoisyPlan {
-    Two(Sampler, Sampler, bool, bool),
-    Three(Sampler, Sampler),
-    Trollope(f64, Sampler),
-    Q2(crate::noise::FractionSampler, bool),
-    Q3(crate::noise::FractionSampler, bool),
-}
-
-fn sampler(key: &str, p: &crate::noise::Param, range: crate::noise::ValidRange) -> Sampler {
-    p.sampler(&format!("rule.{key}"), range)
-        .expect("validated parameter")
-}
-
-impl NoisyPlan {
-    fn new(sc: &Scenario) -> NoisyPlan {
-        let sieved = matches!(
-            sc.lattice,
-            LatticeSpec::Wedge {
-                construction: Construction::Sieved,
-                ..
-            }
-        );
-        match &sc.rule {
-            RuleSpec::Symmetric { theta_deg } => {
-                let s = sampler("theta_deg", theta_deg, ANGLE_RANGE);
-                NoisyPlan::Two(s, s, true, false)
-            }
-            RuleSpec::Asymmetric {
-                theta_left_deg,
-                theta_right_deg,
-            } => NoisyPlan::Two(
-                sampler("theta_left_deg", theta_left_deg, ANGLE_RANGE),
-                sampler("theta_right_deg", theta_right_deg, ANGLE_RANGE),
-                false,
-                sieved,
-            ),
-            RuleSpec::ThreeNeighbour { theta_deg, alpha } => NoisyPlan::Three(
-                sampler("theta_deg", theta_deg, ANGLE_RANGE),
-                sampler("alpha", alpha, ALPHA_RANGE),
-            ),
-            RuleSpec::TrollopeRectified { .. } => {
-                unreachable!("validation refuses a noisy trollope_rectified rule")
-            }
-            RuleSpec::Trollope { theta_deg, k } => NoisyPlan::Trollope(
-                RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians(),
-                sampler("k", k, K_RANGE),
-            ),
-            RuleSpec::QModel { neighbours, q } => {
-                let f = q_sampler(q, *neighbours);
-                if *neighbours == 2 {
-                    NoisyPlan::Q2(f, sieved)
-                } else {
-                    NoisyPlan::Q3(f, sieved)
-                }
-            }
+fn noisy_plan(sc: &Scenario) -> Result<NoisyPlan, ScenarioError> {
+    let sieved = matches!(
+        sc.lattice,
+        LatticeSpec::Wedge {
+            construction: Construction::Sieved,
+            ..
         }
-    }
+    );
+    Ok(sc.rule.noisy_plan(sieved)?)
 }
 
-fn q_sampler(q: &QParam, n: usize) -> crate::noise::FractionSampler {
-    q.sampler(n).expect("validated fractions")
+/// Runs one realisation with the kernels a [`NoisyPlan`] builds.
+struct Realise<'a> {
+    domain: &'a Domain,
+    sc: &'a Scenario,
+    rng: &'a mut crate::rng::BlockRng,
+}
+
+impl KernelVisitor for Realise<'_> {
+    type Output = Result<Outcome, PropagationError>;
+    fn visit<K: Kernel>(self, k: [K; 2]) -> Self::Output {
+        // the ensemble averages profiles: no realisation needs a stress field
+        propagate_without_field(self.domain, self.sc, k, Some(self.rng))
+    }
 }
 
 /// What the ensemble records per realisation.
@@ -521,63 +477,11 @@ fn realisation(
     index: u64,
 ) -> Result<Outcome, PropagationError> {
     let mut rng = block_stream(sc.seed, index);
-    fn go<K: Kernel>(
-        d: &Domain,
-        sc: &Scenario,
-        k: [K; 2],
-        rng: &mut crate::rng::BlockRng,
-    ) -> Result<Outcome, PropagationError> {
-        // the ensemble averages profiles: no realisation needs a stress field
-        propagate_without_field(d, sc, k, Some(rng))
-    }
-    match plan.clone() {
-        NoisyPlan::Two(l, r, tied, sieved) => go(
-            domain,
-            sc,
-            [
-                NoisyTwoNeighbour::new(l, r, tied, false),
-                NoisyTwoNeighbour::new(l, r, tied, sieved),
-            ],
-            &mut rng,
-        ),
-        NoisyPlan::Three(t, a) => match NoisyAlphaThreeNeighbour::new(t, a) {
-            // a fixed angle: the down-left bond has a fixed direction
-            Some(k) => go(domain, sc, [k.clone(), k], &mut rng),
-            None => go(
-                domain,
-                sc,
-                [
-                    NoisyThreeNeighbour::new(t, a),
-                    NoisyThreeNeighbour::new(t, a),
-                ],
-                &mut rng,
-            ),
-        },
-        NoisyPlan::Trollope(t, k) => go(
-            domain,
-            sc,
-            [NoisyTrollope::new(t, k), NoisyTrollope::new(t, k)],
-            &mut rng,
-        ),
-        NoisyPlan::Q2(q, sieved) => go(
-            domain,
-            sc,
-            [
-                NoisyQModel::<2>::new(q.clone(), false),
-                NoisyQModel::<2>::new(q, sieved),
-            ],
-            &mut rng,
-        ),
-        NoisyPlan::Q3(q, sieved) => go(
-            domain,
-            sc,
-            [
-                NoisyQModel::<3>::new(q.clone(), false),
-                NoisyQModel::<3>::new(q, sieved),
-            ],
-            &mut rng,
-        ),
-    }
+    plan.with_kernel(Realise {
+        domain,
+        sc,
+        rng: &mut rng,
+    })
 }
 
 /// The scenario an ensemble actually propagates: profiles for the histogram layer added.
@@ -754,7 +658,7 @@ pub fn run(
     sc.validate()?;
     let rec_sc = recording_scenario(sc);
     let domain = Domain::new(&rec_sc);
-    let plan = NoisyPlan::new(sc);
+    let plan = noisy_plan(sc)?;
     // A probe realisation fixes the site grids and the total load (both deterministic).
     let probe =
         realisation(&rec_sc, &domain, &plan, 0).map_err(|e| EnsembleError::Realisation {
@@ -960,7 +864,7 @@ pub fn merge(parts: &[Partial]) -> Result<Partial, EnsembleError> {
 pub fn finish(sc: &Scenario, p: &Partial) -> Result<EnsembleOutcome, EnsembleError> {
     let rec_sc = recording_scenario(sc);
     let domain = Domain::new(&rec_sc);
-    let plan = NoisyPlan::new(sc);
+    let plan = noisy_plan(sc)?;
     // The geometry (positions, cell widths, total load) is the same in every realisation.
     let mut o =
         realisation(&rec_sc, &domain, &plan, 0).map_err(|e| EnsembleError::Realisation {

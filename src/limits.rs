@@ -21,16 +21,12 @@
 //!   closed form (no loop over layers). The CLI refuses a run above [`MAX_SECONDS`],
 //!   [`MAX_MEMORY_BYTES`] or [`MAX_OUTPUT_BYTES`] unless given `--force`.
 
-use crate::noise::Param;
-use crate::scenario::{LatticeSpec, RuleSpec, Scenario, Symmetry, ANGLE_RANGE};
+pub use crate::rules::conditioning::CONDITION_MAX;
+use crate::rules::{RuleError, RuleSpec};
+use crate::scenario::{LatticeSpec, Scenario, Symmetry};
 use serde::Serialize;
 use thiserror::Error;
 
-/// Largest accepted condition number of a rule's decomposition.
-///
-/// Measured (README, "Hard cases"): on a walled slab with a horizontal point load the conservation
-/// error reaches 1.3e-12 at κ ≈ 950 (Trollope, θ = 89.94°) but stays below 6e-13 for κ ≤ 500.
-pub const CONDITION_MAX: f64 = 500.0;
 
 /// Largest estimated run time without `--force`, seconds.
 pub const MAX_SECONDS: f64 = 1800.0;
@@ -83,139 +79,22 @@ pub struct CostEstimate {
     pub seconds: f64,
 }
 
-/// The worst-case interval of a parameter (see the module documentation).
-fn span(p: &Param) -> (f64, f64) {
-    match *p {
-        Param::Fixed(v) => (v, v),
-        Param::Uniform { lo, hi } | Param::Beta { lo, hi, .. } => (lo, hi),
-        Param::Normal { mean, std } => (mean - 5.0 * std, mean + 5.0 * std),
-    }
-}
-
-/// An angle's worst-case interval in degrees, clipped to (0°, 90°).
-fn angle_span(p: &Param) -> (f64, f64) {
-    let (a, b) = span(p);
-    (a.max(ANGLE_RANGE.lo()), b.min(ANGLE_RANGE.hi()))
-}
-
-fn inv(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0 / x
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// 1/sin of an angle in degrees, worst over the interval `[a, b]` (1/sin is convex on (0°, 180°),
-/// so the worst value is at an end).
-fn inv_sin_worst(a: f64, b: f64) -> f64 {
-    inv(a.to_radians().sin()).max(inv(b.to_radians().sin()))
-}
-
-/// The condition number κ of a rule's decomposition (see the module documentation), at the worst
-/// values its parameters can take.
+/// Condition number of a rule's decomposition (see the module documentation; each rule computes
+/// its own, [`crate::rules::Rule::condition_number`]).
 pub fn condition_number(rule: &RuleSpec) -> f64 {
-    match rule {
-        RuleSpec::Symmetric { theta_deg } => {
-            let (a, b) = angle_span(theta_deg);
-            inv_sin_worst(2.0 * a, 2.0 * b)
-        }
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => {
-            let (la, lb) = angle_span(theta_left_deg);
-            let (ra, rb) = angle_span(theta_right_deg);
-            inv_sin_worst(la + ra, lb + rb)
-        }
-        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
-            let (a, b) = angle_span(theta_deg);
-            let (alpha_lo, _) = span(alpha);
-            inv(a.to_radians().sin()).max(inv(b.to_radians().cos() + alpha_lo.max(0.0)))
-        }
-        RuleSpec::Trollope { theta_deg, .. } | RuleSpec::TrollopeRectified { theta_deg, .. } => {
-            let (a, b) = angle_span(theta_deg);
-            inv(a.to_radians().sin()).max(inv(b.to_radians().cos()))
-        }
-        RuleSpec::QModel { .. } => 1.0,
-    }
+    rule.condition_number()
 }
 
-/// Check a rule's conditioning: `Err((key, value, allowed))` names the parameter to change.
-pub fn check_conditioning(rule: &RuleSpec) -> Result<f64, (String, String, String)> {
-    let kappa = condition_number(rule);
-    if kappa <= CONDITION_MAX {
-        return Ok(kappa);
-    }
-    // Angles at which 1/sin reaches the limit.
-    let a_min = (1.0 / CONDITION_MAX).asin().to_degrees();
-    let what = format!(
-        "the decomposition's condition number is {kappa:.3e}, above the limit {CONDITION_MAX:e} (bond forces, and their rounding errors, would be amplified that much)"
-    );
-    let fmt = |p: &Param| p.to_string();
-    Err(match rule {
-        RuleSpec::Symmetric { theta_deg } => (
-            "rule.theta_deg".into(),
-            fmt(theta_deg),
-            format!(
-                "{what}: κ = 1/sin(2θ); the two bonds are nearly parallel. Keep θ within [{:.6}°, {:.6}°]",
-                a_min / 2.0,
-                90.0 - a_min / 2.0
-            ),
-        ),
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => (
-            "rule.theta_left_deg + rule.theta_right_deg".into(),
-            format!("{} + {}", fmt(theta_left_deg), fmt(theta_right_deg)),
-            format!(
-                "{what}: κ = 1/sin(θL + θR); the two bonds are nearly parallel. Keep θL + θR within [{:.6}°, {:.6}°]",
-                a_min,
-                180.0 - a_min
-            ),
-        ),
-        RuleSpec::ThreeNeighbour { theta_deg, alpha } => (
-            "rule.theta_deg".into(),
-            format!("{} (alpha = {})", fmt(theta_deg), fmt(alpha)),
-            format!(
-                "{what}: κ = max(1/sin θ, 1/(cos θ + α)). Keep θ ≥ {a_min:.6}° (and, with α near 0, θ ≤ {:.6}°)",
-                90.0 - a_min
-            ),
-        ),
-        RuleSpec::Trollope { theta_deg, .. } | RuleSpec::TrollopeRectified { theta_deg, .. } => (
-            "rule.theta_deg".into(),
-            fmt(theta_deg),
-            format!(
-                "{what}: κ = max(1/sin θ, 1/cos θ). Keep θ within [{a_min:.6}°, {:.6}°]",
-                90.0 - a_min
-            ),
-        ),
-        RuleSpec::QModel { .. } => unreachable!("the q-model has κ = 1"),
-    })
-}
-
-/// Horizontal spacing of grains in a layer, from the nominal rule (closed form, as the lattice).
-fn spacing(rule: &RuleSpec) -> f64 {
-    let t = |p: &Param| RuleSpec::nominal(p, ANGLE_RANGE).to_radians().tan();
-    match rule {
-        RuleSpec::Symmetric { theta_deg } => 2.0 * t(theta_deg),
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => t(theta_left_deg) + t(theta_right_deg),
-        RuleSpec::ThreeNeighbour { theta_deg, .. } => t(theta_deg),
-        RuleSpec::Trollope { theta_deg, .. } | RuleSpec::TrollopeRectified { theta_deg, .. } => {
-            2.0 * t(theta_deg)
-        }
-        RuleSpec::QModel { .. } => 1.0,
-    }
+/// [`condition_number`] if it is at most [`CONDITION_MAX`], else the error that says which
+/// parameters to change and their admissible interval.
+pub fn check_conditioning(rule: &RuleSpec) -> Result<f64, RuleError> {
+    rule.check_conditioning()
 }
 
 /// Estimate a (validated) scenario's cost in closed form.
 pub fn estimate(sc: &Scenario) -> CostEstimate {
     let layers = sc.lattice.layers() as f64;
-    let s = spacing(&sc.rule);
+    let s = sc.rule.shape().map_or(f64::NAN, |shape| shape.spacing);
     let half = sc.lattice.symmetry() == Symmetry::Half;
     // grains in layer n, as a function of n
     let row = |n: f64| -> f64 {

@@ -10,41 +10,22 @@
 //! expansion of each eigenvalue `λ(k) ≈ exp(−i v k − D k²)` gives each mean ray's speed `v`
 //! (horizontal distance per layer) and diffusion constant `D` (its variance grows by `2D` per layer).
 
-use crate::noise::Sampler;
 use crate::propagation::{propagate_with, Domain, Outcome, Profile, PropagationError};
-use crate::rules::{
-    LatticeShape, LinearCoefs, LinearKernel, QModel, QModel2, QModel3, ThreeNeighbour, Trollope,
-    TwoNeighbour,
-};
-use crate::scenario::{
-    Construction, LatticeSpec, RuleSpec, Scenario, ALPHA_RANGE, ANGLE_RANGE, K_RANGE,
-};
+use crate::rules::rule::MeanResponse;
+use crate::rules::{LatticeShape, LinearCoefs, LinearKernel, RuleError};
+use crate::scenario::{Construction, LatticeSpec, Scenario};
 use serde::Serialize;
-
-fn sampler(p: &crate::noise::Param, range: crate::noise::ValidRange) -> Sampler {
-    p.sampler("rule", range).expect("validated parameter")
-}
-
-/// Entry-wise expectation of `f(params)` over independent draws of two samplers.
-fn expect2(a: &Sampler, b: &Sampler, f: &dyn Fn(f64, f64) -> LinearCoefs) -> LinearCoefs {
-    let n = LinearCoefs::default().to_vec().len();
-    let mut out = vec![0.0; n];
-    // Entries that vanish for the nominal values vanish for all values (they are structural zeros).
-    let probe = f(a.mean(), b.mean()).to_vec();
-    for (e, o) in out.iter_mut().enumerate() {
-        if probe[e] == 0.0 && f(a.support().0, b.support().1).to_vec()[e] == 0.0 {
-            continue;
-        }
-        *o = a.expect(|x| b.expect(|y| f(x, y).to_vec()[e]));
-    }
-    LinearCoefs::from_slice(&out)
-}
 
 /// Exact mean coefficients of the rule of each part (right part, left/mirrored part).
 ///
 /// `trollope_rectified` (whose row force enters the incident sum, beyond a [`LinearCoefs`]) has
 /// fixed parameters only; it is given its own coefficients, which describe its diagonals only.
-pub fn mean_coefs(sc: &Scenario) -> [LinearCoefs; 2] {
+pub fn mean_coefs(sc: &Scenario) -> Result<[LinearCoefs; 2], RuleError> {
+    Ok(mean_of(sc)?.coefs)
+}
+
+/// The rule's exact mean recursion (coefficients and linear-kernel shape).
+fn mean_of(sc: &Scenario) -> Result<MeanResponse, RuleError> {
     let sieved = matches!(
         sc.lattice,
         LatticeSpec::Wedge {
@@ -52,69 +33,7 @@ pub fn mean_coefs(sc: &Scenario) -> [LinearCoefs; 2] {
             ..
         }
     );
-    let fixed = |v: f64| Sampler::fixed(v);
-    match &sc.rule {
-        RuleSpec::Symmetric { theta_deg } => {
-            let s = sampler(theta_deg, ANGLE_RANGE);
-            let c = expect2(&s, &fixed(0.0), &|t, _| {
-                let t = t.to_radians();
-                LinearCoefs::of(&TwoNeighbour::new(t, t))
-            });
-            [c, c]
-        }
-        RuleSpec::Asymmetric {
-            theta_left_deg,
-            theta_right_deg,
-        } => {
-            let (l, r) = (
-                sampler(theta_left_deg, ANGLE_RANGE),
-                sampler(theta_right_deg, ANGLE_RANGE),
-            );
-            let c = expect2(&l, &r, &|a, b| {
-                LinearCoefs::of(&TwoNeighbour::new(a.to_radians(), b.to_radians()))
-            });
-            let m = if sieved {
-                expect2(&l, &r, &|a, b| {
-                    LinearCoefs::of(&TwoNeighbour::new(b.to_radians(), a.to_radians()))
-                })
-            } else {
-                c
-            };
-            [c, m]
-        }
-        RuleSpec::ThreeNeighbour { theta_deg, alpha } => {
-            let (t, a) = (sampler(theta_deg, ANGLE_RANGE), sampler(alpha, ALPHA_RANGE));
-            let c = expect2(&t, &a, &|x, y| {
-                LinearCoefs::of(&ThreeNeighbour::new(x.to_radians(), y))
-            });
-            [c, c]
-        }
-        RuleSpec::TrollopeRectified { theta_deg, k } => {
-            let c = LinearCoefs::of(&crate::rules::TrollopeRectified::new(
-                RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians(),
-                RuleSpec::nominal(k, K_RANGE),
-            ));
-            [c, c]
-        }
-        RuleSpec::Trollope { theta_deg, k } => {
-            let t = RuleSpec::nominal(theta_deg, ANGLE_RANGE).to_radians();
-            let ks = sampler(k, K_RANGE);
-            let c = expect2(&ks, &fixed(0.0), &|k, _| {
-                LinearCoefs::of(&Trollope::new(t, k))
-            });
-            [c, c]
-        }
-        RuleSpec::QModel { neighbours, .. } => {
-            let q = sc.rule.q_mean_fractions().expect("validated q");
-            let m = QModel::new(&q);
-            let l = if sieved { m.mirrored() } else { m };
-            if *neighbours == 2 {
-                [LinearCoefs::of(&QModel2(m)), LinearCoefs::of(&QModel2(l))]
-            } else {
-                [LinearCoefs::of(&QModel3(m)), LinearCoefs::of(&QModel3(l))]
-            }
-        }
-    }
+    sc.rule.mean_response(sieved)
 }
 
 /// The exact ensemble-mean outcome: the engine run with the averaged coefficients.
@@ -125,21 +44,16 @@ pub fn exact_mean(sc: &Scenario) -> Result<Outcome, PropagationError> {
         return crate::propagation::propagate(sc);
     }
     let d = Domain::new(sc);
-    let [c0, c1] = mean_coefs(sc);
-    match &sc.rule {
-        RuleSpec::ThreeNeighbour { .. } => propagate_with(
+    let m = mean_of(sc).map_err(crate::scenario::ScenarioError::from)?;
+    let [c0, c1] = m.coefs;
+    match (m.bonds, m.row) {
+        (3, _) => propagate_with(
             &d,
             sc,
             [LinearKernel::<3, false>(c0), LinearKernel::<3, false>(c1)],
             None,
         ),
-        RuleSpec::QModel { neighbours: 3, .. } => propagate_with(
-            &d,
-            sc,
-            [LinearKernel::<3, false>(c0), LinearKernel::<3, false>(c1)],
-            None,
-        ),
-        RuleSpec::Trollope { .. } => propagate_with(
+        (_, true) => propagate_with(
             &d,
             sc,
             [LinearKernel::<2, true>(c0), LinearKernel::<2, true>(c1)],
@@ -243,13 +157,11 @@ pub fn symbol_rays(
 
 /// Mean rays of a scenario's rule (right part's rule, own coordinates = real for x > 0).
 pub fn mean_rays(sc: &Scenario) -> Vec<RayTheory> {
-    let [c, _] = mean_coefs(sc);
+    let Ok(m) = mean_of(sc) else {
+        return Vec::new();
+    };
     let shape = crate::propagation::Domain::new(sc).parts[0].shape;
-    match &sc.rule {
-        RuleSpec::ThreeNeighbour { .. } => symbol_rays(&c, &shape, 3, false),
-        RuleSpec::QModel { neighbours, .. } => symbol_rays(&c, &shape, *neighbours, true),
-        _ => symbol_rays(&c, &shape, 2, false),
-    }
+    symbol_rays(&m.coefs[0], &shape, m.bonds, m.scalar)
 }
 
 /// Zeroth, first and second moments `(Σ f, Σ f x, Σ f x²)` of the vertical force of each lobe of a
@@ -376,5 +288,5 @@ pub fn mc_lobe_stats(mean: &[f64; 3], cov: &[[f64; 3]; 3], n: u64) -> LobeStats 
 
 /// Whether a kernel is scalar (the q-model), whose response is a single diffusing peak.
 pub fn is_scalar(sc: &Scenario) -> bool {
-    matches!(sc.rule, RuleSpec::QModel { .. })
+    sc.rule.is_scalar()
 }

@@ -26,14 +26,15 @@
 //!   where its row force ends (the left wall of a slab, the centreline of a wedge);
 //! - `q_model`: one ray along the mean drift Σ q_j dx_j per layer (vertical for symmetric q).
 
-use crate::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
+use crate::continuum::{self, Construction as CConstruction};
+use crate::rules::rule::{Continuum, RayQuery};
 use crate::plot::{
     heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
     Ray, Series, PALETTE,
 };
 use crate::propagation::{Outcome, Profile};
 use crate::report::HistogramDoc;
-use crate::scenario::{Construction, LatticeSpec, NominalRule, RuleSpec, Scenario};
+use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario};
 use crate::theory;
 use std::path::{Path, PathBuf};
 
@@ -70,19 +71,15 @@ pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>
         Construction::Sieved => CConstruction::Sieved,
         Construction::Poured => CConstruction::Poured,
     };
-    let model = match sc.rule.nominal_rule() {
-        NominalRule::Symmetric { theta } => OslModel::symmetric(theta),
-        NominalRule::Asymmetric { theta_l, theta_r } => OslModel::asymmetric(theta_l, theta_r),
-        NominalRule::ThreeNeighbour { theta, alpha } => OslModel::three_neighbour(theta, alpha),
-        NominalRule::TrollopeRectified { theta, k } => OslModel::trollope_rectified(theta, k),
-        NominalRule::Trollope { theta, k } => {
-            let m = TrollopeModel { theta, k };
+    let model = match sc.rule.continuum().ok()? {
+        Continuum::Osl(m) => m,
+        Continuum::Wedge(m) => {
             return xs
                 .iter()
-                .map(|&x| continuum::trollope_wedge_szz(&m, chi, 1.0, x, h).ok())
+                .map(|&x| m.closed_szz(chi, 1.0, x, h).ok())
                 .collect();
         }
-        NominalRule::QModel { .. } => return None,
+        Continuum::NoWedge { .. } => return None,
     };
     continuum::wedge_base_profile(&model, c, chi, 1.0, h, xs)
         .ok()
@@ -91,7 +88,7 @@ pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>
 
 /// True for a point-load response: weightless grains, no overload, exactly one point load.
 pub fn is_point_response(sc: &Scenario) -> bool {
-    sc.load.grain_weight == 0.0 && sc.load.overload == 0.0 && sc.load.point_loads.len() == 1
+    sc.load.is_point_response()
 }
 
 /// Profile layers recorded for the response heat map: up to [`HEATMAP_LAYERS`] evenly spaced
@@ -310,84 +307,35 @@ pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
                 m(r.speed),
             ));
         }
-        if let RuleSpec::Trollope { .. } = sc.rule {
+        if sc.rule.row_force_k().is_some() {
             rays.push(row_ray(x0, z0, row_end, sc));
         }
         return rays;
     }
-    let osl = |model: OslModel, what: [&str; 2]| -> Vec<Ray> {
-        let (lp, lm) = model.slopes();
-        [(lp, what[0]), (lm, what[1])]
-            .iter()
-            .map(|&(s, w)| Ray::new(format!("{w}: dx/dz = {}", fmt_slope(m(s))), x0, z0, m(s)))
-            .collect()
+    // The rays of the open medium (the picture mirrors them and ends the row itself).
+    let q = RayQuery {
+        x0,
+        fx: load.fx,
+        fz: load.fz,
+        depth: 1.0,
+        poured: false,
+        in_wedge: false,
+        via_weight: load.via == LoadVia::Weight,
+        bond_dx: crate::propagation::Domain::new(sc).parts[0].shape.bond_dx,
     };
-    match sc.rule.nominal_rule() {
-        NominalRule::Symmetric { theta } => {
-            osl(OslModel::symmetric(theta), ["ray +tan θ", "ray −tan θ"])
-        }
-        NominalRule::Asymmetric { theta_l, theta_r } => osl(
-            OslModel::asymmetric(theta_l, theta_r),
-            ["ray +tan θR", "ray −tan θL"],
-        ),
-        NominalRule::ThreeNeighbour { theta, alpha } => osl(
-            OslModel::three_neighbour(theta, alpha),
-            ["ray +c0", "ray −c0"],
-        ),
-        NominalRule::TrollopeRectified { theta, k } => osl(
-            OslModel::trollope_rectified(theta, k),
-            ["outward diagonal +tan θ", "inward ray −tan θ/k"],
-        ),
-        NominalRule::Trollope { theta, k } => {
-            let t = theta.tan();
-            if load.via == crate::scenario::LoadVia::Contacts {
-                // Pushes through the upper contacts are carried straight on: two equal
-                // diagonals, no row force.
-                for s in [t, -t] {
-                    rays.push(Ray::new(
-                        format!("diagonal {}: half the load", fmt_slope(m(s))),
-                        x0,
-                        z0,
-                        m(s),
-                    ));
-                }
-                return rays;
-            }
-            // Extra weight: 1/(1+k) of it down the outward diagonal, k/(1+k) down the inward
-            // one, (1−k) tan θ/(1+k) horizontally along its row.
-            rays.push(Ray::new(
-                format!("diagonal {}: 1/(1+k) of the load", fmt_slope(m(t))),
-                x0,
-                z0,
-                m(t),
-            ));
-            rays.push(Ray::new(
-                format!("diagonal {}: k/(1+k)", fmt_slope(m(-t))),
-                x0,
-                z0,
-                m(-t),
-            ));
-            let mut row = row_ray(x0, z0, row_end, sc);
-            row.name = format!(
-                "{}: (1−k)tanθ/(1+k) = {:.3}",
-                row.name,
-                (1.0 - k) * t / (1.0 + k)
-            );
-            rays.push(row);
-            rays
-        }
-        NominalRule::QModel { q } => {
-            // Mean horizontal step per layer: Σ q_j dx_j over the bonds to the lower neighbours.
-            let shape = crate::propagation::Domain::new(sc).parts[0].shape;
-            let drift: f64 = q.iter().zip(shape.bond_dx).map(|(qj, dx)| qj * dx).sum();
-            vec![Ray::new(
-                format!("mean drift: dx/dz = {}", fmt_slope(m(drift))),
-                x0,
-                z0,
-                m(drift),
-            )]
-        }
+    let Ok(p) = sc.rule.point_rays(&q) else {
+        return rays;
+    };
+    for r in &p.rays {
+        let name = r.label.replace("{slope}", &fmt_slope(m(r.slope)));
+        rays.push(Ray::new(name, x0, z0, m(r.slope)));
     }
+    if let Some(label) = p.row.and_then(|r| r.label) {
+        let mut row = row_ray(x0, z0, row_end, sc);
+        row.name = format!("{}: {label}", row.name);
+        rays.push(row);
+    }
+    rays
 }
 
 fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Scenario) -> Ray {
@@ -515,8 +463,8 @@ fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -
         sc.load.grain_weight > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0;
     if pure_weight {
         return continuum_wedge_szz(sc, &p.x, p.z).map(|t| {
-            let name = match sc.rule {
-                RuleSpec::Trollope { .. } => "continuum (Trollope closed form)",
+            let name = match sc.rule.continuum() {
+                Ok(Continuum::Wedge(m)) => m.picture_name(),
                 _ => "continuum OSL",
             };
             (name.to_string(), t.iter().map(|v| v * rho_g).collect())
@@ -741,17 +689,10 @@ fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<P
     // The theory on a fine grid (the q-model's mean-field law), else at the bin centres.
     let vmax = h.edges.last().copied().unwrap_or(1.0);
     let fine: Vec<f64> = (0..=400).map(|i| vmax * i as f64 / 400.0).collect();
-    let smooth: Option<Vec<f64>> = match &sc.rule {
-        RuleSpec::QModel {
-            neighbours,
-            q: crate::noise::QParam::UniformSimplex,
-        } => Some(
-            fine.iter()
-                .map(|&v| crate::ensemble::q_model_load_density(*neighbours, v))
-                .collect(),
-        ),
-        _ => None,
-    };
+    let smooth: Option<Vec<f64>> = sc
+        .rule
+        .load_density()
+        .map(|(_, density)| fine.iter().map(|&v| density(v)).collect());
     let theory_name = h
         .theory_name
         .as_deref()

@@ -318,21 +318,9 @@ impl ResultDoc {
             let width = spec.max / spec.bins as f64;
             let total = c.counts.iter().sum::<u64>() + c.overflow + c.negative;
             let v: Vec<f64> = (0..spec.bins).map(|j| (j as f64 + 0.5) * width).collect();
-            let (theory, theory_name) = match &sc.rule {
-                crate::scenario::RuleSpec::QModel {
-                    neighbours,
-                    q: crate::noise::QParam::UniformSimplex,
-                } => (
-                    Some(
-                        v.iter()
-                            .map(|&x| crate::ensemble::q_model_load_density(*neighbours, x))
-                            .collect(),
-                    ),
-                    Some(format!(
-                        "q-model mean field, q uniform on the simplex: P(v) = N^N v^(N-1) e^(-Nv)/(N-1)!, N = {neighbours}"
-                    )),
-                ),
-                _ => (None, None),
+            let (theory, theory_name) = match sc.rule.load_density() {
+                Some((name, density)) => (Some(v.iter().map(|&x| density(x)).collect()), Some(name)),
+                None => (None, None),
             };
             HistogramDoc {
                 layer: spec.layer,

@@ -16,7 +16,8 @@
 //! s.validate().unwrap();
 //! ```
 
-use crate::noise::{Param, QParam, ValidRange};
+use crate::rules::registry::{split_kind, variant};
+use crate::rules::rule::{LoadFacts, RuleError, Scene, SceneKind};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
@@ -58,6 +59,16 @@ pub enum ScenarioError {
         /// What is allowed.
         allowed: String,
     },
+}
+
+impl From<RuleError> for ScenarioError {
+    fn from(e: RuleError) -> Self {
+        ScenarioError::Invalid {
+            key: e.key,
+            value: e.value,
+            allowed: e.allowed,
+        }
+    }
 }
 
 fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ScenarioError {
@@ -203,244 +214,10 @@ impl LatticeSpec {
     }
 }
 
-/// The force-transfer rule, spelt as in the seed paper's appendix.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum RuleSpec {
-    /// Symmetric two-neighbour rule (BCC): bonds at ±θ.
-    Symmetric {
-        /// Bond angle from the vertical, degrees (a number or a distribution).
-        theta_deg: Param,
-    },
-    /// Asymmetric two-neighbour rule: left bond at θL, right bond at θR.
-    Asymmetric {
-        /// Left bond angle from the vertical, degrees.
-        theta_left_deg: Param,
-        /// Right bond angle from the vertical, degrees.
-        theta_right_deg: Param,
-    },
-    /// Three-neighbour rule: diagonals at ±θ and a vertical bond with f2 = α (f1 + f3).
-    ThreeNeighbour {
-        /// Diagonal angle from the vertical, degrees.
-        theta_deg: Param,
-        /// Vertical share α ≥ 0.
-        alpha: Param,
-    },
-    /// Trollope's rule.
-    Trollope {
-        /// Diagonal angle from the vertical, degrees.
-        theta_deg: Param,
-        /// Share k in (0, 1].
-        k: Param,
-    },
-    /// Rectified Trollope rule: the vector sum of every force on the grain is split by Trollope's
-    /// shares (an OSL model, see `rules::TrollopeRectified`).
-    TrollopeRectified {
-        /// Diagonal angle from the vertical, degrees.
-        theta_deg: Param,
-        /// Share k in (0, 1].
-        k: Param,
-    },
-    /// Scalar q-model.
-    QModel {
-        /// Number of lower neighbours (2 or 3).
-        neighbours: usize,
-        /// Fractions passed to each neighbour.
-        q: QParam,
-    },
-}
-
-/// A rule with plain numbers: the nominal values of its parameters (the number itself, or the mean
-/// of its law), angles in radians. The lattice geometry and deterministic runs use it.
-#[derive(Clone, Debug, PartialEq)]
-pub enum NominalRule {
-    /// Symmetric two-neighbour rule.
-    Symmetric {
-        /// Bond angle, radians.
-        theta: f64,
-    },
-    /// Asymmetric two-neighbour rule.
-    Asymmetric {
-        /// Left bond angle, radians.
-        theta_l: f64,
-        /// Right bond angle, radians.
-        theta_r: f64,
-    },
-    /// Three-neighbour rule.
-    ThreeNeighbour {
-        /// Diagonal angle, radians.
-        theta: f64,
-        /// Vertical share.
-        alpha: f64,
-    },
-    /// Trollope's rule.
-    Trollope {
-        /// Diagonal angle, radians.
-        theta: f64,
-        /// Share k.
-        k: f64,
-    },
-    /// Rectified Trollope rule.
-    TrollopeRectified {
-        /// Diagonal angle, radians.
-        theta: f64,
-        /// Share k.
-        k: f64,
-    },
-    /// Scalar q-model.
-    QModel {
-        /// Mean fractions, leftmost first.
-        q: Vec<f64>,
-    },
-}
-
-/// Valid range of a bond angle, degrees from the vertical.
-pub const ANGLE_RANGE: ValidRange = ValidRange::open(0.0, 90.0);
-/// Valid range of the three-neighbour rule's vertical share α.
-pub const ALPHA_RANGE: ValidRange = ValidRange::at_least(0.0);
-/// Valid range of Trollope's share k.
-pub const K_RANGE: ValidRange = ValidRange::left_open(0.0, 1.0);
-
-impl RuleSpec {
-    /// The rule's numeric parameters: (key, value, valid range).
-    pub fn params(&self) -> Vec<(&'static str, &Param, ValidRange)> {
-        match self {
-            RuleSpec::Symmetric { theta_deg } => vec![("theta_deg", theta_deg, ANGLE_RANGE)],
-            RuleSpec::Asymmetric {
-                theta_left_deg,
-                theta_right_deg,
-            } => vec![
-                ("theta_left_deg", theta_left_deg, ANGLE_RANGE),
-                ("theta_right_deg", theta_right_deg, ANGLE_RANGE),
-            ],
-            RuleSpec::ThreeNeighbour { theta_deg, alpha } => vec![
-                ("theta_deg", theta_deg, ANGLE_RANGE),
-                ("alpha", alpha, ALPHA_RANGE),
-            ],
-            RuleSpec::Trollope { theta_deg, k } | RuleSpec::TrollopeRectified { theta_deg, k } => {
-                vec![("theta_deg", theta_deg, ANGLE_RANGE), ("k", k, K_RANGE)]
-            }
-            RuleSpec::QModel { .. } => vec![],
-        }
-    }
-
-    /// The nominal rule (plain numbers, radians).
-    pub fn nominal_rule(&self) -> NominalRule {
-        let a = |p: &Param| RuleSpec::nominal(p, ANGLE_RANGE).to_radians();
-        match self {
-            RuleSpec::Symmetric { theta_deg } => NominalRule::Symmetric {
-                theta: a(theta_deg),
-            },
-            RuleSpec::Asymmetric {
-                theta_left_deg,
-                theta_right_deg,
-            } => NominalRule::Asymmetric {
-                theta_l: a(theta_left_deg),
-                theta_r: a(theta_right_deg),
-            },
-            RuleSpec::ThreeNeighbour { theta_deg, alpha } => NominalRule::ThreeNeighbour {
-                theta: a(theta_deg),
-                alpha: RuleSpec::nominal(alpha, ALPHA_RANGE),
-            },
-            RuleSpec::Trollope { theta_deg, k } => NominalRule::Trollope {
-                theta: a(theta_deg),
-                k: RuleSpec::nominal(k, K_RANGE),
-            },
-            RuleSpec::TrollopeRectified { theta_deg, k } => NominalRule::TrollopeRectified {
-                theta: a(theta_deg),
-                k: RuleSpec::nominal(k, K_RANGE),
-            },
-            RuleSpec::QModel { neighbours, .. } => NominalRule::QModel {
-                q: self
-                    .q_mean_fractions()
-                    .unwrap_or_else(|| vec![1.0 / *neighbours as f64; *neighbours]),
-            },
-        }
-    }
-
-    /// True if some parameter is drawn per grain.
-    pub fn is_noisy(&self) -> bool {
-        match self {
-            RuleSpec::QModel { q, .. } => !q.is_fixed(),
-            _ => self.params().iter().any(|(_, p, _)| !p.is_fixed()),
-        }
-    }
-
-    /// The rule's kind as spelt in scenario files.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            RuleSpec::Symmetric { .. } => "symmetric",
-            RuleSpec::Asymmetric { .. } => "asymmetric",
-            RuleSpec::ThreeNeighbour { .. } => "three_neighbour",
-            RuleSpec::Trollope { .. } => "trollope",
-            RuleSpec::TrollopeRectified { .. } => "trollope_rectified",
-            RuleSpec::QModel { .. } => "q_model",
-        }
-    }
-
-    /// The nominal value of a parameter: the number itself, or the mean of its law.
-    /// The lattice geometry is built from nominal values.
-    pub fn nominal(p: &Param, range: ValidRange) -> f64 {
-        match p {
-            Param::Fixed(v) => *v,
-            _ => p
-                .sampler("nominal", range)
-                .map(|s| s.mean())
-                .unwrap_or(f64::NAN),
-        }
-    }
-
-    /// True if the rule is its own mirror image (in law, for noisy rules).
-    pub fn is_mirror_symmetric(&self) -> bool {
-        match self {
-            RuleSpec::Symmetric { .. }
-            | RuleSpec::ThreeNeighbour { .. }
-            | RuleSpec::Trollope { .. }
-            | RuleSpec::TrollopeRectified { .. } => true,
-            RuleSpec::Asymmetric {
-                theta_left_deg,
-                theta_right_deg,
-            } => theta_left_deg == theta_right_deg,
-            RuleSpec::QModel { q, .. } => match q {
-                QParam::Scalar(Param::Fixed(v)) => *v == 0.5,
-                QParam::Scalar(_) => false,
-                QParam::Explicit(v) => v.iter().zip(v.iter().rev()).all(|(a, b)| a == b),
-                QParam::UniformSimplex | QParam::Singular | QParam::Dirichlet(_) => true,
-            },
-        }
-    }
-
-    /// The fixed q-model fractions, leftmost first (None for other rules or random q).
-    pub fn q_fractions(&self) -> Option<Vec<f64>> {
-        match self {
-            RuleSpec::QModel { neighbours, q } => match q {
-                QParam::Scalar(Param::Fixed(l)) if *neighbours == 2 => Some(vec![*l, 1.0 - *l]),
-                QParam::Explicit(v) => Some(v.clone()),
-                _ => None,
-            },
-            _ => None,
-        }
-    }
-
-    /// Trollope's share `k` for the two rules with a horizontal row force (`trollope`,
-    /// `trollope_rectified`); None for every other rule.
-    pub fn row_force_k(&self) -> Option<&Param> {
-        match self {
-            RuleSpec::Trollope { k, .. } | RuleSpec::TrollopeRectified { k, .. } => Some(k),
-            _ => None,
-        }
-    }
-
-    /// The mean q-model fractions (the fixed ones for a deterministic q).
-    pub fn q_mean_fractions(&self) -> Option<Vec<f64>> {
-        match self {
-            RuleSpec::QModel { neighbours, q } => {
-                q.sampler(*neighbours).ok().map(|s| s.mean_fractions())
-            }
-            _ => None,
-        }
-    }
-}
+pub use crate::rules::registry::{NominalRule, RuleSpec};
+pub use crate::rules::rule::ANGLE_RANGE;
+pub use crate::rules::three_neighbour::ALPHA_RANGE;
+pub use crate::rules::trollope::K_RANGE;
 
 /// A concentrated external force on one grain.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -493,6 +270,14 @@ pub struct LoadSpec {
     /// Extra vertical load on every top-surface grain.
     #[serde(default)]
     pub overload: f64,
+}
+
+impl LoadSpec {
+    /// True for a point-load response: weightless grains, no overload, exactly one point load.
+    /// The one definition every module uses (theory, pictures, ensemble).
+    pub fn is_point_response(&self) -> bool {
+        self.grain_weight == 0.0 && self.overload == 0.0 && self.point_loads.len() == 1
+    }
 }
 
 impl Default for LoadSpec {
@@ -618,33 +403,8 @@ impl Scenario {
         if layers == 0 {
             return Err(invalid("lattice.layers", layers, "must be at least 1"));
         }
-        for (key, p, range) in self.rule.params() {
-            p.validate(&format!("rule.{key}"), range)
-                .map_err(|e| invalid(&format!("rule.{key}"), p, e.to_string()))?;
-        }
-        crate::limits::check_conditioning(&self.rule)
-            .map_err(|(key, value, allowed)| invalid(&key, value, allowed))?;
-        if let RuleSpec::QModel { neighbours, q } = &self.rule {
-            if *neighbours != 2 && *neighbours != 3 {
-                return Err(invalid("rule.neighbours", neighbours, "must be 2 or 3"));
-            }
-            q.validate(*neighbours).map_err(|e| {
-                invalid(
-                    "rule.q",
-                    serde_json::to_string(q).unwrap_or_default(),
-                    e.to_string(),
-                )
-            })?;
-            for (i, p) in self.load.point_loads.iter().enumerate() {
-                if p.fx != 0.0 {
-                    return Err(invalid(
-                        &format!("load.point_loads[{i}].fx"),
-                        p.fx,
-                        "the scalar q-model carries vertical forces only: fx must be 0",
-                    ));
-                }
-            }
-        }
+        let scene = self.scene();
+        self.rule.validate_params(&scene)?;
         let w = self.load.grain_weight;
         if !(w.is_finite() && w >= 0.0) {
             return Err(invalid(
@@ -715,30 +475,13 @@ impl Scenario {
                 "a noisy realisation is not mirror-symmetric (only its ensemble mean is): use \"full\"",
             ));
         }
-        if let RuleSpec::TrollopeRectified { .. } = &self.rule {
-            if self.rule.is_noisy() {
-                return Err(invalid(
-                    "rule",
-                    self.rule.kind(),
-                    "trollope_rectified takes numbers only (its row sweep has no noisy kernel yet); use trollope with a random k",
-                ));
-            }
-        }
-        if let RuleSpec::Trollope { theta_deg, .. } = &self.rule {
-            if !theta_deg.is_fixed() {
-                return Err(invalid(
-                    "rule.theta_deg",
-                    theta_deg,
-                    "Trollope's rule tells its contact forces apart by the lattice diagonals, so its angle must be a number; make k random instead",
-                ));
-            }
-        }
+        self.rule.validate_scene(&scene)?;
         for &n in &self.output.row_forces {
             if self.rule.row_force_k().is_none() {
                 return Err(invalid(
                     "output.row_forces",
                     n,
-                    "row forces exist only for Trollope's rules (trollope, trollope_rectified)",
+                    RuleSpec::no_row_force_text(),
                 ));
             }
             if n >= layers {
@@ -785,34 +528,13 @@ impl Scenario {
             return Err(invalid("samples", 0, "must be at least 1"));
         }
         match &self.lattice {
-            LatticeSpec::Slab { width, sides, .. } => {
+            LatticeSpec::Slab { width, .. } => {
                 if *width < 2 {
                     return Err(invalid("lattice.width", width, "must be at least 2 grains"));
                 }
-                if *sides == Sides::Periodic {
-                    if let Some(k) = self.rule.row_force_k() {
-                        // Trollope's rule puts a horizontal load given as weight on the row.
-                        let horizontal = matches!(self.rule, RuleSpec::Trollope { .. })
-                            && self
-                                .load
-                                .point_loads
-                                .iter()
-                                .any(|p| p.fx != 0.0 && p.via == LoadVia::Weight);
-                        if *k != Param::Fixed(1.0) || horizontal {
-                            return Err(invalid(
-                                "lattice.sides",
-                                "\"periodic\"",
-                                "Trollope's row force (k < 1, or horizontal point loads) builds up along every row and a periodic row cannot balance it; use \"walls\"",
-                            ));
-                        }
-                    }
-                }
+                self.rule.validate_lattice(&scene)?;
             }
-            LatticeSpec::Wedge {
-                surface_slope,
-                construction,
-                ..
-            } => {
+            LatticeSpec::Wedge { surface_slope, .. } => {
                 if !(surface_slope.is_finite() && *surface_slope > 0.0) {
                     return Err(invalid(
                         "lattice.surface_slope",
@@ -820,14 +542,8 @@ impl Scenario {
                         "must be a positive number (half-width gained per unit depth)",
                     ));
                 }
-                if self.rule.row_force_k().is_some() && *construction == Construction::Sieved {
-                    return Err(invalid(
-                        "lattice.construction",
-                        "\"sieved\"",
-                        "Trollope's row force must run from each free surface toward the centreline; use \"poured\"",
-                    ));
-                }
-                let reach = self.max_bond_reach();
+                self.rule.validate_lattice(&scene)?;
+                let reach = self.rule.max_bond_reach()?;
                 if *surface_slope <= reach * (1.0 + 1e-9) {
                     return Err(invalid(
                         "lattice.surface_slope",
@@ -845,26 +561,44 @@ impl Scenario {
         Ok(())
     }
 
-    /// Largest horizontal distance a bond travels per layer.
+    /// Largest horizontal distance a bond travels per layer (NaN for an invalid rule; see
+    /// [`RuleSpec::max_bond_reach`]).
     pub fn max_bond_reach(&self) -> f64 {
-        let t = |p: &Param| RuleSpec::nominal(p, ANGLE_RANGE).to_radians().tan();
-        match &self.rule {
-            RuleSpec::Symmetric { theta_deg }
-            | RuleSpec::ThreeNeighbour { theta_deg, .. }
-            | RuleSpec::Trollope { theta_deg, .. }
-            | RuleSpec::TrollopeRectified { theta_deg, .. } => t(theta_deg),
-            RuleSpec::Asymmetric {
-                theta_left_deg,
-                theta_right_deg,
-            } => t(theta_left_deg).max(t(theta_right_deg)),
-            RuleSpec::QModel { neighbours, .. } => {
-                if *neighbours == 2 {
-                    0.5
-                } else {
-                    1.0
-                }
-            }
+        self.rule.max_bond_reach().unwrap_or(f64::NAN)
+    }
+
+    /// What the rule may ask about this scenario's scene.
+    pub fn scene(&self) -> Scene {
+        let kind = match &self.lattice {
+            LatticeSpec::Slab {
+                sides: Sides::Periodic,
+                ..
+            } => SceneKind::PeriodicSlab,
+            LatticeSpec::Slab { .. } => SceneKind::WalledSlab,
+            LatticeSpec::Wedge {
+                construction: Construction::Sieved,
+                ..
+            } => SceneKind::SievedWedge,
+            LatticeSpec::Wedge { .. } => SceneKind::PouredWedge,
+        };
+        Scene {
+            kind,
+            half: self.lattice.symmetry() == Symmetry::Half,
+            loads: self
+                .load
+                .point_loads
+                .iter()
+                .map(|p| LoadFacts {
+                    fx: p.fx,
+                    via_weight: p.via == LoadVia::Weight,
+                })
+                .collect(),
         }
+    }
+
+    /// True for a point-load response: weightless grains, no overload, exactly one point load.
+    pub fn is_point_response(&self) -> bool {
+        self.load.is_point_response()
     }
 
     fn validate_half(&self) -> Result<(), ScenarioError> {
@@ -880,11 +614,7 @@ impl Scenario {
                         "a half domain needs side walls (sides = \"walls\") or a wedge",
                     ));
                 }
-                // On a slab Trollope's row force runs one way (toward −x): mirror-symmetric only if k = 1.
-                match self.rule.row_force_k() {
-                    Some(k) => *k == Param::Fixed(1.0),
-                    None => self.rule.is_mirror_symmetric(),
-                }
+                self.rule.slab_mirror_symmetric()
             }
         };
         if !mirror_ok {
@@ -1002,83 +732,6 @@ mod raw {
         pub symmetry: Symmetry,
     }
 
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    pub struct Symmetric {
-        pub theta_deg: Param,
-    }
-
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    pub struct Asymmetric {
-        pub theta_left_deg: Param,
-        pub theta_right_deg: Param,
-    }
-
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    pub struct ThreeNeighbour {
-        pub theta_deg: Param,
-        pub alpha: Param,
-    }
-
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    pub struct Trollope {
-        pub theta_deg: Param,
-        pub k: Param,
-    }
-
-    #[derive(Deserialize)]
-    #[serde(deny_unknown_fields)]
-    pub struct QModel {
-        pub neighbours: usize,
-        pub q: QParam,
-    }
-}
-
-/// Split a tagged object into its `kind` and the remaining fields.
-fn split_kind<E: serde::de::Error>(
-    v: Value,
-    what: &str,
-    kinds: &[&str],
-) -> Result<(String, Value), E> {
-    let Value::Object(mut map) = v else {
-        return Err(E::custom(format!(
-            "{what} must be an object with a \"kind\" key, one of {kinds:?}"
-        )));
-    };
-    let kind = match map.remove("kind") {
-        Some(Value::String(k)) => k,
-        Some(other) => {
-            return Err(E::custom(format!(
-                "{what}.kind = {other}: must be one of {kinds:?}"
-            )))
-        }
-        None => {
-            return Err(E::custom(format!(
-                "{what} needs a \"kind\" key, one of {kinds:?}"
-            )))
-        }
-    };
-    Ok((kind, Value::Object(map)))
-}
-
-/// Read one variant's fields, naming the offending key on error.
-fn variant<T: serde::de::DeserializeOwned, E: serde::de::Error>(
-    v: Value,
-    what: &str,
-    kind: &str,
-) -> Result<T, E> {
-    serde_path_to_error::deserialize(v).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        if path == "." || path.is_empty() {
-            E::custom(format!("{what} (kind \"{kind}\"): {inner}"))
-        } else {
-            E::custom(format!("{what}.{path} (kind \"{kind}\"): {inner}"))
-        }
-    })
 }
 
 impl<'de> Deserialize<'de> for LatticeSpec {
@@ -1107,68 +760,6 @@ impl<'de> Deserialize<'de> for LatticeSpec {
             other => {
                 return Err(serde::de::Error::custom(format!(
                     "lattice.kind = \"{other}\": must be one of {KINDS:?}"
-                )))
-            }
-        })
-    }
-}
-
-impl<'de> Deserialize<'de> for RuleSpec {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const KINDS: &[&str] = &[
-            "symmetric",
-            "asymmetric",
-            "three_neighbour",
-            "trollope",
-            "trollope_rectified",
-            "q_model",
-        ];
-        let (kind, rest) = split_kind(Value::deserialize(d)?, "rule", KINDS)?;
-        Ok(match kind.as_str() {
-            "symmetric" => {
-                let r: raw::Symmetric = variant(rest, "rule", &kind)?;
-                RuleSpec::Symmetric {
-                    theta_deg: r.theta_deg,
-                }
-            }
-            "asymmetric" => {
-                let r: raw::Asymmetric = variant(rest, "rule", &kind)?;
-                RuleSpec::Asymmetric {
-                    theta_left_deg: r.theta_left_deg,
-                    theta_right_deg: r.theta_right_deg,
-                }
-            }
-            "three_neighbour" => {
-                let r: raw::ThreeNeighbour = variant(rest, "rule", &kind)?;
-                RuleSpec::ThreeNeighbour {
-                    theta_deg: r.theta_deg,
-                    alpha: r.alpha,
-                }
-            }
-            "trollope" => {
-                let r: raw::Trollope = variant(rest, "rule", &kind)?;
-                RuleSpec::Trollope {
-                    theta_deg: r.theta_deg,
-                    k: r.k,
-                }
-            }
-            "trollope_rectified" => {
-                let r: raw::Trollope = variant(rest, "rule", &kind)?;
-                RuleSpec::TrollopeRectified {
-                    theta_deg: r.theta_deg,
-                    k: r.k,
-                }
-            }
-            "q_model" => {
-                let r: raw::QModel = variant(rest, "rule", &kind)?;
-                RuleSpec::QModel {
-                    neighbours: r.neighbours,
-                    q: r.q,
-                }
-            }
-            other => {
-                return Err(serde::de::Error::custom(format!(
-                    "rule.kind = \"{other}\": must be one of {KINDS:?}"
                 )))
             }
         })

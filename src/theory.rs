@@ -29,13 +29,12 @@
 //! absent and `notes` says why. Rules with noisy parameters are predicted at their nominal
 //! (mean) parameters.
 
-use crate::continuum::{
-    self, Construction as CConstruction, ContinuumError, OslModel, Stress, ThreeNeighbourLattice,
-    TrollopeModel,
-};
+use crate::continuum::{self, Construction as CConstruction, ContinuumError, OslModel, Stress};
+use crate::rules::rule::{Continuum, PointRayError, RayQuery};
+use crate::rules::RuleError;
 use crate::lattice::Extent;
 use crate::propagation::Domain;
-use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario, ScenarioError, Sides};
+use crate::scenario::{Construction, LatticeSpec, LoadVia, NominalRule, Scenario, ScenarioError, Sides};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -48,6 +47,9 @@ pub enum TheoryError {
     /// The continuum model rejects the parameters (e.g. a characteristic outside the pile).
     #[error("continuum model: {0}")]
     Continuum(#[from] ContinuumError),
+    /// The rule's parameters are invalid.
+    #[error(transparent)]
+    Rule(#[from] RuleError),
     /// No continuum model of this kind of scene is wired up.
     #[error("no continuum prediction for {0}")]
     NoModel(&'static str),
@@ -70,50 +72,8 @@ pub struct OslTheory {
     pub hyperbolic: bool,
 }
 
-/// Three-neighbour rule: continuum speed and the lattice's ray spreading (`PHYSICS.md`).
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct ThreeNeighbourTheory {
-    /// `a = α/(cos θ + α)`.
-    pub a: f64,
-    /// `c0 = tan θ √(1 − a)` (`η = c0²`).
-    pub c0: f64,
-    /// Ray speed, columns per layer: `√(1 − a)`.
-    pub ray_speed_columns: f64,
-    /// Ray variance growth, columns² per layer: `a/2`.
-    pub variance_rate_columns2: f64,
-    /// Ray speed in x per layer (`c0`).
-    pub ray_speed: f64,
-    /// Ray variance growth in x² per layer (`a/2 · tan²θ`).
-    pub variance_rate: f64,
-}
 
-/// Trollope's rule: its three characteristic directions and how a weight is shared.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct TrollopeTheory {
-    /// `T = tan θ`.
-    pub tan_theta: f64,
-    /// `k`.
-    pub k: f64,
-    /// The two diagonal directions `dx/dz`: `[+T, −T]`; the third direction is the row (dz = 0).
-    pub diagonal_slopes: [f64; 2],
-    /// Vertical share of a weight sent down the outward diagonal, `1/(1+k)`.
-    pub outward_share: f64,
-    /// Vertical share sent down the inward diagonal, `k/(1+k)`.
-    pub inward_share: f64,
-    /// Horizontal force per unit weight passed along the row, `(1−k)T/(1+k)`.
-    pub row_share: f64,
-}
 
-/// Scalar q-model: a point load's single peak drifts and diffuses (exact for fixed fractions).
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct QModelTheory {
-    /// Fractions, leftmost neighbour first (means for random q).
-    pub q: Vec<f64>,
-    /// Mean horizontal drift per layer, `Σ q_j Δx_j`.
-    pub drift_per_layer: f64,
-    /// Variance growth per layer, `Σ q_j Δx_j² − drift²`.
-    pub variance_per_layer: f64,
-}
 
 /// Predicted stress on a horizontal cut.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -212,15 +172,10 @@ pub struct Theory {
     /// OSL model (two-neighbour and three-neighbour rules).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub osl: Option<OslTheory>,
-    /// Three-neighbour specifics.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub three_neighbour: Option<ThreeNeighbourTheory>,
-    /// Trollope specifics.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub trollope: Option<TrollopeTheory>,
-    /// q-model specifics.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub q_model: Option<QModelTheory>,
+    /// Rule specifics, under the rule's kind (e.g. `three_neighbour`: ray speed and spreading;
+    /// `trollope`: directions and shares; `q_model`: drift and diffusion).
+    #[serde(flatten)]
+    pub rule_specific: std::collections::BTreeMap<&'static str, serde_json::Value>,
     /// Predicted base profile on the requested x grid.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub base_profile: Option<ProfileTheory>,
@@ -240,19 +195,7 @@ pub struct Theory {
 
 /// The OSL model of a rule, if it has one.
 pub fn osl_model(rule: &NominalRule) -> Option<OslModel> {
-    match rule {
-        NominalRule::Symmetric { theta } => Some(OslModel::symmetric(*theta)),
-        NominalRule::Asymmetric { theta_l, theta_r } => {
-            Some(OslModel::asymmetric(*theta_l, *theta_r))
-        }
-        NominalRule::ThreeNeighbour { theta, alpha } => {
-            Some(OslModel::three_neighbour(*theta, *alpha))
-        }
-        NominalRule::TrollopeRectified { theta, k } => {
-            Some(OslModel::trollope_rectified(*theta, *k))
-        }
-        NominalRule::Trollope { .. } | NominalRule::QModel { .. } => None,
-    }
+    rule.osl_model()
 }
 
 /// The continuum construction of a wedge (None for slabs).
@@ -277,14 +220,12 @@ pub fn rho_g(sc: &Scenario) -> f64 {
 }
 
 /// Horizontal bond reaches `Δx_b` per layer of the rule's lattice (right half's own space).
-fn bond_reaches(sc: &Scenario) -> Vec<f64> {
-    let shape = Domain::new(sc).parts[0].shape;
-    let n = match sc.rule.nominal_rule() {
-        NominalRule::ThreeNeighbour { .. } => 3,
-        NominalRule::QModel { q } => q.len(),
-        _ => 2,
-    };
-    shape.bond_dx[..n].to_vec()
+fn bond_dx(sc: &Scenario) -> [f64; 3] {
+    Domain::new(sc).parts[0].shape.bond_dx
+}
+
+fn no_wedge() -> TheoryError {
+    TheoryError::NoModel("a slab (no wedge construction)")
 }
 
 /// Continuum stress at the points `(x, z)` of a wedge loaded by its own weight (the whole
@@ -300,18 +241,14 @@ pub fn stress_field(sc: &Scenario, points: &[(f64, f64)]) -> Result<Vec<Stress>,
     };
     let chi = *surface_slope;
     let rho_g = rho_g(sc);
-    match sc.rule.nominal_rule() {
-        NominalRule::Trollope { theta, k } => {
-            let m = TrollopeModel { theta, k };
-            points
-                .iter()
-                .map(|&(x, z)| Ok(continuum::trollope_wedge_stress(&m, chi, rho_g, x, z)?.stress))
-                .collect()
-        }
-        NominalRule::QModel { .. } => Err(TheoryError::NoModel("a q-model wedge")),
-        r => {
-            let m = osl_model(&r).expect("OSL rule");
-            let c = construction(sc).expect("wedge");
+    match sc.rule.continuum()? {
+        Continuum::Wedge(m) => points
+            .iter()
+            .map(|&(x, z)| Ok(m.stress(chi, rho_g, x, z)?))
+            .collect(),
+        Continuum::NoWedge { field, .. } => Err(TheoryError::NoModel(field)),
+        Continuum::Osl(m) => {
+            let c = construction(sc).ok_or_else(no_wedge)?;
             points
                 .iter()
                 .map(|&(x, z)| Ok(continuum::wedge_stress(&m, c, chi, rho_g, x, z)?))
@@ -331,7 +268,7 @@ pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTh
     let w = sc.load.grain_weight;
     let spacing = column_spacing(sc);
     let rho_g = w / spacing;
-    let rule = sc.rule.nominal_rule();
+    let model = sc.rule.continuum()?;
     match &sc.lattice {
         LatticeSpec::Slab { sides, .. } => {
             if *sides == Sides::Walls {
@@ -343,9 +280,10 @@ pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTh
                 return Err(TheoryError::NoModel("an unloaded scene"));
             }
             let szz = rho_g * depth + sc.load.overload / spacing;
-            let eta = match &rule {
-                NominalRule::Trollope { theta, .. } => theta.tan().powi(2),
-                r => osl_model(r).map(|m| m.eta).unwrap_or(0.0),
+            let eta = match &model {
+                Continuum::Wedge(m) => m.slab_eta(),
+                Continuum::Osl(m) => m.eta,
+                Continuum::NoWedge { .. } => 0.0,
             };
             Ok(ProfileTheory {
                 depth,
@@ -368,30 +306,18 @@ pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTh
                 return Err(TheoryError::NoModel("a weightless wedge without loads"));
             }
             let chi = *surface_slope;
-            let c = construction(sc).expect("wedge");
-            let (stress, closed): (Vec<Stress>, Option<(&'static str, Vec<f64>)>) = match &rule {
-                NominalRule::Trollope { theta, k } => {
-                    let m = TrollopeModel {
-                        theta: *theta,
-                        k: *k,
-                    };
-                    let s = continuum::trollope_wedge_base_profile(&m, chi, rho_g, depth, xs)?;
+            let c = construction(sc).ok_or_else(no_wedge)?;
+            let (stress, closed): (Vec<Stress>, Option<(&'static str, Vec<f64>)>) = match model {
+                Continuum::Wedge(m) => {
+                    let s = m.base_profile(chi, rho_g, depth, xs)?;
                     let cf = xs
                         .iter()
-                        .map(|&x| continuum::trollope_wedge_szz(&m, chi, rho_g, x, depth))
+                        .map(|&x| m.closed_szz(chi, rho_g, x, depth))
                         .collect::<Result<Vec<f64>, _>>()?;
-                    (
-                        s.into_iter().map(|t| t.stress).collect(),
-                        Some(("trollope_wedge_szz", cf)),
-                    )
+                    (s, Some((m.closed_form(), cf)))
                 }
-                NominalRule::QModel { .. } => {
-                    return Err(TheoryError::NoModel(
-                        "a q-model wedge (parabolic limit; no wedge solution wired)",
-                    ))
-                }
-                r => {
-                    let m = osl_model(r).expect("OSL rule");
+                Continuum::NoWedge { profile, .. } => return Err(TheoryError::NoModel(profile)),
+                Continuum::Osl(m) => {
                     let s = continuum::wedge_base_profile(&m, c, chi, rho_g, depth, xs)?;
                     let cf = if m.mu == 0.0 {
                         let c0 = m.eta.sqrt();
@@ -520,106 +446,40 @@ pub fn point_rays(
     fz: f64,
     depth_below: f64,
 ) -> Result<(Vec<PredictedRay>, Option<f64>), TheoryError> {
-    let rule = sc.rule.nominal_rule();
     let c = construction(sc);
-    let d = depth_below;
-    let from = |r: &continuum::Ray, width: f64| PredictedRay {
-        x: x0 + r.x_offset,
-        slope: r.slope,
-        fz: r.fz,
-        fx: r.fx,
-        width,
+    let via_weight = sc.load.point_loads.first().map_or(true, |p| p.via == LoadVia::Weight);
+    let q = RayQuery {
+        x0,
+        fx,
+        fz,
+        depth: depth_below,
+        poured: c == Some(CConstruction::Poured),
+        in_wedge: c.is_some(),
+        via_weight,
+        bond_dx: bond_dx(sc),
     };
-    let (mut rays, row) = match &rule {
-        NominalRule::Symmetric { .. } | NominalRule::Asymmetric { .. } => {
-            let m = osl_model(&rule).expect("OSL");
-            let rays: Vec<PredictedRay> = if c == Some(CConstruction::Poured) {
-                continuum::point_response_poured(&m, x0, fx, fz, d)?
-                    .iter()
-                    .map(|r| from(r, 0.0))
-                    .collect()
-            } else {
-                continuum::point_response(&m, fx, fz, d)?
-                    .iter()
-                    .map(|r| from(r, 0.0))
-                    .collect()
-            };
-            (rays, None)
-        }
-        NominalRule::TrollopeRectified { theta, k } => {
-            // Outward ray sharp; the inward ray is a geometric jump law whose variance grows by
-            // t²(1−k²)/k² per layer (rules::trollope_rectified).
-            let m = osl_model(&rule).expect("OSL");
-            let t = theta.tan();
-            let inward_width = (d * t * t * (1.0 - k * k) / (k * k)).max(0.0).sqrt();
-            let rays = continuum::point_response(&m, fx, fz, d)?
-                .iter()
-                .map(|r| from(r, if r.slope < 0.0 { inward_width } else { 0.0 }))
-                .collect();
-            (rays, None)
-        }
-        NominalRule::ThreeNeighbour { theta, alpha } => {
-            let lat = ThreeNeighbourLattice {
-                theta: *theta,
-                alpha: *alpha,
-            };
-            let t = theta.tan();
-            let width = (lat.ray_variance_columns2(d)).max(0.0).sqrt() * t;
-            let rays = continuum::point_response(&lat.continuum(), fx, fz, d)?
-                .iter()
-                .map(|r| from(r, width))
-                .collect();
-            (rays, None)
-        }
-        NominalRule::Trollope { theta, k } => {
-            if c.is_some() {
-                return Err(TheoryError::NoModel(
-                    "a point load in a Trollope wedge (its row force meets an unloaded row at the centreline: an incompatible load)",
-                ));
-            }
-            let t = theta.tan();
-            let out = fz / (1.0 + k);
-            let inw = k * fz / (1.0 + k);
-            let rays = vec![
-                PredictedRay {
-                    x: x0 - t * d,
-                    slope: -t,
-                    fz: inw,
-                    fx: -t * inw,
-                    width: 0.0,
-                },
-                PredictedRay {
-                    x: x0 + t * d,
-                    slope: t,
-                    fz: out,
-                    fx: t * out,
-                    width: 0.0,
-                },
-            ];
-            (rays, Some((1.0 - k) * t * fz / (1.0 + k) - fx))
-        }
-        NominalRule::QModel { q } => {
-            let dx = bond_reaches(sc);
-            let v: f64 = q.iter().zip(&dx).map(|(q, x)| q * x).sum();
-            let var: f64 = q.iter().zip(&dx).map(|(q, x)| q * x * x).sum::<f64>() - v * v;
-            (
-                vec![PredictedRay {
-                    x: x0 + v * d,
-                    slope: v,
-                    fz,
-                    fx: 0.0,
-                    width: (var.max(0.0) * d).sqrt(),
-                }],
-                None,
-            )
-        }
-    };
+    let r = sc.rule.point_rays(&q).map_err(|e| match e {
+        PointRayError::Continuum(e) => TheoryError::Continuum(e),
+        PointRayError::Rule(e) => TheoryError::Rule(e),
+        PointRayError::NoModel(m) => TheoryError::NoModel(m),
+    })?;
+    let mut rays: Vec<PredictedRay> = r
+        .rays
+        .iter()
+        .map(|r| PredictedRay {
+            x: x0 + r.x_offset,
+            slope: r.slope,
+            fz: r.fz,
+            fx: r.fx,
+            width: r.width,
+        })
+        .collect();
     rays.sort_by(|a, b| a.x.total_cmp(&b.x));
-    Ok((rays, row))
+    Ok((rays, r.row.map(|r| r.force)))
 }
 
 fn point_response(sc: &Scenario) -> Result<PointResponseTheory, TheoryError> {
-    if sc.load.grain_weight != 0.0 || sc.load.overload != 0.0 || sc.load.point_loads.len() != 1 {
+    if !sc.load.is_point_response() {
         return Err(TheoryError::NoModel(
             "a point response unless grains are weightless with exactly one point load",
         ));
@@ -685,7 +545,6 @@ pub fn lattice_sites(sc: &Scenario, n: usize) -> Vec<f64> {
 /// (the run's base sites; [`lattice_sites`] gives them without running).
 pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
     sc.validate()?;
-    let rule = sc.rule.nominal_rule();
     let spacing = column_spacing(sc);
     let c = construction(sc);
     let mut notes = Vec::new();
@@ -695,7 +554,7 @@ pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
                 .to_string(),
         );
     }
-    let osl = osl_model(&rule).map(|m| {
+    let osl = sc.rule.osl_model()?.map(|m| {
         let (lp, lm) = m.slopes();
         let poured = c == Some(CConstruction::Poured);
         OslTheory {
@@ -711,51 +570,7 @@ pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
             hyperbolic: m.is_hyperbolic(),
         }
     });
-    let three_neighbour = match &rule {
-        NominalRule::ThreeNeighbour { theta, alpha } => {
-            let lat = ThreeNeighbourLattice {
-                theta: *theta,
-                alpha: *alpha,
-            };
-            let t = theta.tan();
-            Some(ThreeNeighbourTheory {
-                a: lat.a(),
-                c0: lat.c0(),
-                ray_speed_columns: lat.ray_speed_columns(),
-                variance_rate_columns2: lat.variance_rate_columns2(),
-                ray_speed: lat.ray_speed_columns() * t,
-                variance_rate: lat.variance_rate_columns2() * t * t,
-            })
-        }
-        _ => None,
-    };
-    let trollope = match &rule {
-        NominalRule::Trollope { theta, k } => {
-            let t = theta.tan();
-            Some(TrollopeTheory {
-                tan_theta: t,
-                k: *k,
-                diagonal_slopes: [t, -t],
-                outward_share: 1.0 / (1.0 + k),
-                inward_share: k / (1.0 + k),
-                row_share: (1.0 - k) * t / (1.0 + k),
-            })
-        }
-        _ => None,
-    };
-    let q_model = match &rule {
-        NominalRule::QModel { q } => {
-            let dx = bond_reaches(sc);
-            let v: f64 = q.iter().zip(&dx).map(|(q, x)| q * x).sum();
-            let m2: f64 = q.iter().zip(&dx).map(|(q, x)| q * x * x).sum();
-            Some(QModelTheory {
-                q: q.clone(),
-                drift_per_layer: v,
-                variance_per_layer: m2 - v * v,
-            })
-        }
-        _ => None,
-    };
+    let rule_specific = sc.rule.theory(&bond_dx(sc))?.into_iter().collect();
     let height = sc.lattice.layers() as f64;
     let weighted = sc.load.grain_weight != 0.0 || sc.load.overload != 0.0;
     let base_profile = if weighted {
@@ -794,9 +609,7 @@ pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
         rho_g: sc.load.grain_weight / spacing,
         height,
         osl,
-        three_neighbour,
-        trollope,
-        q_model,
+        rule_specific,
         base_profile,
         radial_shape,
         point_response,

@@ -7,7 +7,8 @@ mod common;
 use common::*;
 use forcelattice::coarse_graining::StressField;
 use forcelattice::comparison::{self, Comparison};
-use forcelattice::continuum::{self, OslModel, TrollopeModel};
+use forcelattice::continuum::{self, OslModel};
+use forcelattice::rules::{self as rule_kit, TrollopeModel};
 use forcelattice::propagation::{propagate, Outcome};
 use forcelattice::scenario::Scenario;
 use forcelattice::theory::{self, Theory};
@@ -216,7 +217,7 @@ fn three_neighbour_rule_has_sigma_xx_equal_c0_squared_sigma_zz() {
         ),
     ];
     for (theta, alpha) in [(35.0, 0.7), (45.0, 0.5)] {
-        let c0 = continuum::ThreeNeighbourLattice {
+        let c0 = rule_kit::ThreeNeighbourLattice {
             theta: theta * DEG,
             alpha,
         }
@@ -457,7 +458,7 @@ fn three_neighbour_rays_move_at_sqrt_one_minus_a_and_spread_at_a_over_two() {
     let depths = [25usize, 50, 100, 200, 400, 800, 1600];
     for (theta, alpha) in [(45.0, 0.5), (30.0, 1.2)] {
         let n_max = *depths.last().unwrap();
-        let lat = continuum::ThreeNeighbourLattice {
+        let lat = rule_kit::ThreeNeighbourLattice {
             theta: theta * DEG,
             alpha,
         };
@@ -853,7 +854,7 @@ fn wired_theory_reproduces_the_closed_forms() {
                 forcelattice::scenario::NominalRule::Trollope { theta, k } => xs
                     .iter()
                     .map(|&x| {
-                        continuum::trollope_wedge_szz(&TrollopeModel { theta, k }, chi, rho_g, x, h)
+                        rule_kit::trollope_wedge_szz(&TrollopeModel { theta, k }, chi, rho_g, x, h)
                             .unwrap()
                     })
                     .collect(),

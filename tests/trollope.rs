@@ -6,7 +6,8 @@
 
 mod common;
 use common::*;
-use forcelattice::continuum::{self, Construction as CConstruction, OslModel, TrollopeModel};
+use forcelattice::continuum::{self, Construction as CConstruction, OslModel};
+use forcelattice::rules::{self as rule_kit, TrollopeModel};
 use forcelattice::propagation::{propagate, Outcome, Profile, RowForces};
 use forcelattice::report::ResultDoc;
 use serde_json::{json, Value};
@@ -634,7 +635,7 @@ fn trollope_wedge_converges_to_the_closed_form_with_a_v_shaped_dip() {
         let theta = theta_deg * DEG;
         let t = theta.tan();
         let m = TrollopeModel { theta, k };
-        let theory = |x: f64, h: f64| continuum::trollope_wedge_szz(&m, chi, 1.0, x, h).unwrap();
+        let theory = |x: f64, h: f64| rule_kit::trollope_wedge_szz(&m, chi, 1.0, x, h).unwrap();
         let mut errs = Vec::new();
         for layers in [50, 100, 200, 400, 800] {
             let o = run(

@@ -117,3 +117,23 @@ impl<const N: usize, const ROW: bool> Kernel for LinearKernel<N, ROW> {
         ]
     }
 }
+
+/// Entry-wise expectation of `f(params)` over independent draws of two samplers: the exact mean
+/// coefficients of a noisy rule (see `mean_response`).
+pub fn expect2(
+    a: &crate::noise::Sampler,
+    b: &crate::noise::Sampler,
+    f: &dyn Fn(f64, f64) -> LinearCoefs,
+) -> LinearCoefs {
+    let n = LinearCoefs::default().to_vec().len();
+    let mut out = vec![0.0; n];
+    // Entries that vanish for the nominal values vanish for all values (they are structural zeros).
+    let probe = f(a.mean(), b.mean()).to_vec();
+    for (e, o) in out.iter_mut().enumerate() {
+        if probe[e] == 0.0 && f(a.support().0, b.support().1).to_vec()[e] == 0.0 {
+            continue;
+        }
+        *o = a.expect(|x| b.expect(|y| f(x, y).to_vec()[e]));
+    }
+    LinearCoefs::from_slice(&out)
+}

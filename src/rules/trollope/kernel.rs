@@ -44,7 +44,7 @@
 //! Per-grain row forces are written to result.json `row_forces` for the layers listed in
 //! `output.row_forces`.
 
-use super::{Force, Kernel, LatticeShape};
+use crate::rules::{Force, Kernel, LatticeShape};
 
 /// Trollope's rule with diagonal angle `θ` and share `0 < k ≤ 1`.
 ///

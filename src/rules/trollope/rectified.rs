@@ -81,7 +81,7 @@
 //! assert!(r.row_out(0, [s, c]).abs() < 1e-15);
 //! ```
 
-use super::{Force, Kernel, LatticeShape};
+use crate::rules::{Force, Kernel, LatticeShape};
 
 /// Rectified Trollope rule with diagonal angle `θ` and share `0 < k ≤ 1` (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]

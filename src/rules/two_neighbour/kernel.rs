@@ -1,6 +1,6 @@
 //! Two-neighbour rules: symmetric (Hong 1993; Bouchaud, Cates & Claudin 1995) and asymmetric.
 
-use super::{Force, Kernel, LatticeShape};
+use crate::rules::{Force, Kernel, LatticeShape};
 
 /// Two-neighbour rule with the left bond at `θL` and the right bond at `θR` from the vertical.
 ///

@@ -1,6 +1,6 @@
 //! Three-neighbour rule (Claudin et al. 1998): bonds below-left, directly below, below-right.
 
-use super::{Force, Kernel, LatticeShape};
+use crate::rules::{Force, Kernel, LatticeShape};
 
 /// Three-neighbour rule: diagonal bonds at `±θ` and a vertical bond carrying `f2 = α (f1 + f3)`.
 ///

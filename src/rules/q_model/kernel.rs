@@ -1,6 +1,6 @@
 //! Scalar q-model (Liu et al. 1995; Coppersmith et al. 1996): the parabolic limit.
 
-use super::{Force, Kernel, LatticeShape};
+use crate::rules::{Force, Kernel, LatticeShape};
 
 /// Scalar q-model: a grain passes fractions `q_j` (summing to 1) of its vertical load plus weight
 /// to its `N` lower neighbours. Only vertical forces are carried (`fx ≡ 0`).

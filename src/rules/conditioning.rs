@@ -1,0 +1,54 @@
+//! Conditioning of a rule's decomposition: how much it can amplify a grain's force into its bond
+//! forces (rounding errors grow by the same factor). Each rule computes its condition number
+//! from these helpers; a rule above [`CONDITION_MAX`] is refused with the admissible interval.
+
+use super::rule::ANGLE_RANGE;
+use crate::noise::Param;
+
+/// Largest accepted condition number of a rule's decomposition.
+///
+/// Measured (README, "Hard cases"): on a walled slab with a horizontal point load the conservation
+/// error reaches 1.3e-12 at κ ≈ 950 (θ = 89.94°) but stays below 6e-13 for κ ≤ 500.
+pub const CONDITION_MAX: f64 = 500.0;
+
+/// The worst-case interval of a parameter: the ends of a uniform or beta support, mean ± 5 std
+/// for a normal.
+pub fn span(p: &Param) -> (f64, f64) {
+    match *p {
+        Param::Fixed(v) => (v, v),
+        Param::Uniform { lo, hi } | Param::Beta { lo, hi, .. } => (lo, hi),
+        Param::Normal { mean, std } => (mean - 5.0 * std, mean + 5.0 * std),
+    }
+}
+
+/// An angle's worst-case interval in degrees, clipped to (0°, 90°).
+pub fn angle_span(p: &Param) -> (f64, f64) {
+    let (a, b) = span(p);
+    (a.max(ANGLE_RANGE.lo()), b.min(ANGLE_RANGE.hi()))
+}
+
+/// `1/x`, or +∞ for `x ≤ 0`.
+pub fn inv(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0 / x
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The larger of `1/sin a` and `1/sin b` (degrees).
+pub fn inv_sin_worst(a: f64, b: f64) -> f64 {
+    inv(a.to_radians().sin()).max(inv(b.to_radians().sin()))
+}
+
+/// The angle (degrees) at which `1/sin` reaches [`CONDITION_MAX`].
+pub fn min_angle() -> f64 {
+    (1.0 / CONDITION_MAX).asin().to_degrees()
+}
+
+/// The first words of a conditioning error: κ and the limit.
+pub fn too_large(kappa: f64) -> String {
+    format!(
+        "the decomposition's condition number is {kappa:.3e}, above the limit {CONDITION_MAX:e} (bond forces, and their rounding errors, would be amplified that much)"
+    )
+}

@@ -1,0 +1,178 @@
+//! Scalar q-model with per-grain random fractions.
+
+// Per-grain loops index several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
+
+use crate::noise::FractionSampler;
+use crate::rng::BlockRng;
+use crate::rules::{ensure, Block, Force, Kernel, BLOCK_CAP};
+
+/// Scalar q-model with per-grain random fractions, `N` = 2 or 3 neighbours.
+///
+/// The fractions of the grains of a row are kept struct-of-arrays (`q[j][i]`: grain `i` to
+/// neighbour `j`). A scalar law for two neighbours is drawn straight into `q[0]` (one vectorised
+/// fill, the same draws as [`FractionSampler::fill_fractions`]); the second fraction `1 − q` is
+/// computed where it is used.
+#[derive(Clone, Debug)]
+pub struct NoisyQModel<const N: usize> {
+    q: FractionSampler,
+    mirrored: bool,
+    /// Two neighbours with a scalar law: only `q` is stored (in `cols[0]`).
+    scalar: bool,
+    buf: Vec<f64>,
+    cols: [Vec<f64>; 3],
+}
+
+impl<const N: usize> NoisyQModel<N> {
+    /// The shares (vertical bond forces) of grains `i0 .. i0 + fz.len()`, `z[b][j]`: what
+    /// [`Kernel::split`] gives, struct-of-arrays.
+    #[inline(always)]
+    fn shares(&self, i0: usize, fz: &[f64], own: Force, z: &mut [[f64; BLOCK_CAP]; 3]) {
+        let n = fz.len().min(BLOCK_CAP);
+        let fz = &fz[..n];
+        let [z0, z1, z2] = z;
+        if self.scalar {
+            let q = &self.cols[0][i0..i0 + n];
+            let (za, zb) = if self.mirrored { (z1, z0) } else { (z0, z1) };
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let a = q[k] * f;
+                za[k] = a;
+                zb[k] = f - a;
+            }
+            return;
+        }
+        let q0 = &self.cols[0][i0..i0 + n];
+        if N == 2 {
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let a = q0[k] * f;
+                z0[k] = a;
+                z1[k] = f - a;
+            }
+        } else {
+            let q2 = &self.cols[2][i0..i0 + n];
+            for k in 0..n {
+                let f = fz[k] + own[1];
+                let (a, c) = (q0[k] * f, q2[k] * f);
+                z0[k] = a;
+                z1[k] = (f - a) - c;
+                z2[k] = c;
+            }
+        }
+    }
+
+    /// A q-model drawing its fractions from `q` (which must have `N` neighbours). `mirrored`:
+    /// the part runs in mirrored coordinates (the fractions apply right to left).
+    pub fn new(q: FractionSampler, mirrored: bool) -> Self {
+        assert_eq!(q.n(), N, "fraction sampler for {} neighbours", q.n());
+        NoisyQModel {
+            scalar: N == 2 && q.scalar().is_some(),
+            q,
+            mirrored,
+            buf: Vec::new(),
+            cols: [Vec::new(), Vec::new(), Vec::new()],
+        }
+    }
+}
+
+impl<const N: usize> Kernel for NoisyQModel<N> {
+    const BONDS: usize = N;
+    const OFFSETS: [i64; 3] = if N == 2 { [-1, 0, 0] } else { [-1, 0, 1] };
+    const X_BONDS: [bool; 3] = [false; 3];
+    const CONTACT_BLOCK: bool = true;
+
+    #[inline(always)]
+    fn begin_layer(&mut self, rng: &mut BlockRng, w0: usize, w1: usize) {
+        for c in self.cols.iter_mut().take(N) {
+            ensure(c, w1);
+        }
+        if let (2, Some(s)) = (N, self.q.scalar()) {
+            // q only: the fractions are (q, 1 − q), or (1 − q, q) in a mirrored part
+            s.fill(rng, &mut self.cols[0][w0..w1]);
+            return;
+        }
+        ensure(&mut self.buf, w1 * N);
+        self.q.fill_fractions(rng, &mut self.buf[w0 * N..w1 * N]);
+        for i in w0..w1 {
+            for j in 0..N {
+                let jj = if self.mirrored { N - 1 - j } else { j };
+                self.cols[jj][i] = self.buf[i * N + j];
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn split(&self, i: usize, inc: Force, own: Force) -> [Force; 3] {
+        // As QModel2/QModel3: one share is the remainder, so the shares add up to the load to
+        // rounding; a mirrored part gives the bitwise mirror image.
+        let fz = inc[1] + own[1];
+        let mut out = [[0.0; 2]; 3];
+        if self.scalar {
+            let a = self.cols[0][i] * fz;
+            let (qa, rest) = if self.mirrored { (1, 0) } else { (0, 1) };
+            out[qa][1] = a;
+            out[rest][1] = fz - a;
+            return out;
+        }
+        if N == 2 {
+            let a = self.cols[0][i] * fz;
+            out[0][1] = a;
+            out[1][1] = fz - a;
+        } else {
+            let (a, c) = (self.cols[0][i] * fz, self.cols[2][i] * fz);
+            out[0][1] = a;
+            out[1][1] = (fz - a) - c;
+            out[2][1] = c;
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
+        let o = self.split(i, inc, own);
+        [o[0][1], o[1][1], o[2][1]]
+    }
+
+    #[inline(always)]
+    fn contact_block(
+        &self,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut [[f64; BLOCK_CAP]; 3],
+    ) {
+        // the contact magnitudes are the bond forces' z components
+        let _ = fx;
+        self.shares(i0, fz, own, out);
+    }
+
+    #[inline(always)]
+    fn split_block(&self, i0: usize, _fx: &[f64], fz: &[f64], own: Force, out: &mut Block) {
+        self.shares(i0, fz, own, &mut out.z);
+    }
+
+    #[inline(always)]
+    fn split_block_checked<const COUNT: bool>(
+        &self,
+        i0: usize,
+        _fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        // the contact magnitudes are the shares themselves
+        self.shares(i0, fz, own, &mut out.z);
+        let n = fz.len().min(BLOCK_CAP);
+        let Block { z, checks, .. } = out;
+        for j in 0..n {
+            if N > 2 {
+                checks.fold::<COUNT>(j, &[z[0][j], z[1][j], z[2][j]], j >= from);
+            } else {
+                checks.fold::<COUNT>(j, &[z[0][j], z[1][j]], j >= from);
+            }
+        }
+    }
+}
