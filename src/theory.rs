@@ -613,7 +613,7 @@ pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
         base_profile,
         radial_shape,
         point_response,
-        mean_rays: (sc.rule.is_noisy() && crate::ensemble::response_centre(sc).is_some())
+        mean_rays: (sc.rule.is_noisy() && sc.load.is_point_response())
             .then(|| crate::mean_response::mean_rays(sc)),
         notes,
     })

@@ -3,14 +3,10 @@
 //!
 //! Adding a rule = one line in the `registry!` invocation below (see docs/adding-a-rule.md).
 
-use super::q_model::QModelSpec;
 use super::rule::{
     Continuum, KernelVisitor, MeanResponse, PointRayError, PointRays, RayQuery, Rule, RuleError,
     RuleInfo, Scene,
 };
-use super::three_neighbour::ThreeNeighbourSpec;
-use super::trollope::{TrollopeRectifiedSpec, TrollopeSpec};
-use super::two_neighbour::{AsymmetricSpec, SymmetricSpec};
 use super::LatticeShape;
 use crate::continuum::OslModel;
 use crate::noise::{Param, ValidRange};
@@ -85,20 +81,22 @@ macro_rules! registry {
     };
 }
 
+// The one list of rules: `Variant(path::to::Spec),`, in catalogue order. The variant's
+// snake_case name must be the rule's `Rule::KIND` (a test checks it).
 registry! { $;
     /// Symmetric two-neighbour rule (BCC): bonds at ±θ.
-    Symmetric(SymmetricSpec),
+    Symmetric(super::two_neighbour::SymmetricSpec),
     /// Asymmetric two-neighbour rule: left bond at θL, right bond at θR.
-    Asymmetric(AsymmetricSpec),
+    Asymmetric(super::two_neighbour::AsymmetricSpec),
     /// Three-neighbour rule: diagonals at ±θ and a vertical bond with f2 = α (f1 + f3).
-    ThreeNeighbour(ThreeNeighbourSpec),
+    ThreeNeighbour(super::three_neighbour::ThreeNeighbourSpec),
     /// Trollope's rule.
-    Trollope(TrollopeSpec),
+    Trollope(super::trollope::TrollopeSpec),
     /// Rectified Trollope rule: the vector sum of every force on the grain is split by
     /// Trollope's shares (an OSL model, see `rules::TrollopeRectified`).
-    TrollopeRectified(TrollopeRectifiedSpec),
+    TrollopeRectified(super::trollope::TrollopeRectifiedSpec),
     /// Scalar q-model.
-    QModel(QModelSpec),
+    QModel(super::q_model::QModelSpec),
 }
 
 impl RuleSpec {
