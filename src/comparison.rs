@@ -226,7 +226,7 @@ pub struct FieldComparison {
     pub bins: usize,
     /// σzz.
     pub sigma_zz: FieldDeviation,
-    /// σxx (for Trollope's rule including the row forces).
+    /// σxx (including the row forces of a rule that has them).
     pub sigma_xx: FieldDeviation,
     /// σxz.
     pub sigma_xz: FieldDeviation,

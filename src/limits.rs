@@ -5,14 +5,8 @@
 //! - **Conditioning** ([`condition_number`]): how much a rule's decomposition can amplify a grain's
 //!   force into its bond forces. Rounding errors grow by the same factor, so a rule whose condition
 //!   number exceeds [`CONDITION_MAX`] is refused by [`crate::scenario::Scenario::validate`] with the
-//!   parameter, its value and the admissible interval. The criterion per rule:
-//!
-//!   | rule | condition number κ | singular when |
-//!   |---|---|---|
-//!   | symmetric (θL = θR = θ), asymmetric | 1 / sin(θL + θR) | bonds nearly parallel: θL + θR → 0° or 180° |
-//!   | three_neighbour | max(1 / sin θ, 1 / (cos θ + α)) | θ → 0° (diagonals vertical, Fx cannot be carried); θ → 90° with α = 0 |
-//!   | trollope | max(1 / sin θ, 1 / cos θ) | θ → 0° or θ → 90° |
-//!   | q_model | 1 | never (fractions in [0, 1]) |
+//!   parameter, its value and the admissible interval. Each rule computes its own κ
+//!   (`Rule::condition_number`; the table is in [`crate::rules::conditioning`]).
 //!
 //!   Distributed parameters are judged at the worst value they can take (the ends of a uniform or
 //!   beta support, mean ± 5 std for a normal, clipped to the valid range).
@@ -26,7 +20,6 @@ use crate::rules::{RuleError, RuleSpec};
 use crate::scenario::{LatticeSpec, Scenario, Symmetry};
 use serde::Serialize;
 use thiserror::Error;
-
 
 /// Largest estimated run time without `--force`, seconds.
 pub const MAX_SECONDS: f64 = 1800.0;

@@ -18,7 +18,7 @@ use serde::Serialize;
 
 /// Exact mean coefficients of the rule of each part (right part, left/mirrored part).
 ///
-/// `trollope_rectified` (whose row force enters the incident sum, beyond a [`LinearCoefs`]) has
+/// A rule whose row force enters the incident sum (beyond a [`LinearCoefs`]) has
 /// fixed parameters only; it is given its own coefficients, which describe its diagonals only.
 pub fn mean_coefs(sc: &Scenario) -> Result<[LinearCoefs; 2], RuleError> {
     Ok(mean_of(sc)?.coefs)

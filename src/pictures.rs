@@ -18,22 +18,20 @@
 //! averaged layer operator ([`crate::mean_response::mean_rays`]); the Monte Carlo mean is shown,
 //! with its error band, against the same recursion in `base.svg` and `profiles.svg`.
 //!
-//! Predicted rays ([`predicted_rays`]) for a load at `(x0, z0)`:
-//! - two-ray (OSL) rules: `x = x0 + λ± (z − z0)`, λ± from [`OslModel::slopes`] of the rule
-//!   (`symmetric` ±tan θ; `asymmetric` +tan θR, −tan θL; `three_neighbour` ±c0;
-//!   `trollope_rectified` +tan θ, −tan θ/k), mirrored in the left half of a poured wedge;
-//! - `trollope`: the two diagonals ±tan θ and the load's own row (horizontal), from the load to
-//!   where its row force ends (the left wall of a slab, the centreline of a wedge);
-//! - `q_model`: one ray along the mean drift Σ q_j dx_j per layer (vertical for symmetric q).
+//! Predicted rays ([`predicted_rays`]) for a load at `(x0, z0)`: the slopes and labels of the
+//! rule's `point_rays` (the same function the theory uses; for an OSL rule `x = x0 + λ± (z − z0)`),
+//! mirrored in the left half of a poured wedge, plus, for a rule with a row force, the load's own
+//! row (horizontal) from the load to where its row force ends (the left wall of a slab, the
+//! centreline of a wedge).
 
 use crate::continuum::{self, Construction as CConstruction};
-use crate::rules::rule::{Continuum, RayQuery};
 use crate::plot::{
     heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
     Ray, Series, PALETTE,
 };
 use crate::propagation::{Outcome, Profile};
 use crate::report::HistogramDoc;
+use crate::rules::rule::{Continuum, RayQuery};
 use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario};
 use crate::theory;
 use std::path::{Path, PathBuf};
@@ -52,7 +50,7 @@ pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
 
 /// Continuum σzz(x) (ρg = 1) at depth `h` below the apex of a wedge, where a closed model
 /// exists: the OSL solution along the characteristics for the two-ray rules and the rectified
-/// Trollope rule, PHYSICS.md's closed form for Trollope's rule; `None` for the q-model or a
+/// Trollope rule, the rule's own closed form for a rule with its own wedge solution; `None` for a rule without one or a
 /// slab.
 pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>> {
     let LatticeSpec::Wedge {

@@ -319,7 +319,9 @@ impl ResultDoc {
             let total = c.counts.iter().sum::<u64>() + c.overflow + c.negative;
             let v: Vec<f64> = (0..spec.bins).map(|j| (j as f64 + 0.5) * width).collect();
             let (theory, theory_name) = match sc.rule.load_density() {
-                Some((name, density)) => (Some(v.iter().map(|&x| density(x)).collect()), Some(name)),
+                Some((name, density)) => {
+                    (Some(v.iter().map(|&x| density(x)).collect()), Some(name))
+                }
                 None => (None, None),
             };
             HistogramDoc {
@@ -328,7 +330,13 @@ impl ResultDoc {
                 density: c
                     .counts
                     .iter()
-                    .map(|&k| if total > 0 { k as f64 / (total as f64 * width) } else { 0.0 })
+                    .map(|&k| {
+                        if total > 0 {
+                            k as f64 / (total as f64 * width)
+                        } else {
+                            0.0
+                        }
+                    })
                     .collect(),
                 v,
                 counts: c.counts.clone(),

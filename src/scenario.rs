@@ -731,7 +731,6 @@ mod raw {
         #[serde(default)]
         pub symmetry: Symmetry,
     }
-
 }
 
 impl<'de> Deserialize<'de> for LatticeSpec {

@@ -2,9 +2,8 @@
 //!
 //! [`predict`] maps a scenario onto its continuum model and evaluates what the model says about
 //! the same pile: the OSL coefficients η, μ and the characteristic slopes (roots of
-//! `λ² − μλ − η = 0`, mirrored for `x < 0` in a poured pile), the three-neighbour rule's
-//! `c0`, ray speed and ray spreading, Trollope's three directions and shares, the q-model's
-//! drift and diffusion, the base stress profile on a given x grid (integrated along the straight
+//! `λ² − μλ − η = 0`, mirrored for `x < 0` in a poured pile), the rule's own facts (its
+//! `Rule::theory`, e.g. ray speeds and spreading, shares, drift and diffusion), the base stress profile on a given x grid (integrated along the straight
 //! characteristics, with the closed form alongside where one exists), the radial stress-field
 //! shape, and the rays of a point-load response.
 //!
@@ -17,24 +16,23 @@
 //! of two equidistant ones), not at the requested `x`.
 //!
 //! # Which models
-//! | rule | continuum model used |
-//! |---|---|
-//! | symmetric, asymmetric | OSL, `η = tanθL tanθR`, `μ = tanθR − tanθL` (wedge by characteristics) |
-//! | three_neighbour | OSL with `η = c0²`, `μ = 0`; point response: lattice rays at `±c0` per layer with variance `a/2` columns² per layer |
-//! | trollope | three characteristics (two diagonals, the rows) integrated from the free surface |
-//! | q_model | uniform slab only; point response: a single peak with the exact drift and variance of its random walk |
+//! Each rule says (`Rule::continuum`, `Rule::point_rays`; `forcelattice rules` lists them); the
+//! table is in [`crate::rules`].
 //!
-//! Where no model applies (walled slabs, overloads on wedges, q-model wedges, several point
-//! loads, Trollope point loads in a wedge, weight together with point loads) the prediction is
+//! Where no model applies (walled slabs, overloads on wedges, rules without a wedge solution,
+//! several point loads, point loads a rule cannot predict, weight together with point loads) the
+//! prediction is
 //! absent and `notes` says why. Rules with noisy parameters are predicted at their nominal
 //! (mean) parameters.
 
 use crate::continuum::{self, Construction as CConstruction, ContinuumError, OslModel, Stress};
-use crate::rules::rule::{Continuum, PointRayError, RayQuery};
-use crate::rules::RuleError;
 use crate::lattice::Extent;
 use crate::propagation::Domain;
-use crate::scenario::{Construction, LatticeSpec, LoadVia, NominalRule, Scenario, ScenarioError, Sides};
+use crate::rules::rule::{Continuum, PointRayError, RayQuery};
+use crate::rules::RuleError;
+use crate::scenario::{
+    Construction, LatticeSpec, LoadVia, NominalRule, Scenario, ScenarioError, Sides,
+};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -55,7 +53,7 @@ pub enum TheoryError {
     NoModel(&'static str),
 }
 
-/// The OSL model of a two-ray or three-neighbour rule.
+/// The OSL model of a rule with an OSL limit.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct OslTheory {
     /// η.
@@ -72,9 +70,6 @@ pub struct OslTheory {
     pub hyperbolic: bool,
 }
 
-
-
-
 /// Predicted stress on a horizontal cut.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ProfileTheory {
@@ -88,7 +83,7 @@ pub struct ProfileTheory {
     pub sigma_zz: Vec<f64>,
     /// σxz.
     pub sigma_xz: Vec<f64>,
-    /// σxx (for Trollope including the row force).
+    /// σxx (including the row force of a rule that has one).
     pub sigma_xx: Vec<f64>,
     /// Name of the independent closed form evaluated alongside, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -133,7 +128,7 @@ pub struct RaySetTheory {
     pub depth_below: f64,
     /// Rays, ascending in x.
     pub rays: Vec<PredictedRay>,
-    /// Trollope: horizontal force sent along the loaded row toward −x (it ends on the left wall).
+    /// Rules with a row force: horizontal force sent along the loaded row toward −x (it ends on the left wall).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub row_force: Option<f64>,
 }
@@ -169,7 +164,7 @@ pub struct Theory {
     pub rho_g: f64,
     /// Continuum height matching the base, `layers`.
     pub height: f64,
-    /// OSL model (two-neighbour and three-neighbour rules).
+    /// OSL model (rules with an OSL limit).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub osl: Option<OslTheory>,
     /// Rule specifics, under the rule's kind (e.g. `three_neighbour`: ray speed and spreading;
@@ -229,7 +224,7 @@ fn no_wedge() -> TheoryError {
 }
 
 /// Continuum stress at the points `(x, z)` of a wedge loaded by its own weight (the whole
-/// stress field, not only a cut); for Trollope's rule σxx includes the row force.
+/// stress field, not only a cut); σxx includes the row force of a rule that has one.
 pub fn stress_field(sc: &Scenario, points: &[(f64, f64)]) -> Result<Vec<Stress>, TheoryError> {
     if !sc.load.point_loads.is_empty() || sc.load.overload != 0.0 || sc.load.grain_weight == 0.0 {
         return Err(TheoryError::NoModel(
@@ -438,7 +433,7 @@ pub fn loaded_grain_x(sc: &Scenario, layer: usize, x: f64) -> Option<f64> {
 }
 
 /// Predicted rays `depth_below` below a point force `(fx, fz)` at `x0` (the grain position).
-/// Returns the rays (ascending in x) and, for Trollope, the force sent along the row.
+/// Returns the rays (ascending in x) and, for a rule with a row force, the force sent along the row.
 pub fn point_rays(
     sc: &Scenario,
     x0: f64,
@@ -447,7 +442,11 @@ pub fn point_rays(
     depth_below: f64,
 ) -> Result<(Vec<PredictedRay>, Option<f64>), TheoryError> {
     let c = construction(sc);
-    let via_weight = sc.load.point_loads.first().map_or(true, |p| p.via == LoadVia::Weight);
+    let via_weight = sc
+        .load
+        .point_loads
+        .first()
+        .is_none_or(|p| p.via == LoadVia::Weight);
     let q = RayQuery {
         x0,
         fx,

@@ -7,9 +7,9 @@
 mod common;
 use common::*;
 use forcelattice::continuum::{self, Construction as CConstruction, OslModel};
-use forcelattice::rules::{self as rule_kit, TrollopeModel};
 use forcelattice::propagation::{propagate, Outcome, Profile, RowForces};
 use forcelattice::report::ResultDoc;
+use forcelattice::rules::{self as rule_kit, TrollopeModel};
 use serde_json::{json, Value};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;

@@ -1,6 +1,16 @@
 //! Conditioning of a rule's decomposition: how much it can amplify a grain's force into its bond
 //! forces (rounding errors grow by the same factor). Each rule computes its condition number
 //! from these helpers; a rule above [`CONDITION_MAX`] is refused with the admissible interval.
+//!
+//! | rule | condition number κ | singular when |
+//! |---|---|---|
+//! | symmetric (θL = θR = θ), asymmetric | 1 / sin(θL + θR) | bonds nearly parallel: θL + θR → 0° or 180° |
+//! | three_neighbour | max(1 / sin θ, 1 / (cos θ + α)) | θ → 0° (diagonals vertical, Fx cannot be carried); θ → 90° with α = 0 |
+//! | trollope | max(1 / sin θ, 1 / cos θ) | θ → 0° or θ → 90° |
+//! | q_model | 1 | never (fractions in [0, 1]) |
+//!
+//!
+//! Distributed parameters are judged at the worst value they can take ([`span`]).
 
 use super::rule::ANGLE_RANGE;
 use crate::noise::Param;

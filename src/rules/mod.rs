@@ -10,6 +10,14 @@
 //! every rule: [`RuleSpec`] wraps one spec per kind and forwards to its [`Rule`] impl; the engine,
 //! theory, ensemble and pictures reach rules only through it. See docs/adding-a-rule.md.
 //!
+//! # Continuum limits (what `theory` uses)
+//! | rule | continuum model used |
+//! |---|---|
+//! | symmetric, asymmetric | OSL, `η = tanθL tanθR`, `μ = tanθR − tanθL` (wedge by characteristics) |
+//! | three_neighbour | OSL with `η = c0²`, `μ = 0`; point response: lattice rays at `±c0` per layer with variance `a/2` columns² per layer |
+//! | trollope | three characteristics (two diagonals, the rows) integrated from the free surface |
+//! | q_model | uniform slab only; point response: a single peak with the exact drift and variance of its random walk |
+//!
 //! # Kernels
 //! Every kernel is a small `Clone` struct implementing [`Kernel`]. The propagation engine is generic
 //! over the kernel, so each rule is monomorphised: the rule is chosen once per run, never per grain

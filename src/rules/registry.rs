@@ -4,8 +4,8 @@
 //! Adding a rule = one line in the `registry!` invocation below (see docs/adding-a-rule.md).
 
 use super::rule::{
-    Continuum, KernelVisitor, MeanResponse, PointRayError, PointRays, RayQuery, Rule, RuleError,
-    RuleInfo, Scene,
+    Continuum, KernelVisitor, LoadDensity, MeanResponse, PointRayError, PointRays, RayQuery, Rule,
+    RuleError, RuleInfo, Scene,
 };
 use super::LatticeShape;
 use crate::continuum::OslModel;
@@ -185,7 +185,11 @@ impl RuleSpec {
 
     /// Build the deterministic kernels of the nominal rule (the left part of a `sieved` wedge
     /// mirrors it) and hand them to `v`: the engine's one call, monomorphised per kernel.
-    pub fn with_kernel<V: KernelVisitor>(&self, sieved: bool, v: V) -> Result<V::Output, RuleError> {
+    pub fn with_kernel<V: KernelVisitor>(
+        &self,
+        sieved: bool,
+        v: V,
+    ) -> Result<V::Output, RuleError> {
         each!(self, r => r.with_kernel(sieved, v))
     }
 
@@ -215,7 +219,7 @@ impl RuleSpec {
     }
 
     /// The mean-field single-grain load law, if any: its name and density.
-    pub fn load_density(&self) -> Option<(String, Box<dyn Fn(f64) -> f64>)> {
+    pub fn load_density(&self) -> Option<LoadDensity> {
         each!(self, r => r.load_density())
     }
 
@@ -240,7 +244,8 @@ impl RuleSpec {
         use super::rule::{nominal, ANGLE_RANGE};
         use super::three_neighbour::ALPHA_RANGE;
         use super::trollope::K_RANGE;
-        let a = |key: &str, p: &Param| Ok::<f64, RuleError>(nominal(key, p, ANGLE_RANGE)?.to_radians());
+        let a =
+            |key: &str, p: &Param| Ok::<f64, RuleError>(nominal(key, p, ANGLE_RANGE)?.to_radians());
         Ok(match self {
             RuleSpec::Symmetric(r) => NominalRule::Symmetric {
                 theta: a("theta_deg", &r.theta_deg)?,
@@ -275,8 +280,7 @@ impl RuleSpec {
     pub fn nominal_rule(&self) -> NominalRule {
         self.try_nominal_rule().unwrap_or_else(|_| match self {
             RuleSpec::QModel(r) => NominalRule::QModel {
-                q: r
-                    .mean_fractions()
+                q: r.mean_fractions()
                     .unwrap_or_else(|_| vec![1.0 / r.neighbours as f64; r.neighbours]),
             },
             _ => self.nan_nominal(),

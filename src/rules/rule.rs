@@ -270,6 +270,9 @@ pub enum Continuum {
     },
 }
 
+/// A mean-field law of a single grain's load relative to the mean: its name and density.
+pub type LoadDensity = (String, Box<dyn Fn(f64) -> f64>);
+
 /// One parameter in the catalogue (`forcelattice rules`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamInfo {
@@ -410,7 +413,10 @@ pub trait Rule {
     fn point_rays(&self, q: &RayQuery) -> Result<PointRays, PointRayError>;
 
     /// Rule-specific continuum facts for result.json `theory` (`(key, value)`), if any.
-    fn theory(&self, _bond_dx: &[f64; 3]) -> Result<Option<(&'static str, serde_json::Value)>, RuleError> {
+    fn theory(
+        &self,
+        _bond_dx: &[f64; 3],
+    ) -> Result<Option<(&'static str, serde_json::Value)>, RuleError> {
         Ok(None)
     }
 
@@ -419,7 +425,7 @@ pub trait Rule {
 
     /// The mean-field law of a single grain's load relative to the mean, if the rule has one:
     /// its name (result.json) and density.
-    fn load_density(&self) -> Option<(String, Box<dyn Fn(f64) -> f64>)> {
+    fn load_density(&self) -> Option<LoadDensity> {
         None
     }
 

@@ -10,8 +10,8 @@ pub use kernel::{QModel, QModel2, QModel3};
 pub use noisy::NoisyQModel;
 
 use super::rule::{
-    check_params, invalid, Continuum, KernelVisitor, MeanResponse, ParamInfo, PointRay,
-    PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, Scene,
+    check_params, invalid, Continuum, KernelVisitor, LoadDensity, MeanResponse, ParamInfo,
+    PointRay, PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, Scene,
 };
 use super::{LatticeShape, LinearCoefs};
 use crate::noise::{FractionSampler, Param, QParam, ValidRange};
@@ -238,7 +238,7 @@ impl Rule for QModelSpec {
         })
     }
 
-    fn load_density(&self) -> Option<(String, Box<dyn Fn(f64) -> f64>)> {
+    fn load_density(&self) -> Option<LoadDensity> {
         let n = self.neighbours;
         (self.q == QParam::UniformSimplex).then(|| {
             (

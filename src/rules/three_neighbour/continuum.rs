@@ -11,7 +11,6 @@ impl OslModel {
     pub fn three_neighbour(theta: f64, alpha: f64) -> Self {
         ThreeNeighbourLattice { theta, alpha }.continuum()
     }
-
 }
 
 /// The three-neighbour rule (Claudin et al. 1998) on its lattice: columns spaced `tanθ`
@@ -175,5 +174,4 @@ mod tests {
             assert!((var2 - lat.ray_variance_columns2(n2)).abs() < 0.5);
         }
     }
-
 }

@@ -54,7 +54,7 @@ pub struct ThreeNeighbourTheory {
 }
 
 /// Prepared samplers of the noisy three-neighbour rule: angle, vertical share.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct ThreePlan(Sampler, Sampler);
 
 impl ThreeNeighbourSpec {
@@ -131,12 +131,12 @@ impl Rule for ThreeNeighbourSpec {
     }
 
     fn with_noisy_kernel<V: KernelVisitor>(plan: &ThreePlan, v: V) -> V::Output {
-        let ThreePlan(t, a) = plan.clone();
-        match NoisyAlphaThreeNeighbour::new(t.clone(), a.clone()) {
+        let ThreePlan(t, a) = *plan;
+        match NoisyAlphaThreeNeighbour::new(t, a) {
             // a fixed angle: the down-left bond has a fixed direction
             Some(k) => v.visit([k.clone(), k]),
             None => v.visit([
-                NoisyThreeNeighbour::new(t.clone(), a.clone()),
+                NoisyThreeNeighbour::new(t, a),
                 NoisyThreeNeighbour::new(t, a),
             ]),
         }
@@ -152,7 +152,13 @@ impl Rule for ThreeNeighbourSpec {
         let t = lat.theta.tan();
         let width = (lat.ray_variance_columns2(q.depth)).max(0.0).sqrt() * t;
         Ok(PointRays {
-            rays: osl_rays(&lat.continuum(), q, false, ["ray +c0", "ray −c0"], &|_| width)?,
+            rays: osl_rays(
+                &lat.continuum(),
+                q,
+                false,
+                ["ray +c0", "ray −c0"],
+                &|_| width,
+            )?,
             row: None,
         })
     }

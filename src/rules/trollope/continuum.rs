@@ -2,7 +2,9 @@
 //! rule ([`TrollopeModel`], [`trollope_wedge_stress`], the closed form [`trollope_wedge_szz`]) and
 //! the OSL model of the rectified rule.
 
-use crate::continuum::{finite, integrate_upward, positive, ContinuumError, ContinuumResult, OslModel, Stress};
+use crate::continuum::{
+    finite, integrate_upward, positive, ContinuumError, ContinuumResult, OslModel, Stress,
+};
 use serde::{Deserialize, Serialize};
 
 impl OslModel {
@@ -17,7 +19,6 @@ impl OslModel {
             mu: -t * (1.0 - k) / k,
         }
     }
-
 }
 
 /// Trollope's "clastic discontinua" rule (not an OSL model: three characteristic directions,
@@ -161,7 +162,7 @@ pub fn trollope_wedge_szz(
 mod tests {
     use super::*;
     use crate::continuum::symmetric_wedge_szz;
-    use crate::continuum::tests::{check_pde, linspace};
+    use crate::continuum::test_util::{check_pde, linspace};
     use approx::{assert_abs_diff_eq, assert_relative_eq};
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -262,5 +263,4 @@ mod tests {
             trollope_wedge_szz(&TrollopeModel { theta: 0.9, k: 0.5 }, 1.0, 1.0, 0.0, 1.0).is_err()
         );
     }
-
 }

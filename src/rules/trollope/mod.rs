@@ -71,7 +71,7 @@ pub struct TrollopeTheory {
 }
 
 /// Prepared noisy Trollope rule: the (fixed) angle in radians and the sampler of `k`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct TrollopePlan(f64, Sampler);
 
 fn nominal_pair(theta_deg: &Param, k: &Param) -> Result<(f64, f64), RuleError> {
@@ -208,7 +208,7 @@ impl Rule for TrollopeSpec {
         if !self.theta_deg.is_fixed() {
             return Err(invalid(
                 "rule.theta_deg",
-                &self.theta_deg,
+                self.theta_deg,
                 "Trollope's rule tells its contact forces apart by the lattice diagonals, so its angle must be a number; make k random instead",
             ));
         }
@@ -259,8 +259,8 @@ impl Rule for TrollopeSpec {
     }
 
     fn with_noisy_kernel<V: KernelVisitor>(plan: &TrollopePlan, v: V) -> V::Output {
-        let TrollopePlan(t, k) = plan.clone();
-        v.visit([NoisyTrollope::new(t, k.clone()), NoisyTrollope::new(t, k)])
+        let TrollopePlan(t, k) = *plan;
+        v.visit([NoisyTrollope::new(t, k), NoisyTrollope::new(t, k)])
     }
 
     fn continuum(&self) -> Result<Continuum, RuleError> {
@@ -285,7 +285,10 @@ impl Rule for TrollopeSpec {
             (
                 "diagonal {slope}: 1/(1+k) of the load",
                 "diagonal {slope}: k/(1+k)",
-                Some(format!("(1−k)tanθ/(1+k) = {:.3}", (1.0 - k) * t / (1.0 + k))),
+                Some(format!(
+                    "(1−k)tanθ/(1+k) = {:.3}",
+                    (1.0 - k) * t / (1.0 + k)
+                )),
             )
         } else {
             (

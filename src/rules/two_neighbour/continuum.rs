@@ -22,5 +22,4 @@ impl OslModel {
             mu: tr - tl,
         }
     }
-
 }

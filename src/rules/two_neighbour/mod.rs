@@ -40,13 +40,13 @@ pub struct AsymmetricSpec {
 
 /// Prepared samplers of a noisy two-neighbour rule: left, right, tied (one draw for both
 /// bonds), mirrored left part (sieved wedge).
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct TwoPlan(Sampler, Sampler, bool, bool);
 
 fn with_two<V: KernelVisitor>(p: &TwoPlan, v: V) -> V::Output {
-    let TwoPlan(l, r, tied, sieved) = p.clone();
+    let TwoPlan(l, r, tied, sieved) = *p;
     v.visit([
-        NoisyTwoNeighbour::new(l.clone(), r.clone(), tied, false),
+        NoisyTwoNeighbour::new(l, r, tied, false),
         NoisyTwoNeighbour::new(l, r, tied, sieved),
     ])
 }
@@ -101,7 +101,7 @@ impl Rule for SymmetricSpec {
         let a_min = min_angle();
         Err(invalid(
             "rule.theta_deg",
-            &self.theta_deg,
+            self.theta_deg,
             format!(
                 "{}: κ = 1/sin(2θ); the two bonds are nearly parallel. Keep θ within [{:.6}°, {:.6}°]",
                 too_large(kappa),
@@ -132,7 +132,7 @@ impl Rule for SymmetricSpec {
 
     fn noisy_plan(&self, _sieved: bool) -> Result<TwoPlan, RuleError> {
         let s = sampler("theta_deg", &self.theta_deg, ANGLE_RANGE)?;
-        Ok(TwoPlan(s.clone(), s, true, false))
+        Ok(TwoPlan(s, s, true, false))
     }
 
     fn with_noisy_kernel<V: KernelVisitor>(plan: &TwoPlan, v: V) -> V::Output {
@@ -265,9 +265,7 @@ impl Rule for AsymmetricSpec {
     }
 
     fn point_rays(&self, q: &RayQuery) -> Result<PointRays, PointRayError> {
-        let (l, r) = self
-            .thetas()
-            ?;
+        let (l, r) = self.thetas()?;
         let m = OslModel::asymmetric(l, r);
         Ok(PointRays {
             rays: osl_rays(&m, q, true, ["ray +tan θR", "ray −tan θL"], &|_| 0.0)?,
