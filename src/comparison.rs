@@ -426,10 +426,8 @@ pub fn compare_profile(
     let zz = deviation(&p.x, &c, &p.sigma_zz, pred_zz, None);
     let n1: f64 = c.iter().zip(pred_zz).map(|(c, v)| c * v.abs()).sum();
     let xz = deviation(&p.x, &c, &p.sigma_xz, pred_xz, Some((zz.scale, n1)));
-    let centre = if wedge && !p.x.is_empty() {
-        let i = (0..p.x.len())
-            .min_by(|&a, &b| p.x[a].abs().total_cmp(&p.x[b].abs()))
-            .expect("non-empty");
+    let nearest = (0..p.x.len()).min_by(|&a, &b| p.x[a].abs().total_cmp(&p.x[b].abs()));
+    let centre = if let (true, Some(i)) = (wedge, nearest) {
         Some(Centre {
             x: p.x[i],
             lattice: p.sigma_zz[i],
@@ -529,7 +527,7 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
             })
             .sum(),
     };
-    let model = theory::osl_model(&sc.rule.nominal_rule());
+    let model = sc.rule.osl_model().ok().flatten();
     Some(OslFit {
         source: if field.is_sampled() {
             "sampled"

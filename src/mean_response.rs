@@ -138,14 +138,13 @@ pub fn symbol_rays(
     for p in plus.iter().take(n) {
         // pair with the eigenvalue at −k that is its complex conjugate image (λ(−k) = conj λ(k))
         let lp = p.ln();
-        let m = minus
-            .iter()
-            .min_by(|a, b| {
-                let da = (a.0 - p.0).hypot(a.1 + p.1);
-                let db = (b.0 - p.0).hypot(b.1 + p.1);
-                da.total_cmp(&db)
-            })
-            .expect("two eigenvalues");
+        let Some(m) = minus.iter().min_by(|a, b| {
+            let da = (a.0 - p.0).hypot(a.1 + p.1);
+            let db = (b.0 - p.0).hypot(b.1 + p.1);
+            da.total_cmp(&db)
+        }) else {
+            continue;
+        };
         let lm = m.ln();
         let speed = -(lp.1 - lm.1) / (2.0 * k);
         let diffusion = -(lp.0 + lm.0) / (2.0 * k * k);

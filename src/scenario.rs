@@ -561,10 +561,9 @@ impl Scenario {
         Ok(())
     }
 
-    /// Largest horizontal distance a bond travels per layer (NaN for an invalid rule; see
-    /// [`RuleSpec::max_bond_reach`]).
-    pub fn max_bond_reach(&self) -> f64 {
-        self.rule.max_bond_reach().unwrap_or(f64::NAN)
+    /// Largest horizontal distance a bond travels per layer (an error for an invalid rule).
+    pub fn max_bond_reach(&self) -> Result<f64, ScenarioError> {
+        Ok(self.rule.max_bond_reach()?)
     }
 
     /// What the rule may ask about this scenario's scene.
@@ -699,7 +698,8 @@ pub fn apply_override(root: &mut Value, spec: &str) -> Result<(), ScenarioError>
             }
         }
     }
-    unreachable!("loop returns on the last key")
+    // `split('.')` yields at least one key, and the loop returns on the last one.
+    Err(err("empty path".to_string()))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -182,7 +182,6 @@ mod tests {
 
     #[test]
     fn continuum_serializes() {
-        use crate::rules::{trollope_wedge_stress, ThreeNeighbourLattice, TrollopeModel};
         let m = OslModel::fpa(30.0 * DEG);
         let s = wedge_stress(&m, Construction::Poured, 1.7, 1.0, 0.2, 1.0).unwrap();
         let rays = point_response_poured(&m, 0.3, 0.0, 1.0, 2.0).unwrap();
@@ -192,8 +191,6 @@ mod tests {
             "stress": s,
             "rays": rays,
             "forces": wedge_base_forces(&m, Construction::Poured, 1.7, 1.0, 1.0).unwrap(),
-            "lattice": ThreeNeighbourLattice { theta: 0.5, alpha: 0.3 },
-            "trollope": trollope_wedge_stress(&TrollopeModel { theta: 0.5, k: 0.5 }, 1.0, 1.0, 0.1, 1.0).unwrap(),
         });
         let text = serde_json::to_string(&v).unwrap();
         assert!(text.contains("\"eta\":1.0") && text.contains("\"Poured\""));

@@ -360,17 +360,6 @@ mod tests {
                 }
             }
         }
-        // The three-neighbour continuum is the symmetric rule with c0 = tanθ √(1 − a).
-        let lat = crate::rules::ThreeNeighbourLattice {
-            theta: 35.0 * DEG,
-            alpha: 0.4,
-        };
-        let m = lat.continuum();
-        for x in linspace(-1.0, 1.0, 101) {
-            let s = wedge_stress(&m, Construction::Sieved, 1.0, 1.0, x, 1.0).unwrap();
-            let exact = symmetric_wedge_szz(lat.c0(), 1.0, 1.0, x, 1.0).unwrap();
-            assert_abs_diff_eq!(s.szz, exact, epsilon = 1e-9);
-        }
     }
 
     #[test]

@@ -54,21 +54,22 @@ impl LinearCoefs {
         v
     }
 
-    /// Inverse of [`LinearCoefs::to_vec`].
+    /// Inverse of [`LinearCoefs::to_vec`] (missing entries are zero).
     pub fn from_slice(v: &[f64]) -> Self {
         let mut c = LinearCoefs::default();
         let mut it = v.iter().copied();
+        let mut next = || it.next().unwrap_or(0.0);
         for m in c.a.iter_mut().chain(c.b.iter_mut()) {
             for e in m.iter_mut() {
-                *e = it.next().expect("32 entries");
+                *e = next();
             }
         }
         for e in c.row.iter_mut() {
-            *e = it.next().expect("32 entries");
+            *e = next();
         }
         for m in c.corr.iter_mut() {
             for e in m.iter_mut() {
-                *e = it.next().expect("32 entries");
+                *e = next();
             }
         }
         c

@@ -185,6 +185,18 @@ impl RuleSpec {
 
     /// Build the deterministic kernels of the nominal rule (the left part of a `sieved` wedge
     /// mirrors it) and hand them to `v`: the engine's one call, monomorphised per kernel.
+    ///
+    /// The engine's rule match becomes:
+    /// ```ignore
+    /// struct Run<'a> { domain: &'a Domain, sc: &'a Scenario, isa: Isa }
+    /// impl KernelVisitor for Run<'_> {
+    ///     type Output = Result<Outcome, PropagationError>;
+    ///     fn visit<K: Kernel>(self, k: [K; 2]) -> Self::Output {
+    ///         Engine::new(self.domain, self.sc, k)?.on(self.isa).run(None)
+    ///     }
+    /// }
+    /// sc.rule.with_kernel(sieved, Run { domain: &domain, sc, isa }).map_err(ScenarioError::from)?
+    /// ```
     pub fn with_kernel<V: KernelVisitor>(
         &self,
         sieved: bool,

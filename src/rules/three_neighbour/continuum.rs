@@ -73,6 +73,8 @@ impl ThreeNeighbourLattice {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::continuum::test_util::linspace;
+    use crate::continuum::{symmetric_wedge_szz, wedge_stress, Construction};
     use approx::{assert_abs_diff_eq, assert_relative_eq};
 
     const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -173,5 +175,26 @@ mod tests {
             assert!((mean2 - lat.ray_mean_columns(n2)).abs() < 0.5);
             assert!((var2 - lat.ray_variance_columns2(n2)).abs() < 0.5);
         }
+    }
+
+    #[test]
+    fn continuum_three_neighbour_wedge_is_the_symmetric_closed_form() {
+        // The three-neighbour continuum is the symmetric rule with c0 = tanθ √(1 − a).
+        let lat = ThreeNeighbourLattice {
+            theta: 35.0 * DEG,
+            alpha: 0.4,
+        };
+        let m = lat.continuum();
+        for x in linspace(-1.0, 1.0, 101) {
+            let s = wedge_stress(&m, Construction::Sieved, 1.0, 1.0, x, 1.0).unwrap();
+            let exact = symmetric_wedge_szz(lat.c0(), 1.0, 1.0, x, 1.0).unwrap();
+            assert_abs_diff_eq!(s.szz, exact, epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn three_neighbour_lattice_serializes() {
+        let v = serde_json::json!({"lattice": ThreeNeighbourLattice { theta: 0.5, alpha: 0.3 }});
+        assert!(serde_json::to_string(&v).is_ok());
     }
 }

@@ -263,4 +263,12 @@ mod tests {
             trollope_wedge_szz(&TrollopeModel { theta: 0.9, k: 0.5 }, 1.0, 1.0, 0.0, 1.0).is_err()
         );
     }
+
+    #[test]
+    fn trollope_stress_serializes() {
+        let v = serde_json::json!({
+            "trollope": trollope_wedge_stress(&TrollopeModel { theta: 0.5, k: 0.5 }, 1.0, 1.0, 0.1, 1.0).unwrap(),
+        });
+        assert!(serde_json::to_string(&v).is_ok());
+    }
 }
