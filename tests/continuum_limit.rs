@@ -7,8 +7,9 @@ mod common;
 use common::*;
 use forcelattice::coarse_graining::StressField;
 use forcelattice::comparison::{self, Comparison};
-use forcelattice::continuum::{self, OslModel, TrollopeModel};
+use forcelattice::continuum::{self, OslModel};
 use forcelattice::engine::{propagate, Outcome};
+use forcelattice::rules::{self as rule_kit, TrollopeModel};
 use forcelattice::scenario::Scenario;
 use forcelattice::theory::{self, Theory};
 use serde_json::{json, Value};
@@ -160,7 +161,7 @@ fn two_neighbour_rules_obey_osl_bin_by_bin() {
     ];
     for (lattice, rule, load, poured) in cases {
         let sc = scenario_with(lattice.clone(), rule.clone(), load.clone(), json!({}));
-        let m = theory::osl_model(&sc.rule.nominal_rule()).unwrap();
+        let m = sc.rule.osl_model().unwrap().unwrap();
         // Box bins: every bin, the free surface and the centreline included.
         let r = run_full(
             lattice.clone(),
@@ -216,7 +217,7 @@ fn three_neighbour_rule_has_sigma_xx_equal_c0_squared_sigma_zz() {
         ),
     ];
     for (theta, alpha) in [(35.0, 0.7), (45.0, 0.5)] {
-        let c0 = continuum::ThreeNeighbourLattice {
+        let c0 = rule_kit::ThreeNeighbourLattice {
             theta: theta * DEG,
             alpha,
         }
@@ -457,7 +458,7 @@ fn three_neighbour_rays_move_at_sqrt_one_minus_a_and_spread_at_a_over_two() {
     let depths = [25usize, 50, 100, 200, 400, 800, 1600];
     for (theta, alpha) in [(45.0, 0.5), (30.0, 1.2)] {
         let n_max = *depths.last().unwrap();
-        let lat = continuum::ThreeNeighbourLattice {
+        let lat = rule_kit::ThreeNeighbourLattice {
             theta: theta * DEG,
             alpha,
         };
@@ -541,7 +542,7 @@ fn fpa_rule_is_the_fpa_model() {
         json!({}),
         json!({}),
     );
-    let m = theory::osl_model(&sc.rule.nominal_rule()).unwrap();
+    let m = sc.rule.osl_model().unwrap().unwrap();
     let fpa = OslModel::fpa(phi);
     assert!((m.eta - 1.0).abs() < 1e-14 && (m.eta - fpa.eta).abs() < 1e-14);
     assert!((m.mu - fpa.mu).abs() < 1e-14);
@@ -849,16 +850,28 @@ fn wired_theory_reproduces_the_closed_forms() {
             let p = theory::stress_profile(&sc, h, &xs).unwrap();
             assert_eq!(p.method, "characteristics");
             // independent closed forms, called directly
-            let closed: Vec<f64> = match sc.rule.nominal_rule() {
-                forcelattice::scenario::NominalRule::Trollope { theta, k } => xs
-                    .iter()
-                    .map(|&x| {
-                        continuum::trollope_wedge_szz(&TrollopeModel { theta, k }, chi, rho_g, x, h)
+            let closed: Vec<f64> = match &sc.rule {
+                forcelattice::scenario::RuleSpec::Trollope(r) => {
+                    use forcelattice::noise::Param;
+                    let (Param::Fixed(t), Param::Fixed(k)) = (&r.theta_deg, &r.k) else {
+                        panic!("a fixed Trollope rule")
+                    };
+                    let (theta, k) = (t.to_radians(), *k);
+                    xs.iter()
+                        .map(|&x| {
+                            rule_kit::trollope_wedge_szz(
+                                &TrollopeModel { theta, k },
+                                chi,
+                                rho_g,
+                                x,
+                                h,
+                            )
                             .unwrap()
-                    })
-                    .collect(),
+                        })
+                        .collect()
+                }
                 r => {
-                    let m = theory::osl_model(&r).unwrap();
+                    let m = r.osl_model().unwrap().unwrap();
                     xs.iter()
                         .map(|&x| {
                             if m.mu == 0.0 {

@@ -1,5 +1,5 @@
-//! Which kernel a deterministic scenario runs, and the lattice shape of its rule: the one place
-//! of the engine that names particular rules (a rule registry is to replace both matches).
+//! From a scenario to a monomorphised engine: the rule registry builds the rule's kernels and
+//! hands them to [`Run`], so the engine never names a particular rule.
 
 use super::error::PropagationError;
 use super::observer::with_field;
@@ -8,30 +8,35 @@ use super::step::Engine;
 use crate::arch::Isa;
 use crate::coarse_graining::FieldAccumulator;
 use crate::lattice::Domain;
-use crate::rules::{
-    Kernel, LatticeShape, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
-    TwoNeighbour,
-};
-use crate::scenario::{Construction, LatticeSpec, NominalRule, Scenario};
+use crate::rules::{Kernel, KernelVisitor, LatticeShape};
+use crate::scenario::{Construction, LatticeSpec, Scenario, ScenarioError};
 
 impl Domain {
     /// Lay out the domain a (validated) scenario asks for: its lattice, with the lattice shape of
-    /// its rule (the geometry is [`Domain::with_shape`], in `lattice/domain.rs`).
+    /// its nominal rule (the geometry is [`Domain::with_shape`], in `lattice/domain.rs`). A rule
+    /// whose nominal values do not exist (a scenario that failed validation) gets a NaN shape;
+    /// every entry point validates first.
     pub fn new(sc: &Scenario) -> Domain {
-        Domain::with_shape(&sc.lattice, shape_of(&sc.rule.nominal_rule()))
+        let shape = sc.rule.shape().unwrap_or(LatticeShape {
+            spacing: f64::NAN,
+            drift: f64::NAN,
+            bond_dx: [f64::NAN; 3],
+        });
+        Domain::with_shape(&sc.lattice, shape)
     }
 }
 
-fn shape_of(rule: &NominalRule) -> LatticeShape {
-    match rule {
-        NominalRule::Symmetric { theta } => TwoNeighbour::new(*theta, *theta).shape(),
-        NominalRule::Asymmetric { theta_l, theta_r } => {
-            TwoNeighbour::new(*theta_l, *theta_r).shape()
-        }
-        NominalRule::ThreeNeighbour { theta, alpha } => ThreeNeighbour::new(*theta, *alpha).shape(),
-        NominalRule::Trollope { theta, k } => Trollope::new(*theta, *k).shape(),
-        NominalRule::TrollopeRectified { theta, k } => TrollopeRectified::new(*theta, *k).shape(),
-        NominalRule::QModel { q } => QModel::new(q).shape(),
+/// Runs a deterministic scenario with the kernels the registry builds.
+struct Run<'a> {
+    domain: &'a Domain,
+    sc: &'a Scenario,
+    isa: Isa,
+}
+
+impl KernelVisitor for Run<'_> {
+    type Output = Result<Outcome, PropagationError>;
+    fn visit<K: Kernel>(self, kernels: [K; 2]) -> Self::Output {
+        run(self.domain, self.sc, kernels, self.isa)
     }
 }
 
@@ -49,38 +54,9 @@ pub(super) fn propagate_nominal(
             ..
         }
     );
-    match sc.rule.nominal_rule() {
-        NominalRule::Symmetric { theta } => {
-            let k = TwoNeighbour::new(theta, theta);
-            run(domain, sc, [k, k], isa)
-        }
-        NominalRule::Asymmetric { theta_l, theta_r } => {
-            let k = TwoNeighbour::new(theta_l, theta_r);
-            let left = if sieved { k.mirrored() } else { k };
-            run(domain, sc, [k, left], isa)
-        }
-        NominalRule::ThreeNeighbour { theta, alpha } => {
-            let k = ThreeNeighbour::new(theta, alpha);
-            run(domain, sc, [k, k], isa)
-        }
-        NominalRule::Trollope { theta, k } => {
-            let k = Trollope::new(theta, k);
-            run(domain, sc, [k, k], isa)
-        }
-        NominalRule::TrollopeRectified { theta, k } => {
-            let k = TrollopeRectified::new(theta, k);
-            run(domain, sc, [k, k], isa)
-        }
-        NominalRule::QModel { q } => {
-            let q = QModel::new(&q);
-            let left = if sieved { q.mirrored() } else { q };
-            if q.neighbours() == 2 {
-                run(domain, sc, [QModel2(q), QModel2(left)], isa)
-            } else {
-                run(domain, sc, [QModel3(q), QModel3(left)], isa)
-            }
-        }
-    }
+    sc.rule
+        .with_kernel(sieved, Run { domain, sc, isa })
+        .map_err(|e| PropagationError::from(ScenarioError::from(e)))?
 }
 
 /// One deterministic run with `kernels` at level `isa`, observed by the stress-field accumulator.

@@ -33,8 +33,9 @@ pub use sums::{EnsembleSums, HistogramCounts, ProfileSums};
 use crate::engine::{Outcome, PropagationError};
 use crate::io::WriteError;
 use crate::lattice::Domain;
+use crate::rules::NoisyPlan;
 use crate::scenario::{Scenario, ScenarioError};
-use plan::{realisation, NoisyPlan};
+use plan::{noisy_plan, realisation};
 use recorder::{recorded_layers, recording_scenario, Contribution, Recorder};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -132,7 +133,7 @@ fn setup(sc: &Scenario) -> Result<Setup, EnsembleError> {
     sc.validate()?;
     let rec_sc = recording_scenario(sc);
     let domain = Domain::new(&rec_sc);
-    let plan = NoisyPlan::new(sc);
+    let plan = noisy_plan(sc)?;
     // A probe realisation fixes the site grids and the total load (both deterministic).
     let probe =
         realisation(&rec_sc, &domain, &plan, 0).map_err(|e| EnsembleError::Realisation {

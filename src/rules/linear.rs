@@ -54,21 +54,22 @@ impl LinearCoefs {
         v
     }
 
-    /// Inverse of [`LinearCoefs::to_vec`].
+    /// Inverse of [`LinearCoefs::to_vec`] (missing entries are zero).
     pub fn from_slice(v: &[f64]) -> Self {
         let mut c = LinearCoefs::default();
         let mut it = v.iter().copied();
+        let mut next = || it.next().unwrap_or(0.0);
         for m in c.a.iter_mut().chain(c.b.iter_mut()) {
             for e in m.iter_mut() {
-                *e = it.next().expect("32 entries");
+                *e = next();
             }
         }
         for e in c.row.iter_mut() {
-            *e = it.next().expect("32 entries");
+            *e = next();
         }
         for m in c.corr.iter_mut() {
             for e in m.iter_mut() {
-                *e = it.next().expect("32 entries");
+                *e = next();
             }
         }
         c
@@ -116,4 +117,24 @@ impl<const N: usize, const ROW: bool> Kernel for LinearKernel<N, ROW> {
             [c[2][0] * hx, c[2][1] * hx],
         ]
     }
+}
+
+/// Entry-wise expectation of `f(params)` over independent draws of two samplers: the exact mean
+/// coefficients of a noisy rule (see `mean_response`).
+pub fn expect2(
+    a: &crate::noise::Sampler,
+    b: &crate::noise::Sampler,
+    f: &dyn Fn(f64, f64) -> LinearCoefs,
+) -> LinearCoefs {
+    let n = LinearCoefs::default().to_vec().len();
+    let mut out = vec![0.0; n];
+    // Entries that vanish for the nominal values vanish for all values (they are structural zeros).
+    let probe = f(a.mean(), b.mean()).to_vec();
+    for (e, o) in out.iter_mut().enumerate() {
+        if probe[e] == 0.0 && f(a.support().0, b.support().1).to_vec()[e] == 0.0 {
+            continue;
+        }
+        *o = a.expect(|x| b.expect(|y| f(x, y).to_vec()[e]));
+    }
+    LinearCoefs::from_slice(&out)
 }
