@@ -27,7 +27,7 @@ fn noisy(c: &mut Criterion) {
                 if name == "symmetric_angle" || name == "asymmetric_angles" {
                     // a random contact angle in a two-neighbour rule gives a negative diffusion
                     // constant: a tensile alternating pattern grows with depth and leaves the exact
-                    // accumulator's range after a few hundred layers (see README, noise section)
+                    // accumulator's range after a few hundred layers (see docs/performance.md)
                     layers = layers.min(300);
                 }
                 let sc = slab_with(&rule, width, layers, walls, SAMPLES, tension);

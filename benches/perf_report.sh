@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduce the README's performance table (release build, this machine).
+# Reproduce the performance table of docs/performance.md (release build, this machine).
 #
 #   bash benches/perf_report.sh
 #

@@ -26,7 +26,7 @@ pub fn rules_text() -> String {
         s += &format!("  example: \"rule\": {}\n", r.example);
     }
     s += &format!("\nNoise: {LAWS}.\n");
-    s += "\nMore in README.md: \"What it simulates\", \"Trollope's rule\", \"Scenario format\".\n";
+    s += "\nMore in docs/rules.md (every rule, Trollope's included) and docs/scenario-format.md.\n";
     s
 }
 

@@ -3,7 +3,7 @@
 //! A noisy rule draws its coefficients independently for every grain and layer, independent of the
 //! forces arriving from above; every rule is linear in the forces. So the ensemble mean of the forces
 //! obeys the deterministic recursion whose layer operator is the average ⟨T⟩ of the random one
-//! (PHYSICS.md, "Noise"): the same engine run with a [`LinearKernel`] whose coefficients are the exact
+//! (docs/physics.md, "Noise: the mean recursion and diffusive rays"): the same engine run with a [`LinearKernel`] whose coefficients are the exact
 //! expectations of the noisy rule's coefficients ([`mean_coefs`], by quadrature over the laws).
 //!
 //! From the Fourier symbol of ⟨T⟩ for a weightless point load, `T(k) = Σ_b A_b e^{−i k dx_b}`, the small-k

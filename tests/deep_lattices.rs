@@ -1,5 +1,5 @@
 //! Deep lattices: total-load conservation to 1e-12 relative at every depth, and its growth with
-//! depth (the README's error-growth table: run with `--nocapture` to print it).
+//! depth (the error-growth table of docs/hard-cases.md: run with `--nocapture` to print it).
 //!
 //! Reproduce the table:
 //! `cargo test --release --test deep_lattices -- --nocapture --test-threads 1`

@@ -394,7 +394,7 @@ fn random_angle_rays_shift_and_spread_as_the_mean_recursion_predicts() {
     // Symmetric two-neighbour rule with a random contact angle per grain. Its mean rays move at the
     // speed v and their variance changes linearly with depth at the rate 2D given by the symbol of
     // the averaged layer operator; for this model D < 0 (the mean rays sharpen, with tensile
-    // oscillations at the front: see README "Noise"), unlike random alpha where D > 0.
+    // oscillations at the front: see docs/physics.md "Random contact angles"), unlike random alpha where D > 0.
     let layers = 120;
     let sc = Scenario::from_value(
         json!({

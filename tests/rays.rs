@@ -13,7 +13,7 @@ fn spikes(theta_l: f64, theta_r: f64, depth: usize, fx: f64, fz: f64) {
     );
     let (tl, tr) = (theta_l.to_radians(), theta_r.to_radians());
     let s = (tl + tr).sin();
-    // Shares of PHYSICS.md: fL = (Fz sinθR − Fx cosθR)/sin(θL+θR), fR = (Fz sinθL + Fx cosθL)/sin(θL+θR)
+    // Shares of docs/physics.md: fL = (Fz sinθR − Fx cosθR)/sin(θL+θR), fR = (Fz sinθL + Fx cosθL)/sin(θL+θR)
     let fl = (fz * tr.sin() - fx * tr.cos()) / s;
     let fr = (fz * tl.sin() + fx * tl.cos()) / s;
     // odd width: layer 0 has a grain exactly at x = 0

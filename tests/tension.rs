@@ -24,7 +24,7 @@ fn weighted_piles_have_no_tensile_contacts() {
 #[test]
 fn three_neighbour_point_response_pulls_and_is_reported() {
     // A grain that receives a diagonal force cannot pass it on without tension in the opposite
-    // diagonal: f3 = ½ f (cos θ/(cos θ + α) − 1) < 0 (the lattice artefact of PHYSICS.md).
+    // diagonal: f3 = ½ f (cos θ/(cos θ + α) − 1) < 0 (the lattice artefact of docs/physics.md).
     let lattice = json!({"kind": "slab", "width": 201, "layers": 100, "sides": "periodic"});
     let rule = json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5});
     let load = json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 0, "fz": 1.0}]});

@@ -1,6 +1,6 @@
 //! Trollope's rule and its rectified (vector-sum) variant: characteristics, wedges, force balance.
 //!
-//! Every physical claim of PHYSICS.md item 4 and of `rules::TrollopeRectified` is checked here
+//! Every physical claim of docs/physics.md ("Trollope's rule") and of `rules::TrollopeRectified` is checked here
 //! against the computed field, with the tolerance stated at each assertion. Measured numbers are
 //! printed (`cargo test --release --test trollope -- --nocapture`).
 
@@ -80,7 +80,7 @@ fn rows_at(o: &Outcome, n: usize) -> &RowForces {
 // ---------------------------------------------------------------------------------------------
 // Trollope: three characteristics
 
-/// The response to an extra weight δw lies on exactly three rays with PHYSICS.md's amplitudes.
+/// The response to an extra weight δw lies on exactly three rays with the amplitudes of docs/physics.md.
 #[test]
 fn extra_weight_response_lies_on_three_rays_with_trollopes_amplitudes() {
     let layers = 90;
@@ -101,7 +101,7 @@ fn extra_weight_response_lies_on_three_rays_with_trollopes_amplitudes() {
                     &all_layers(0, layers - 1),
                 );
                 let what = format!("θ={theta_deg} k={k} load at layer {l0}, x={x0:.4}");
-                // PHYSICS.md item 4 amplitudes (forces along the bonds, and along the row)
+                // docs/physics.md ("Trollope's rule") amplitudes (forces along the bonds, and along the row)
                 let p_out = dw / (c * (1.0 + k));
                 let q_in = k * dw / (c * (1.0 + k));
                 let r_row = (1.0 - k) * t * dw / (1.0 + k);

@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use serde_json::json;
 
-/// PHYSICS.md closed form for the symmetric rule (ρg = 1): σzz(x, h).
+/// docs/physics.md closed form for the symmetric rule (ρg = 1): σzz(x, h).
 fn sieved_closed_form(chi: f64, c0: f64, h: f64, x: f64) -> f64 {
     let ax = x.abs();
     if ax <= c0 * h {

@@ -44,10 +44,10 @@
 //! the surface is not itself a characteristic, which the validity conditions below ensure.
 //!
 //! # Closed forms
-//! The wedge closed forms of `PHYSICS.md` ([`symmetric_wedge_szz`]; a rule with a wedge solution
+//! The wedge closed forms of docs/physics.md ([`symmetric_wedge_szz`]; a rule with a wedge solution
 //! of its own keeps its closed form in its folder under `src/rules/`) are *derived* claims; the unit tests of this module confirm them (to 1e-9) against
 //! independent integrations along the characteristics. [`poured_osl_wedge_szz`] is a
-//! closed form derived in this module (not in `PHYSICS.md`), also tested against the solver.
+//! closed form derived in this module (docs/physics.md, "Poured OSL wedge: the dip"), also tested against the solver.
 //!
 //! # Validity of a wedge
 //! The system is hyperbolic if `μ² + 4η > 0`; the Riemann inversion needs `η > 0` (then

@@ -160,7 +160,7 @@ mod tests {
                 assert_abs_diff_eq!(r.fx, r.slope * r.fz, epsilon = 1e-15);
                 assert_abs_diff_eq!(r.x_offset, r.slope * d, epsilon = 1e-15);
             }
-            // Asymmetric two-neighbour lattice rule of PHYSICS.md: bond forces f_L, f_R along
+            // Asymmetric two-neighbour lattice rule (docs/physics.md, "Asymmetric two-neighbour rule"): bond forces f_L, f_R along
             // (−sinθL, cosθL) and (sinθR, cosθR).
             let s = (tl + tr).sin();
             let f_l = (fz * tr.sin() - fx * tr.cos()) / s;

@@ -232,7 +232,7 @@ pub fn poured_osl_wedge_szz(
     })
 }
 
-/// Closed form of `PHYSICS.md` (*derived* there, confirmed by this module's tests) for `σzz`
+/// Closed form of docs/physics.md ("Sieved (symmetric) wedge: no dip"; *derived* there, confirmed by this module's tests) for `σzz`
 /// at depth `h` in a wedge with the symmetric rule (OSL with `μ = 0`, `η = c0²`, `c0 < χ`):
 /// `ρg χh/(χ + c0)` for `|x| ≤ c0 h`, `ρg χ(χh − |x|)/(χ² − c0²)` for `c0 h ≤ |x| ≤ χh`,
 /// zero outside. (Sieved and poured coincide since `μ = 0`.)

@@ -213,7 +213,7 @@ pub(super) fn apply_contact_loads<K: Kernel>(
 /// Internally every grain then weighs exactly 1, so the weight a column accumulates over the layers
 /// is summed without the systematic rounding that adding the same non-dyadic weight (say 0.7) to a
 /// large force causes layer after layer (a relative error growing like depth × 1e-16; see "Hard
-/// cases" in the README). Loads are divided by the unit on the way in and results multiplied by it
+/// cases" in docs/hard-cases.md). Loads are divided by the unit on the way in and results multiplied by it
 /// on the way out: one rounding each, independent of depth. Falls back to 1 for weightless grains or
 /// when a scaled load would not be finite.
 pub fn force_unit(sc: &Scenario) -> f64 {

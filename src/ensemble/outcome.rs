@@ -136,7 +136,7 @@ pub fn finish(sc: &Scenario, p: &Partial) -> Result<EnsembleOutcome, EnsembleErr
 }
 
 /// The q-model's mean-field load distribution for fractions uniform on the simplex
-/// (PHYSICS.md item 5): `P(v) = N^N v^(N−1) e^(−Nv) / (N−1)!`.
+/// (docs/physics.md, "Force distribution of the q-model"): `P(v) = N^N v^(N−1) e^(−Nv) / (N−1)!`.
 pub fn q_model_load_density(n: usize, v: f64) -> f64 {
     if v < 0.0 {
         return 0.0;

@@ -17,7 +17,7 @@ use crate::noise::Param;
 
 /// Largest accepted condition number of a rule's decomposition.
 ///
-/// Measured (README, "Hard cases"): on a walled slab with a horizontal point load the conservation
+/// Measured (docs/hard-cases.md, "Conditioning"): on a walled slab with a horizontal point load the conservation
 /// error reaches 1.3e-12 at κ ≈ 950 (θ = 89.94°) but stays below 6e-13 for κ ≤ 500.
 pub const CONDITION_MAX: f64 = 500.0;
 

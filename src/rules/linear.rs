@@ -4,7 +4,7 @@
 //! forces are `out_b = A_b · inc + B_b · own`, the row push is `ρ · own`, and a horizontal correction
 //! `hx` sends `C_b hx` down bond `b`. A noisy rule's coefficients are drawn independently for each
 //! grain and each layer, independent of the forces arriving from above, so the ensemble-mean response
-//! obeys the same recursion with every coefficient replaced by its mean (PHYSICS.md, "Noise").
+//! obeys the same recursion with every coefficient replaced by its mean (docs/physics.md, "Noise: the mean recursion and diffusive rays").
 
 use super::{Force, Kernel};
 

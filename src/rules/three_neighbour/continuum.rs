@@ -30,14 +30,14 @@ impl ThreeNeighbourLattice {
         self.alpha / (self.theta.cos() + self.alpha)
     }
 
-    /// Lattice ray speed `√(1 − a)` columns per layer (*derived* in `PHYSICS.md`; confirmed
+    /// Lattice ray speed `√(1 − a)` columns per layer (*derived* in docs/physics.md, "Three-neighbour rule and c0"; confirmed
     /// by this module's tests from the small-k expansion and a direct lattice recursion).
     pub fn ray_speed_columns(&self) -> f64 {
         (1.0 - self.a()).sqrt()
     }
 
     /// Growth of each ray's variance, `a/2` columns² per layer (deterministic lattice, no
-    /// noise; *derived* in `PHYSICS.md`, confirmed by this module's tests).
+    /// noise; *derived* in docs/physics.md, confirmed by this module's tests).
     pub fn variance_rate_columns2(&self) -> f64 {
         0.5 * self.a()
     }

@@ -69,7 +69,7 @@ pub struct TrollopeStress {
 /// Stress at `(x, z)` in a Trollope wedge, by integrating along its three characteristic
 /// directions from the free surface.
 ///
-/// In the continuum (per unit area, `PHYSICS.md` item 4) the weight `ρg` enters the
+/// In the continuum (per unit area, docs/physics.md, "Trollope's rule") the weight `ρg` enters the
 /// *outward* diagonal (pointing away from the centreline) with vertical share `1/(1+k)` and
 /// the inward one with `k/(1+k)` (forces `1/[c(1+k)]`, `k/[c(1+k)]` along the bonds), while
 /// the horizontal row force grows by `(1 − k) T ρg/(1+k)` per unit length from the free
@@ -133,7 +133,7 @@ pub fn trollope_wedge_base_profile(
         .collect()
 }
 
-/// Closed form of `PHYSICS.md` (*derived* there, confirmed by this module's tests) for `σzz`
+/// Closed form of docs/physics.md ("Trollope wedge"; *derived* there, confirmed by this module's tests) for `σzz`
 /// at depth `h` in a Trollope wedge, `T = tanθ < χ`:
 /// `ρg [2kχh/(χ+T) + (1−k)|x|/T]/(1+k)` for `|x| ≤ Th` (a V-shaped dip for `k < 1`),
 /// `ρg (χh − |x|)[1/(χ−T) + k/(χ+T)]/(1+k)` for `Th ≤ |x| ≤ χh`, zero outside.

@@ -1,4 +1,4 @@
-//! Trollope's rule (1968), "clastic discontinua" (seed Appendix B, last figure (d–f); PHYSICS.md
+//! Trollope's rule (1968), "clastic discontinua" (seed Appendix B, last figure (d–f); docs/physics.md
 //! item 4).
 //!
 //! # The grain

@@ -95,7 +95,7 @@ impl Kernel for TwoNeighbour {
         // The right bond takes the remainder F − l (≈ fR eR): the two bond forces add up to F to
         // rounding. Computing fR from its own rounded coefficients instead would give l + r =
         // F (1 + δ) with a fixed δ ~ 1e-16 that compounds layer after layer (a relative error
-        // ~ 1e-11 at 10⁶ layers); see "Hard cases" in the README.
+        // ~ 1e-11 at 10⁶ layers); see docs/hard-cases.md.
         [l, [f[0] - l[0], f[1] - l[1]], [0.0, 0.0]]
     }
 
