@@ -36,9 +36,10 @@ use crate::lattice::Domain;
 use crate::rules::NoisyPlan;
 use crate::scenario::{Scenario, ScenarioError};
 use plan::{noisy_plan, realisation};
-use recorder::{recorded_layers, recording_scenario, Contribution, Recorder};
+use recorder::{recording_scenario, Recorder};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use sums::{recorded_layers, Contribution};
 use thiserror::Error;
 
 /// Errors of ensemble runs.

@@ -1,25 +1,11 @@
-//! What one realisation contributes: the recorded layers' forces quantised, walls, histogram
+//! Recording one realisation (its contribution to the sums): the recorded layers' forces quantised, walls, histogram
 //! counts, lobe moments and the conservation residual.
 
 use super::exact::{pow2, round_to_i128, MomentScales, Scales, PAIRS};
-use super::sums::HistogramCounts;
+use super::sums::{Contribution, HistogramCounts};
 use super::EnsembleError;
 use crate::engine::{Outcome, Profile};
 use crate::scenario::Scenario;
-
-/// One realisation's contribution.
-pub(super) struct Contribution {
-    pub(super) fz: Vec<Vec<i128>>,
-    pub(super) fz2: Vec<Vec<i128>>,
-    pub(super) fx: Vec<Vec<i128>>,
-    pub(super) fx2: Vec<Vec<i128>>,
-    pub(super) walls: [f64; 4],
-    pub(super) hist: Option<HistogramCounts>,
-    /// Per profile: lobe moments (2 lobes × 3) and their products (2 lobes × 6).
-    pub(super) moments: Vec<(Vec<i128>, Vec<i128>)>,
-    pub(super) residual: f64,
-    pub(super) updates: u64,
-}
 
 /// What the ensemble records per realisation.
 pub(super) struct Recorder {
@@ -146,14 +132,4 @@ pub(super) fn recording_scenario(sc: &Scenario) -> Scenario {
         }
     }
     s
-}
-
-/// The layers an ensemble records, sorted, the base last.
-pub(super) fn recorded_layers(sc: &Scenario) -> Vec<usize> {
-    let mut v = sc.output.profiles.clone();
-    v.sort_unstable();
-    v.dedup();
-    v.retain(|&l| l != sc.lattice.layers());
-    v.push(sc.lattice.layers());
-    v
 }

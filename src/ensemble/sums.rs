@@ -2,10 +2,33 @@
 //! counts and lobe moments, added one realisation at a time and merged across shards.
 
 use super::exact::{Exact, MomentScales, Scales};
-use super::recorder::{recorded_layers, Contribution};
 use super::EnsembleError;
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
+
+/// One realisation's contribution.
+pub(super) struct Contribution {
+    pub(super) fz: Vec<Vec<i128>>,
+    pub(super) fz2: Vec<Vec<i128>>,
+    pub(super) fx: Vec<Vec<i128>>,
+    pub(super) fx2: Vec<Vec<i128>>,
+    pub(super) walls: [f64; 4],
+    pub(super) hist: Option<HistogramCounts>,
+    /// Per profile: lobe moments (2 lobes × 3) and their products (2 lobes × 6).
+    pub(super) moments: Vec<(Vec<i128>, Vec<i128>)>,
+    pub(super) residual: f64,
+    pub(super) updates: u64,
+}
+
+/// The layers an ensemble records, sorted, the base last.
+pub(super) fn recorded_layers(sc: &Scenario) -> Vec<usize> {
+    let mut v = sc.output.profiles.clone();
+    v.sort_unstable();
+    v.dedup();
+    v.retain(|&l| l != sc.lattice.layers());
+    v.push(sc.lattice.layers());
+    v
+}
 
 /// Exact per-site sums of one profile.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
