@@ -1,5 +1,5 @@
-//! Recording one realisation (its contribution to the sums): the recorded layers' forces quantised, walls, histogram
-//! counts, lobe moments and the conservation residual.
+//! Recording one realisation (its contribution to the sums): the recorded layers' forces
+//! quantised, walls, histogram counts, lobe moments and the conservation residual.
 
 use super::exact::{pow2, round_to_i128, MomentScales, Scales, PAIRS};
 use super::sums::{Contribution, HistogramCounts};
