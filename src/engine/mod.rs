@@ -16,7 +16,7 @@
 //! | --- | --- |
 //! | `mod.rs` | the entry points ([`propagate`], [`propagate_with`], ...) |
 //! | `error.rs` | [`PropagationError`] |
-//! | `dispatch.rs` | which kernel a scenario's rule runs (the one place naming particular rules) |
+//! | `dispatch.rs` | from a scenario to a monomorphised engine: the rule registry hands its kernels to a visitor |
 //! | `step.rs` | the `Engine`: its state and the layer loop (stepping one part of a layer) |
 //! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing |
 //! | `bulk.rs` | the hot loop: the gather-form bulk of a row, and the vectorised contact folds |
