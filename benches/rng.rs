@@ -11,7 +11,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use forcelattice::noise::Param;
 use forcelattice::rng::{block_stream, mix64, stream};
-use forcelattice::scenario::ALPHA_RANGE;
+use forcelattice::rules::three_neighbour::ALPHA_RANGE;
 
 const N: usize = 4096;
 

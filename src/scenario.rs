@@ -216,8 +216,6 @@ impl LatticeSpec {
 
 pub use crate::rules::registry::RuleSpec;
 pub use crate::rules::rule::ANGLE_RANGE;
-pub use crate::rules::three_neighbour::ALPHA_RANGE;
-pub use crate::rules::trollope::K_RANGE;
 
 /// A concentrated external force on one grain.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -950,11 +950,12 @@ fn check_noisy<K: forcelattice::rules::Kernel>(
 #[test]
 fn noisy_kernels_match_the_reference_bit_for_bit() {
     use forcelattice::noise::{Param, QParam};
+    use forcelattice::rules::{three_neighbour::ALPHA_RANGE, trollope::K_RANGE};
     use forcelattice::rules::{
         NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,
         NoisyTwoNeighbour,
     };
-    use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE, K_RANGE};
+    use forcelattice::scenario::ANGLE_RANGE;
     let uniform = |lo: f64, hi: f64, name: &str, range| {
         Param::Uniform { lo, hi }.sampler(name, range).unwrap()
     };
@@ -1267,12 +1268,13 @@ fn check_blocks<K: forcelattice::rules::Kernel>(
 fn block_kernels_give_the_bits_of_the_per_grain_kernels() {
     use forcelattice::noise::{Param, QParam};
     use forcelattice::rng::block_stream;
+    use forcelattice::rules::{three_neighbour::ALPHA_RANGE, trollope::K_RANGE};
     use forcelattice::rules::{
         Kernel, NoisyAlphaThreeNeighbour, NoisyQModel, NoisyThreeNeighbour, NoisyTrollope,
         NoisyTwoNeighbour, QModel, QModel2, QModel3, ThreeNeighbour, Trollope, TrollopeRectified,
         TwoNeighbour, BLOCK_CAP,
     };
-    use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE, K_RANGE};
+    use forcelattice::scenario::ANGLE_RANGE;
     let mut rng = block_stream(11, 0);
     // incident forces: uniform in [-3, 3], with some exact zeros, signed zeros and extremes
     let (n, i0) = (BLOCK_CAP, 37);

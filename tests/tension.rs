@@ -257,8 +257,9 @@ fn fused_checks_of_noisy_kernels_count_exactly() {
     use forcelattice::engine::{propagate_with, Domain};
     use forcelattice::noise::Param;
     use forcelattice::rng::block_stream;
+    use forcelattice::rules::three_neighbour::ALPHA_RANGE;
     use forcelattice::rules::{NoisyAlphaThreeNeighbour, NoisyThreeNeighbour};
-    use forcelattice::scenario::{ALPHA_RANGE, ANGLE_RANGE};
+    use forcelattice::scenario::ANGLE_RANGE;
     let alpha = Param::Uniform { lo: 0.0, hi: 1.4 }
         .sampler("alpha", ALPHA_RANGE)
         .unwrap();

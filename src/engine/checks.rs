@@ -146,7 +146,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         let mut hi = w1;
         for seg in special.iter().map(|&i| Some(i)).chain([None]) {
             let lo = seg.map_or(w0, |i| i + 1);
-            // bulk grains lo..hi (from the high end for Trollope, whose row force runs that way)
+            // bulk grains lo..hi (from the high end for a row-force kernel, whose row force runs that way)
             let (fx, fz) = (&cur.fx[lo..hi.max(lo)], &cur.fz[lo..hi.max(lo)]);
             if K::ROW {
                 // the row force r runs grain by grain; the folds go to per-position
@@ -257,7 +257,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             let (mut w0, mut w1) = self.source_window(p, row, loads);
             let periodic = matches!(d.parts[p].extent, Extent::Periodic { .. });
             if w0 < w1 && K::ROW && !periodic {
-                // Trollope's row force runs on from the window to the low end of the row
+                // a row force (Kernel::ROW) runs on from the window to the low end of the row
                 w0 = 0;
             }
             if self.centre_hx[p] != 0.0 && !row.is_empty() {

@@ -116,7 +116,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             if K::ROW_IN_SUM {
                 r.copy_from_slice(&self.row_r[p][..len]);
             } else {
-                // Trollope: r at a grain = sum of the pushes of the grains from the outer end to it.
+                // Kernel::ROW: r at a grain = sum of the pushes of the grains from the outer end to it.
                 let mut pushes = vec![0.0; len];
                 for (i, v) in pushes.iter_mut().enumerate() {
                     let half = row.centre && i == 0;

@@ -27,7 +27,7 @@ pub use checkpoint::{
     merge, read_partial, shard_range, write_checkpoint, Partial, CHECKPOINT, PARTIAL,
 };
 pub use exact::{Exact, MomentScales, Scales};
-pub use outcome::{finish, mean_force, q_model_load_density, EnsembleOutcome};
+pub use outcome::{finish, mean_force, EnsembleOutcome};
 pub use sums::{EnsembleSums, HistogramCounts, ProfileSums};
 
 use crate::engine::{Outcome, PropagationError};

@@ -135,17 +135,6 @@ pub fn finish(sc: &Scenario, p: &Partial) -> Result<EnsembleOutcome, EnsembleErr
     })
 }
 
-/// The q-model's mean-field load distribution for fractions uniform on the simplex
-/// (docs/physics.md, "Force distribution of the q-model"): `P(v) = N^N v^(N−1) e^(−Nv) / (N−1)!`.
-pub fn q_model_load_density(n: usize, v: f64) -> f64 {
-    if v < 0.0 {
-        return 0.0;
-    }
-    let nf = n as f64;
-    let fact: f64 = (1..n).map(|k| k as f64).product();
-    nf.powi(n as i32) * v.powi(n as i32 - 1) * (-nf * v).exp() / fact
-}
-
 /// The mean force vector at a profile site (for tests and summaries).
 pub fn mean_force(p: &Profile, j: usize) -> Force {
     [p.force_x[j], p.force_z[j]]
