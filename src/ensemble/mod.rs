@@ -283,7 +283,7 @@ pub fn run_with_progress(
 
 /// For a point-load response (weightless grains, no overload, one point load): the load's x.
 pub fn response_centre(sc: &Scenario) -> Option<f64> {
-    let l = &sc.load;
-    (l.grain_weight == 0.0 && l.overload == 0.0 && l.point_loads.len() == 1)
-        .then(|| l.point_loads[0].x)
+    sc.load
+        .is_point_response()
+        .then(|| sc.load.point_loads[0].x)
 }
