@@ -86,7 +86,9 @@ struct Run {
 }
 
 fn run(a: Run) -> Result<String> {
-    let every = Duration::from_secs_f64(a.checkpoint_every.max(0.0));
+    let every = Duration::try_from_secs_f64(a.checkpoint_every).map_err(|_| {
+        anyhow::anyhow!("--checkpoint-every must be a number of seconds from 0 to 1e19")
+    })?;
     if let Some(dir) = a.resume {
         if a.scenario.is_some() || !a.set.is_empty() || a.shard.is_some() {
             return Err(AppError::ResumeConflict(dir).into());

@@ -357,3 +357,25 @@ fn the_library_run_writes_what_the_command_line_writes() {
         )))
     ));
 }
+
+#[test]
+fn a_checkpoint_interval_that_is_not_a_duration_is_refused_not_a_panic() {
+    for every in ["inf", "NaN", "1e300"] {
+        let out = tempdir("checkpoint_every");
+        let st = Command::new(bin())
+            .arg("run")
+            .arg(scenario_path("noisy_angle.json"))
+            .args(["--no-plots", "--checkpoint-every", every, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(1), "{every}: {err}");
+        assert!(err.contains("--checkpoint-every"), "{every}: {err}");
+        assert!(!err.contains("panicked"), "{every}: {err}");
+        assert!(
+            !out.join("result.json").exists(),
+            "{every}: nothing is written"
+        );
+    }
+}
