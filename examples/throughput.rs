@@ -34,6 +34,7 @@ fn main() {
         }),
         "probe",
     )
+    .and_then(Scenario::validate)
     .expect("scenario");
     let mut best = 0.0f64;
     let cpu0 = cpu_seconds();

@@ -43,7 +43,7 @@ mod tests {
                 r.example
             );
             let sc = Scenario::from_json_str(&json).unwrap_or_else(|e| panic!("{}: {e}", r.kind));
-            sc.validate().unwrap_or_else(|e| panic!("{}: {e}", r.kind));
+            let sc = sc.validate().unwrap_or_else(|e| panic!("{}: {e}", r.kind));
             assert_eq!(sc.rule.kind(), r.kind);
         }
         let text = rules_text();

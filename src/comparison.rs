@@ -48,7 +48,7 @@
 use crate::coarse_graining::StressField;
 use crate::continuum;
 use crate::engine::{Outcome, Profile};
-use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario};
+use crate::scenario::{Construction, FieldKernel, LatticeSpec, Valid};
 use crate::theory::{self, PredictedRay, Theory};
 use serde::Serialize;
 
@@ -238,7 +238,7 @@ pub struct FieldComparison {
 /// by the midpoint rule on `m × m` points (`m ≤ 16`, fewer for very large fields; the continuum
 /// field is piecewise linear, so only cells cut by a ray through the apex err). Gaussian fields
 /// are not compared (their x smoothing would have to be applied to the continuum too).
-pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparison> {
+pub fn compare_field(sc: &Valid, field: &StressField) -> Option<FieldComparison> {
     if field.kernel == FieldKernel::Gaussian {
         return None;
     }
@@ -450,7 +450,7 @@ pub fn compare_profile(
 /// parallel). When every bin used sees the same stress direction (`s σxz = λ σzz` in all of
 /// them, e.g. a point response whose rays all have slope ±λ) only `η + λμ` is determined and
 /// both are reported as undetermined; when σxz vanishes (a uniform slab) only η is fitted.
-pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
+pub fn fit_osl(sc: &Valid, field: &StressField) -> Option<OslFit> {
     let poured = matches!(
         sc.lattice,
         LatticeSpec::Wedge {
@@ -768,7 +768,7 @@ fn compare_rays(out: &Outcome, th: &Theory) -> Option<RayComparison> {
 }
 
 /// The full comparison of a run with the theory of its scenario.
-pub fn compare(sc: &Scenario, out: &Outcome, th: &Theory) -> Comparison {
+pub fn compare(sc: &Valid, out: &Outcome, th: &Theory) -> Comparison {
     let mut notes = Vec::new();
     let wedge = matches!(sc.lattice, LatticeSpec::Wedge { .. });
     let spacing = out.column_spacing;

@@ -8,8 +8,10 @@
 //!
 //! # From Rust
 //!
-//! A scenario is JSON (the same files `forcelattice run` reads); [`engine::propagate`]
-//! runs a deterministic one, [`ensemble::run`] and [`ensemble::finish`] a noisy one.
+//! A scenario is JSON (the same files `forcelattice run` reads). Validating it gives a
+//! [`scenario::Valid`], the only kind of scenario the engine, the ensembles and the theory take;
+//! [`engine::propagate`] runs a deterministic one, [`ensemble::run`] and [`ensemble::finish`] a
+//! noisy one.
 //!
 //! ```
 //! use forcelattice::scenario::Scenario;
@@ -21,8 +23,7 @@
 //!     "lattice": {"kind": "wedge", "layers": 60, "surface_slope": 1.7320508075688772,
 //!                 "construction": "poured"},
 //!     "rule": {"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}
-//! }"#).unwrap();
-//! sc.validate().unwrap();
+//! }"#).unwrap().validate().unwrap();
 //! let out = engine::propagate(&sc).unwrap();
 //! // Every grain's weight reaches the support.
 //! let [_, fz] = out.base.total();
@@ -39,8 +40,7 @@
 //!     "rule": {"kind": "three_neighbour", "theta_deg": 45, "alpha": {"uniform": [0, 2]}},
 //!     "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 0, "fz": 1}]},
 //!     "seed": 1, "samples": 20
-//! }"#).unwrap();
-//! noisy.validate().unwrap();
+//! }"#).unwrap().validate().unwrap();
 //! let opts = ensemble::EnsembleOptions { threads: 1, shard: None, checkpoint: None };
 //! let partial = ensemble::run(&noisy, &opts, None).unwrap();
 //! let e = ensemble::finish(&noisy, &partial).unwrap();

@@ -17,7 +17,7 @@
 
 pub use crate::rules::conditioning::CONDITION_MAX;
 use crate::rules::{RuleError, RuleSpec};
-use crate::scenario::{LatticeSpec, Scenario, Symmetry};
+use crate::scenario::{LatticeSpec, Symmetry, Valid};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -84,10 +84,10 @@ pub fn check_conditioning(rule: &RuleSpec) -> Result<f64, RuleError> {
     rule.check_conditioning()
 }
 
-/// Estimate a (validated) scenario's cost in closed form.
-pub fn estimate(sc: &Scenario) -> CostEstimate {
+/// Estimate a valid scenario's cost in closed form.
+pub fn estimate(sc: &Valid) -> CostEstimate {
     let layers = sc.lattice.layers() as f64;
-    let s = sc.rule.shape().map_or(f64::NAN, |shape| shape.spacing);
+    let s = sc.shape().spacing;
     let half = sc.lattice.symmetry() == Symmetry::Half;
     // grains in layer n, as a function of n
     let row = |n: f64| -> f64 {
@@ -150,7 +150,7 @@ fn exceeds(x: f64, limit: f64) -> bool {
 }
 
 /// Refuse a run whose estimate exceeds a limit (the CLI skips this with `--force`).
-pub fn check_cost(sc: &Scenario) -> Result<CostEstimate, LimitsError> {
+pub fn check_cost(sc: &Valid) -> Result<CostEstimate, LimitsError> {
     let e = estimate(sc);
     let what = if exceeds(e.seconds, MAX_SECONDS) {
         format!(

@@ -14,7 +14,7 @@ use crate::engine::{propagate_with, Outcome, Profile, PropagationError};
 use crate::lattice::Domain;
 use crate::rules::rule::MeanResponse;
 use crate::rules::{LatticeShape, LinearCoefs, LinearKernel, RuleError};
-use crate::scenario::{Construction, LatticeSpec, Scenario};
+use crate::scenario::{Construction, LatticeSpec, Scenario, Valid};
 use serde::Serialize;
 
 /// Exact mean coefficients of the rule of each part (right part, left/mirrored part).
@@ -38,8 +38,7 @@ fn mean_of(sc: &Scenario) -> Result<MeanResponse, RuleError> {
 }
 
 /// The exact ensemble-mean outcome: the engine run with the averaged coefficients.
-pub fn exact_mean(sc: &Scenario) -> Result<Outcome, PropagationError> {
-    sc.validate()?;
+pub fn exact_mean(sc: &Valid) -> Result<Outcome, PropagationError> {
     if !sc.rule.is_noisy() {
         // a fixed rule is its own mean
         return crate::engine::propagate(sc);
@@ -156,11 +155,11 @@ pub fn symbol_rays(
 }
 
 /// Mean rays of a scenario's rule (right part's rule, own coordinates = real for x > 0).
-pub fn mean_rays(sc: &Scenario) -> Vec<RayTheory> {
+pub fn mean_rays(sc: &Valid) -> Vec<RayTheory> {
     let Ok(m) = mean_of(sc) else {
         return Vec::new();
     };
-    let shape = crate::lattice::Domain::new(sc).parts[0].shape;
+    let shape = sc.shape();
     symbol_rays(&m.coefs[0], &shape, m.bonds, m.scalar)
 }
 

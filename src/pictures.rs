@@ -28,7 +28,7 @@ use crate::continuum::{self, Construction as CConstruction};
 use crate::engine::{Outcome, Profile};
 use crate::report::HistogramDoc;
 use crate::rules::rule::{Continuum, RayQuery};
-use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario};
+use crate::scenario::{Construction, LatticeSpec, LoadVia, Valid};
 use crate::theory;
 use std::path::{Path, PathBuf};
 use svgplot::{
@@ -41,7 +41,7 @@ pub const HEATMAP_LAYERS: usize = 200;
 
 /// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a continuum model applies
 /// (see [`theory::base_szz_unit_rho_g`]).
-pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
+pub fn continuum_wedge_base(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
     if !matches!(sc.lattice, LatticeSpec::Wedge { .. }) {
         return None;
     }
@@ -52,7 +52,7 @@ pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
 /// exists: the OSL solution along the characteristics for the two-ray rules and the rectified
 /// Trollope rule, the rule's own closed form for a rule with its own wedge solution; `None` for a rule without one or a
 /// slab.
-pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>> {
+pub fn continuum_wedge_szz(sc: &Valid, xs: &[f64], h: f64) -> Option<Vec<f64>> {
     let LatticeSpec::Wedge {
         surface_slope,
         construction,
@@ -85,13 +85,13 @@ pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>
 }
 
 /// True for a point-load response: weightless grains, no overload, exactly one point load.
-pub fn is_point_response(sc: &Scenario) -> bool {
+pub fn is_point_response(sc: &Valid) -> bool {
     sc.load.is_point_response()
 }
 
 /// Profile layers recorded for the response heat map: up to [`HEATMAP_LAYERS`] evenly spaced
 /// layers below the load, ending at the base. Empty unless [`is_point_response`].
-pub fn heatmap_layers(sc: &Scenario) -> Vec<usize> {
+pub fn heatmap_layers(sc: &Valid) -> Vec<usize> {
     if !is_point_response(sc) {
         return Vec::new();
     }
@@ -117,14 +117,8 @@ pub fn heatmap_layers(sc: &Scenario) -> Vec<usize> {
 
 /// A copy of `sc` that also records the heat-map layers ([`heatmap_layers`]), for pictures
 /// only: run it instead of `sc`, then call [`take_field`] before writing results.
-pub fn recording_scenario(sc: &Scenario) -> Scenario {
-    let mut s = sc.clone();
-    for l in heatmap_layers(sc) {
-        if l != sc.lattice.layers() && !s.output.profiles.contains(&l) {
-            s.output.profiles.push(l);
-        }
-    }
-    s
+pub fn recording_scenario(sc: &Valid) -> Valid {
+    sc.with_profiles(heatmap_layers(sc))
 }
 
 /// σzz of a point-load response on a regular (depth × x) grid, for the heat map.
@@ -144,7 +138,7 @@ pub struct ResponseField {
 /// Build the heat-map field from an outcome of [`recording_scenario`]`(sc)` and cut the
 /// outcome's profiles back to the ones `sc` asks for. `None` unless `sc` is a point-load
 /// response.
-pub fn take_field(sc: &Scenario, out: &mut Outcome) -> Option<ResponseField> {
+pub fn take_field(sc: &Valid, out: &mut Outcome) -> Option<ResponseField> {
     let field = if is_point_response(sc) {
         let mut rows: Vec<&Profile> = out.profiles.iter().collect();
         rows.push(&out.base);
@@ -161,7 +155,7 @@ pub fn take_field(sc: &Scenario, out: &mut Outcome) -> Option<ResponseField> {
 
 /// The heat-map field of a noisy point-load response: the exact ensemble-mean recursion at the
 /// heat-map layers. `None` unless `sc` is a point-load response (or the recursion fails).
-pub fn mean_field(sc: &Scenario) -> Option<ResponseField> {
+pub fn mean_field(sc: &Valid) -> Option<ResponseField> {
     if !is_point_response(sc) {
         return None;
     }
@@ -172,7 +166,7 @@ pub fn mean_field(sc: &Scenario) -> Option<ResponseField> {
 }
 
 fn grid_field(
-    sc: &Scenario,
+    sc: &Valid,
     rows: &[&Profile],
     spacing: f64,
     source: &'static str,
@@ -271,7 +265,7 @@ fn fmt_slope(s: f64) -> String {
 /// The characteristic rays a point-load response should follow (see the module docs), from the
 /// load `(x0, z0)`, with names that say what they are. Noisy rules get the mean rays of the
 /// averaged layer operator. Empty unless [`is_point_response`].
-pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
+pub fn predicted_rays(sc: &Valid) -> Vec<Ray> {
     if !is_point_response(sc) {
         return Vec::new();
     }
@@ -336,7 +330,7 @@ pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
     rays
 }
 
-fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Scenario) -> Ray {
+fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Valid) -> Ray {
     match row_end {
         // Wedge: the row force runs toward the centreline.
         Some(c) if x0 != c => Ray::horizontal_to("row (horizontal) to the centreline", x0, z0, c),
@@ -365,7 +359,7 @@ pub struct EnsembleInfo<'a> {
 /// run, [`mean_field`] for an ensemble).
 pub fn write_pictures(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Valid,
     out: &Outcome,
     field: Option<&ResponseField>,
     ens: EnsembleInfo<'_>,
@@ -393,7 +387,7 @@ struct Scaling {
 }
 
 impl Scaling {
-    fn of(sc: &Scenario, out: &Outcome) -> Scaling {
+    fn of(sc: &Valid, out: &Outcome) -> Scaling {
         let rho_g = sc.load.grain_weight / (out.column_spacing * out.layer_spacing);
         let radial = match &sc.lattice {
             LatticeSpec::Wedge { surface_slope, .. } if rho_g > 0.0 => {
@@ -421,7 +415,7 @@ impl Scaling {
         }
     }
 
-    fn axes(&self, sc: &Scenario) -> (Axis, Axis) {
+    fn axes(&self, sc: &Valid) -> (Axis, Axis) {
         match self.radial {
             Some(_) => (Axis::new("x / (χ z)"), Axis::new("σzz / (ρg z)")),
             None if sc.load.grain_weight > 0.0 => (
@@ -456,7 +450,7 @@ fn curve(s: &Scaling, p: &Profile) -> Curve {
 
 /// Theory to overlay on a profile, as σzz in the lattice's units: the continuum (computed for
 /// ρg = 1, times `rho_g`) for a loaded wedge, the exact mean recursion for a noisy response.
-fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -> Option<Theory> {
+fn theory_for(sc: &Valid, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -> Option<Theory> {
     let pure_weight =
         sc.load.grain_weight > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0;
     if pure_weight {
@@ -478,7 +472,7 @@ fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -
 }
 
 /// The exact ensemble-mean recursion of a noisy point-load response (for overlays).
-fn exact_mean_of(sc: &Scenario, samples: u64) -> Option<Outcome> {
+fn exact_mean_of(sc: &Valid, samples: u64) -> Option<Outcome> {
     (samples > 0 && sc.rule.is_noisy() && is_point_response(sc))
         .then(|| crate::mean_response::exact_mean(sc).ok())
         .flatten()
@@ -486,7 +480,7 @@ fn exact_mean_of(sc: &Scenario, samples: u64) -> Option<Outcome> {
 
 /// For a point-load response: the x range where some curve exceeds 1e-3 of the largest value,
 /// widened by 5 % on each side (the rest of a wide slab is empty).
-fn response_x_range(sc: &Scenario, curves: &[&Curve]) -> Option<(f64, f64)> {
+fn response_x_range(sc: &Valid, curves: &[&Curve]) -> Option<(f64, f64)> {
     if !is_point_response(sc) {
         return None;
     }
@@ -516,13 +510,13 @@ fn band_name(samples: u64) -> String {
 ///
 /// Kept for callers of the first version; [`write_pictures`] draws the same figure with ensemble
 /// bands.
-pub fn base_plot(dir: &Path, sc: &Scenario, out: &Outcome) -> Result<(), PlotError> {
+pub fn base_plot(dir: &Path, sc: &Valid, out: &Outcome) -> Result<(), PlotError> {
     base_plot_with(dir, sc, out, 0).map(|_| ())
 }
 
 fn base_plot_with(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Valid,
     out: &Outcome,
     samples: u64,
 ) -> Result<PathBuf, PlotError> {
@@ -560,7 +554,7 @@ fn base_plot_with(
 
 fn profiles_plot(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Valid,
     out: &Outcome,
     samples: u64,
 ) -> Result<PathBuf, PlotError> {
@@ -627,7 +621,7 @@ fn profiles_plot(
     Ok(path)
 }
 
-fn response_plot(dir: &Path, sc: &Scenario, f: &ResponseField) -> Result<PathBuf, PlotError> {
+fn response_plot(dir: &Path, sc: &Valid, f: &ResponseField) -> Result<PathBuf, PlotError> {
     let load = &sc.load.point_loads[0];
     let title = format!(
         "{}: σzz below a point load at x = {}, layer {} ({})",
@@ -668,7 +662,7 @@ fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> 
     Ok(path)
 }
 
-fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<PathBuf, PlotError> {
+fn force_histogram_plot(dir: &Path, sc: &Valid, h: &HistogramDoc) -> Result<PathBuf, PlotError> {
     let title = format!(
         "{}: single-grain loads at layer {} ({} values, {} above v = {}, {} negative)",
         sc.name,
@@ -718,9 +712,11 @@ mod tests {
             r#"{"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}"#,
             r#"{"kind": "trollope", "theta_deg": 30, "k": 0.4}"#,
         ] {
-            let sc = Scenario::from_json_str(&format!(
+            let sc = crate::scenario::Scenario::from_json_str(&format!(
                 r#"{{"lattice": {{"kind": "wedge", "layers": 120, "surface_slope": 1.7320508075688772, "construction": "poured"}}, "rule": {rule}}}"#
             ))
+            .unwrap()
+            .validate()
             .unwrap();
             let out = crate::engine::propagate(&sc).unwrap();
             let s = Scaling::of(&sc, &out);
@@ -744,10 +740,12 @@ mod tests {
 
     #[test]
     fn heatmap_layers_are_evenly_spaced_and_end_at_the_base() {
-        let sc = Scenario::from_json_str(
+        let sc = crate::scenario::Scenario::from_json_str(
             r#"{"lattice": {"kind": "slab", "width": 11, "layers": 1000}, "rule": {"kind": "symmetric", "theta_deg": 30},
                 "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 0, "fz": 1}]}}"#,
         )
+        .unwrap()
+        .validate()
         .unwrap();
         let l = heatmap_layers(&sc);
         assert_eq!(l.len(), HEATMAP_LAYERS);

@@ -6,7 +6,7 @@ use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
 use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::io::{commit, create_dir, write_temp, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT};
-use crate::scenario::Scenario;
+use crate::scenario::Valid;
 use crate::theory::{self, Theory};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -204,7 +204,7 @@ pub struct HistogramDoc {
 
 impl ResultDoc {
     /// Assemble the document for one run.
-    pub fn new(sc: &Scenario, out: &Outcome, seconds: f64, threads: usize) -> ResultDoc {
+    pub fn new(sc: &Valid, out: &Outcome, seconds: f64, threads: usize) -> ResultDoc {
         let base = out.base.total();
         let mut acc = [base[0], base[1]];
         if let Some(w) = &out.walls {
@@ -264,7 +264,7 @@ impl ResultDoc {
 
     /// Assemble the document for an ensemble run.
     pub fn from_ensemble(
-        sc: &Scenario,
+        sc: &Valid,
         e: &crate::ensemble::EnsembleOutcome,
         range: (u64, u64),
         seconds: f64,

@@ -13,7 +13,8 @@
 //! }"#;
 //! let s = Scenario::from_json_str(json).unwrap();
 //! assert_eq!(s.load.grain_weight, 1.0);
-//! s.validate().unwrap();
+//! let valid = s.validate().unwrap(); // a `scenario::Valid`: what the engine and theory take
+//! assert_eq!(valid.lattice.layers(), 50);
 //! ```
 
 use crate::rules::registry::{split_kind, variant};
@@ -21,6 +22,9 @@ use crate::rules::rule::{LoadFacts, RuleError, Scene, SceneKind};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
+
+mod valid;
+pub use valid::Valid;
 
 /// Errors met while reading, overriding or validating a scenario.
 #[derive(Debug, Error)]
@@ -394,11 +398,19 @@ impl Scenario {
 
     /// The scenario as a JSON value (defaults filled in).
     pub fn to_value(&self) -> Value {
+        // Cannot fail: every field serialises to JSON (no maps with non-string keys, no custom
+        // serialiser that errs; a NaN becomes `null`).
         serde_json::to_value(self).expect("scenario serialises")
     }
 
-    /// Check every value against its allowed range.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
+    /// Check every value against its allowed range: the one way to a [`Valid`] scenario, which
+    /// is what the engine, the ensembles, the theory and the pictures take.
+    pub fn validate(self) -> Result<Valid, ScenarioError> {
+        Valid::new(self)
+    }
+
+    /// Every check of [`Scenario::validate`] (used by [`Valid::new`]).
+    fn check(&self) -> Result<(), ScenarioError> {
         let layers = self.lattice.layers();
         if layers == 0 {
             return Err(invalid("lattice.layers", layers, "must be at least 1"));

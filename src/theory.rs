@@ -30,7 +30,7 @@ use crate::lattice::Domain;
 use crate::lattice::Extent;
 use crate::rules::rule::{Continuum, PointRayError, RayQuery};
 use crate::rules::RuleError;
-use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario, ScenarioError, Sides};
+use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario, ScenarioError, Sides, Valid};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -198,18 +198,18 @@ pub fn construction(sc: &Scenario) -> Option<CConstruction> {
 }
 
 /// Grain spacing within a layer.
-pub fn column_spacing(sc: &Scenario) -> f64 {
-    Domain::new(sc).parts[0].shape.spacing
+pub fn column_spacing(sc: &Valid) -> f64 {
+    sc.shape().spacing
 }
 
 /// Body force per unit area, `grain_weight / column_spacing` (layer spacing 1).
-pub fn rho_g(sc: &Scenario) -> f64 {
+pub fn rho_g(sc: &Valid) -> f64 {
     sc.load.grain_weight / column_spacing(sc)
 }
 
 /// Horizontal bond reaches `Δx_b` per layer of the rule's lattice (right half's own space).
-fn bond_dx(sc: &Scenario) -> [f64; 3] {
-    Domain::new(sc).parts[0].shape.bond_dx
+fn bond_dx(sc: &Valid) -> [f64; 3] {
+    sc.shape().bond_dx
 }
 
 fn no_wedge() -> TheoryError {
@@ -218,7 +218,7 @@ fn no_wedge() -> TheoryError {
 
 /// Continuum stress at the points `(x, z)` of a wedge loaded by its own weight (the whole
 /// stress field, not only a cut); σxx includes the row force of a rule that has one.
-pub fn stress_field(sc: &Scenario, points: &[(f64, f64)]) -> Result<Vec<Stress>, TheoryError> {
+pub fn stress_field(sc: &Valid, points: &[(f64, f64)]) -> Result<Vec<Stress>, TheoryError> {
     if !sc.load.point_loads.is_empty() || sc.load.overload != 0.0 || sc.load.grain_weight == 0.0 {
         return Err(TheoryError::NoModel(
             "a stress field unless the pile carries only its own weight",
@@ -247,14 +247,24 @@ pub fn stress_field(sc: &Scenario, points: &[(f64, f64)]) -> Result<Vec<Stress>,
 
 /// Continuum stress at depth `depth` on the grid `xs`, for a scene loaded by its own weight
 /// (plus a uniform overload on a periodic slab).
-pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTheory, TheoryError> {
+pub fn stress_profile(sc: &Valid, depth: f64, xs: &[f64]) -> Result<ProfileTheory, TheoryError> {
+    profile_of(sc, column_spacing(sc), depth, xs)
+}
+
+/// [`stress_profile`] of `sc` (a valid scenario with its loads changed) whose rule's column
+/// spacing is `spacing`.
+fn profile_of(
+    sc: &Scenario,
+    spacing: f64,
+    depth: f64,
+    xs: &[f64],
+) -> Result<ProfileTheory, TheoryError> {
     if !sc.load.point_loads.is_empty() {
         return Err(TheoryError::NoModel(
             "a weight profile with point loads (superpose the point response)",
         ));
     }
     let w = sc.load.grain_weight;
-    let spacing = column_spacing(sc);
     let rho_g = w / spacing;
     let model = sc.rule.continuum()?;
     match &sc.lattice {
@@ -351,15 +361,16 @@ pub fn stress_profile(sc: &Scenario, depth: f64, xs: &[f64]) -> Result<ProfileTh
 
 /// Continuum base profile `σzz(x)` with `ρg = 1` at the scenario's height (None where no model
 /// applies). This is the curve the base-profile picture overlays.
-pub fn base_szz_unit_rho_g(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
-    let mut unit = sc.clone();
-    unit.load.grain_weight = column_spacing(sc);
+pub fn base_szz_unit_rho_g(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
+    let spacing = column_spacing(sc);
+    let mut unit = sc.as_scenario().clone();
+    unit.load.grain_weight = spacing;
     let h = sc.lattice.layers() as f64;
-    stress_profile(&unit, h, xs).ok().map(|p| p.sigma_zz)
+    profile_of(&unit, spacing, h, xs).ok().map(|p| p.sigma_zz)
 }
 
 /// Radial shape `s(u)` of a wedge (`ρg = 1`, `h = 1`, `x = χu`) on `points` values of `u`.
-pub fn radial_shape(sc: &Scenario, points: usize) -> Result<RadialShapeTheory, TheoryError> {
+pub fn radial_shape(sc: &Valid, points: usize) -> Result<RadialShapeTheory, TheoryError> {
     let LatticeSpec::Wedge { surface_slope, .. } = &sc.lattice else {
         return Err(TheoryError::NoModel("the radial shape of a slab"));
     };
@@ -368,11 +379,12 @@ pub fn radial_shape(sc: &Scenario, points: usize) -> Result<RadialShapeTheory, T
         .map(|i| -1.0 + 2.0 * i as f64 / (points - 1).max(1) as f64)
         .collect();
     let xs: Vec<f64> = u.iter().map(|u| chi * u).collect();
-    let mut unit = sc.clone();
-    unit.load.grain_weight = column_spacing(sc);
+    let spacing = column_spacing(sc);
+    let mut unit = sc.as_scenario().clone();
+    unit.load.grain_weight = spacing;
     unit.load.overload = 0.0;
     unit.load.point_loads.clear();
-    let p = stress_profile(&unit, 1.0, &xs)?;
+    let p = profile_of(&unit, spacing, 1.0, &xs)?;
     Ok(RadialShapeTheory {
         u,
         s_zz: p.sigma_zz,
@@ -382,7 +394,7 @@ pub fn radial_shape(sc: &Scenario, points: usize) -> Result<RadialShapeTheory, T
 
 /// Position of the grain(s) a point load at `x` on layer `layer` is put on (as the engine does:
 /// the nearest grain, or the mean of equidistant ones). None if the layer has no grain.
-pub fn loaded_grain_x(sc: &Scenario, layer: usize, x: f64) -> Option<f64> {
+pub fn loaded_grain_x(sc: &Valid, layer: usize, x: f64) -> Option<f64> {
     let d = Domain::new(sc);
     let spacing = d.parts[0].shape.spacing;
     let tol = crate::lattice::SITE_EPS * spacing;
@@ -428,7 +440,7 @@ pub fn loaded_grain_x(sc: &Scenario, layer: usize, x: f64) -> Option<f64> {
 /// Predicted rays `depth_below` below a point force `(fx, fz)` at `x0` (the grain position).
 /// Returns the rays (ascending in x) and, for a rule with a row force, the force sent along the row.
 pub fn point_rays(
-    sc: &Scenario,
+    sc: &Valid,
     x0: f64,
     fx: f64,
     fz: f64,
@@ -470,7 +482,7 @@ pub fn point_rays(
     Ok((rays, r.row.map(|r| r.force)))
 }
 
-fn point_response(sc: &Scenario) -> Result<PointResponseTheory, TheoryError> {
+fn point_response(sc: &Valid) -> Result<PointResponseTheory, TheoryError> {
     if !sc.load.is_point_response() {
         return Err(TheoryError::NoModel(
             "a point response unless grains are weightless with exactly one point load",
@@ -511,7 +523,7 @@ fn point_response(sc: &Scenario) -> Result<PointResponseTheory, TheoryError> {
 }
 
 /// Positions of the sites of layer `n` in real space, ascending, as a run's profile lists them.
-pub fn lattice_sites(sc: &Scenario, n: usize) -> Vec<f64> {
+pub fn lattice_sites(sc: &Valid, n: usize) -> Vec<f64> {
     let d = Domain::new(sc);
     let mut xs = Vec::new();
     if d.parts.len() == 2 || d.aliased {
@@ -535,8 +547,7 @@ pub fn lattice_sites(sc: &Scenario, n: usize) -> Vec<f64> {
 
 /// Everything the continuum predicts for `sc`; the base profile is evaluated on `base_x`
 /// (the run's base sites; [`lattice_sites`] gives them without running).
-pub fn predict(sc: &Scenario, base_x: &[f64]) -> Result<Theory, TheoryError> {
-    sc.validate()?;
+pub fn predict(sc: &Valid, base_x: &[f64]) -> Result<Theory, TheoryError> {
     let spacing = column_spacing(sc);
     let c = construction(sc);
     let mut notes = Vec::new();

@@ -10,7 +10,7 @@ use forcelattice::comparison::{self, Comparison};
 use forcelattice::continuum::{self, OslModel};
 use forcelattice::engine::{propagate, Outcome};
 use forcelattice::rules::{self as rule_kit, TrollopeModel};
-use forcelattice::scenario::Scenario;
+use forcelattice::scenario::{Scenario, Valid};
 use forcelattice::theory::{self, Theory};
 use serde_json::{json, Value};
 
@@ -33,16 +33,15 @@ fn fpa_rule() -> Value {
            "theta_right_deg": 45.0 - FPA_PHI / 2.0})
 }
 
-fn scenario_with(lattice: Value, rule: Value, load: Value, output: Value) -> Scenario {
+fn scenario_with(lattice: Value, rule: Value, load: Value, output: Value) -> Valid {
     let v = json!({"name": "continuum", "lattice": lattice, "rule": rule, "load": load,
                    "output": output});
     let sc = Scenario::from_value(v, "test").expect("valid scenario json");
-    sc.validate().expect("valid scenario");
-    sc
+    sc.validate().expect("valid scenario")
 }
 
 struct Run {
-    sc: Scenario,
+    sc: Valid,
     out: Outcome,
     theory: Theory,
     cmp: Comparison,

@@ -7,11 +7,11 @@ use forcelattice::engine::Profile;
 use forcelattice::ensemble::{self, EnsembleOptions, Partial};
 use forcelattice::mean_response;
 use forcelattice::report::ResultDoc;
-use forcelattice::scenario::Scenario;
+use forcelattice::scenario::{Scenario, Valid};
 use serde_json::json;
 use std::process::Command;
 
-fn noisy_response(samples: u64, layers: usize) -> Scenario {
+fn noisy_response(samples: u64, layers: usize) -> Valid {
     Scenario::from_value(
         json!({
             "name": "noisy3",
@@ -25,14 +25,16 @@ fn noisy_response(samples: u64, layers: usize) -> Scenario {
         "test",
     )
     .unwrap()
+    .validate()
+    .unwrap()
 }
 
-fn run_doc(sc: &Scenario, opts: &EnsembleOptions) -> serde_json::Value {
+fn run_doc(sc: &Valid, opts: &EnsembleOptions) -> serde_json::Value {
     let p = ensemble::run(sc, opts, None).unwrap();
     doc_of(sc, &p)
 }
 
-fn doc_of(sc: &Scenario, p: &Partial) -> serde_json::Value {
+fn doc_of(sc: &Valid, p: &Partial) -> serde_json::Value {
     let e = ensemble::finish(sc, p).unwrap();
     let mut d =
         serde_json::to_value(ResultDoc::from_ensemble(sc, &e, (p.start, p.end), 0.0, 0)).unwrap();
@@ -67,8 +69,7 @@ fn same_seed_same_numbers_and_thread_count_does_not_matter() {
     assert_eq!(one, two, "1 vs 2 threads differ");
     assert_eq!(two, again, "same seed, different numbers");
     // a different seed gives different numbers
-    let mut other = sc.clone();
-    other.seed = 100;
+    let other = sc.edited(|s| s.seed = 100).unwrap();
     let three = run_doc(
         &other,
         &EnsembleOptions {
@@ -291,6 +292,8 @@ fn q_model_chi2(neighbours: usize, layers: usize) -> (f64, usize) {
         }),
         "test",
     )
+    .unwrap()
+    .validate()
     .unwrap();
     let p = ensemble::run(
         &sc,
@@ -339,7 +342,7 @@ fn q_model_load_distribution_is_the_gamma_law() {
     );
 }
 
-fn base_of(sc: &Scenario, threads: usize) -> (Profile, Vec<mean_response::DepthStats>) {
+fn base_of(sc: &Valid, threads: usize) -> (Profile, Vec<mean_response::DepthStats>) {
     let p = ensemble::run(
         sc,
         &EnsembleOptions {
@@ -372,11 +375,13 @@ fn random_alpha_mean_response_matches_the_exact_mean_recursion() {
         "MC mean departs from the exact mean recursion by {worst:.2} standard errors"
     );
     // ... and it differs measurably from the deterministic rule at the mean alpha (alpha = 1)
-    let mut det = sc.clone();
+    let mut det = sc.as_scenario().clone();
     det.rule =
         serde_json::from_value(json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 1.0}))
             .unwrap();
-    let d = forcelattice::engine::propagate(&det).unwrap().base;
+    let d = forcelattice::engine::propagate(&det.validate().unwrap())
+        .unwrap()
+        .base;
     let mut big = 0;
     for j in 0..mc.x.len() {
         if err[j] > 0.0 && (mc.sigma_zz[j] - d.sigma_zz[j]).abs() > 6.0 * err[j] {
@@ -408,6 +413,8 @@ fn random_angle_rays_shift_and_spread_as_the_mean_recursion_predicts() {
         }),
         "test",
     )
+    .unwrap()
+    .validate()
     .unwrap();
     let (_, measured) = base_of(&sc, 2);
     let theory = mean_response::mean_rays(&sc);

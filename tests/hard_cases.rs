@@ -34,12 +34,10 @@ fn slab_scenario(rule: &Value) -> Result<Scenario, forcelattice::scenario::Scena
 fn check(rule: Value, expect: Expect) {
     let sc = slab_scenario(&rule);
     let checked = sc
-        .as_ref()
         .map_err(|e| e.to_string())
         .and_then(|sc| sc.validate().map_err(|e| e.to_string()));
     match (checked, expect) {
-        (Ok(()), Runs) => {
-            let sc = sc.unwrap();
+        (Ok(sc), Runs) => {
             let o = propagate(&sc).unwrap_or_else(|e| panic!("{rule}: {e}"));
             let (ex, ez) = conservation_error(&o);
             assert!(
@@ -59,7 +57,7 @@ fn check(rule: Value, expect: Expect) {
                 "{rule}: `{msg}` gives no criterion"
             );
         }
-        (Ok(()), Refused(key)) => panic!("{rule}: accepted, expected a refusal naming {key}"),
+        (Ok(_), Refused(key)) => panic!("{rule}: accepted, expected a refusal naming {key}"),
         (Err(e), Runs) => panic!("{rule}: refused: {e}"),
     }
 }

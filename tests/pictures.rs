@@ -7,7 +7,7 @@ use forcelattice::engine::{propagate, Outcome};
 use forcelattice::ensemble::{self, EnsembleOptions};
 use forcelattice::pictures::{self, EnsembleInfo};
 use forcelattice::report::{write_result, ResultDoc};
-use forcelattice::scenario::Scenario;
+use forcelattice::scenario::{Scenario, Valid};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -71,7 +71,7 @@ fn ray_slopes(svg: &str) -> Vec<String> {
         .collect()
 }
 
-fn response(rule: Value, lattice: Value) -> Scenario {
+fn response(rule: Value, lattice: Value) -> Valid {
     Scenario::from_value(
         json!({
             "name": "resp",
@@ -83,6 +83,8 @@ fn response(rule: Value, lattice: Value) -> Scenario {
         "test",
     )
     .unwrap()
+    .validate()
+    .unwrap()
 }
 
 fn slab() -> Value {
@@ -90,8 +92,7 @@ fn slab() -> Value {
 }
 
 /// Run as `forcelattice run` does: record the heat-map layers, take them out, write everything.
-fn run_with_pictures(sc: &Scenario, tag: &str) -> (PathBuf, Outcome, Vec<PathBuf>) {
-    sc.validate().unwrap();
+fn run_with_pictures(sc: &Valid, tag: &str) -> (PathBuf, Outcome, Vec<PathBuf>) {
     let dir = tempdir(tag);
     let mut out = propagate(&pictures::recording_scenario(sc)).unwrap();
     let field = pictures::take_field(sc, &mut out);
@@ -200,6 +201,8 @@ fn poured_wedge_base_shows_the_dip_against_the_continuum() {
         }),
         "test",
     )
+    .unwrap()
+    .validate()
     .unwrap();
     let (dir, out, files) = run_with_pictures(&sc, "pic-wedge");
     assert!(
@@ -250,6 +253,8 @@ fn ensemble_pictures_have_error_bands_and_the_exact_mean() {
         }),
         "test",
     )
+    .unwrap()
+    .validate()
     .unwrap();
     let opts = EnsembleOptions {
         threads: 1,
@@ -298,6 +303,8 @@ fn force_histogram_is_drawn_with_its_theory_curve() {
         }),
         "test",
     )
+    .unwrap()
+    .validate()
     .unwrap();
     let opts = EnsembleOptions {
         threads: 1,

@@ -152,7 +152,8 @@ proptest! {
         let Ok(sc) = Scenario::from_value(v.clone(), "prop") else { return Ok(()); };
         // the normalised scenario reads back as itself
         prop_assert_eq!(Scenario::from_value(sc.to_value(), "again").ok(), Some(sc.clone()));
-        if sc.validate().is_err() || check_cost(&sc).is_err() {
+        let Ok(sc) = sc.validate() else { return Ok(()); };
+        if check_cost(&sc).is_err() {
             return Ok(());
         }
         match propagate(&sc) {
@@ -178,8 +179,9 @@ proptest! {
     #[test]
     fn the_parser_never_panics(v in any_json()) {
         if let Ok(sc) = Scenario::from_value(v, "prop") {
-            let _ = sc.validate();
-            let _ = check_cost(&sc);
+            if let Ok(sc) = sc.validate() {
+                let _ = check_cost(&sc);
+            }
         }
     }
 

@@ -789,7 +789,7 @@ fn engine_run(rule: &Value, g: Geometry, d: &Domain, isa: Isa) -> Outcome {
             json!({"layer": l.layer, "x": part.x_real(l.layer, a), "fz": l.fz})
         })
         .collect();
-    let sc = scenario(
+    let sc = valid(
         lattice_json(g, d.layers),
         rule.clone(),
         json!({"grain_weight": d.weight, "point_loads": pl}),
@@ -937,7 +937,7 @@ fn check_noisy<K: forcelattice::rules::Kernel>(
     use forcelattice::rng::block_stream;
     const SEED: u64 = 5;
     let mut rules_of = rules_of;
-    let sc = scenario(lattice_json(g, layers), rule, json!({"grain_weight": 1.0}));
+    let sc = valid(lattice_json(g, layers), rule, json!({"grain_weight": 1.0}));
     let mut rng = block_stream(SEED, index);
     let o = propagate_with(&Layout::new(&sc), &sc, kernels, Some(&mut rng)).expect("propagates");
     let (_, _, shape, row) = rule_of(&nominal);

@@ -45,6 +45,7 @@ fn three_neighbour_point_response_pulls_and_is_reported() {
     // tension = "forbid": the run stops at that grain
     let mut sc = scenario(lattice, rule, load);
     sc.tension = forcelattice::scenario::TensionMode::Forbid;
+    let sc = sc.validate().expect("valid scenario");
     match propagate(&sc) {
         Err(e @ PropagationError::Tension { .. }) => {
             let m = e.to_string();
@@ -100,6 +101,7 @@ fn overflow_stops_the_run_where_it_appears() {
         json!({"kind": "symmetric", "theta_deg": 80}),
         json!({"grain_weight": 1.0, "point_loads": [{"x": 0.0, "layer": 2, "fz": 1e308}]}),
     );
+    let sc = sc.validate().expect("valid scenario");
     match propagate(&sc) {
         Err(e @ PropagationError::NonFinite { .. }) => {
             let m = e.to_string();
@@ -117,6 +119,7 @@ fn overflow_stops_the_run_where_it_appears() {
             {"x": 2.309401076758503, "layer": 2, "fz": 1.5e308}
         ]}),
     );
+    let sc = sc.validate().expect("valid scenario");
     match propagate(&sc) {
         Err(e @ PropagationError::NonFinite { .. }) => {
             assert!(e.to_string().contains("overflowed"), "{e}");
@@ -135,6 +138,7 @@ fn unchecked_runs_skip_the_contact_pass_but_give_the_same_forces() {
     assert!(checked.diagnostics.tensile_contacts > 0);
     let mut sc = scenario(lattice, rule, load);
     sc.tension = forcelattice::scenario::TensionMode::Unchecked;
+    let sc = sc.validate().expect("valid scenario");
     let o = propagate(&sc).expect("runs");
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&o.base.force_z), bits(&checked.base.force_z));
@@ -154,6 +158,7 @@ fn unchecked_runs_still_refuse_a_non_finite_base() {
         json!({"grain_weight": 0.0, "point_loads": [{"x": 0.0, "layer": 0, "fz": 1.0e308}, {"x": 0.0, "layer": 1, "fz": 1.0e308}]}),
     );
     sc.tension = forcelattice::scenario::TensionMode::Unchecked;
+    let sc = sc.validate().expect("valid scenario");
     match propagate(&sc) {
         Err(PropagationError::NonFinite { .. }) => {}
         other => panic!("expected a non-finite error, got {other:?}"),
@@ -269,8 +274,8 @@ fn fused_checks_of_noisy_kernels_count_exactly() {
     let lattice = json!({"kind": "slab", "width": 1500, "layers": 80, "sides": "periodic"});
     let rule = json!({"kind": "three_neighbour", "theta_deg": 35, "alpha": 0.7});
     let load = json!({"grain_weight": 1.0});
-    let sc = scenario(lattice.clone(), rule.clone(), load.clone());
-    let sc_sep = scenario(lattice, rule, with_zero_loads(&load, 80, 1.0));
+    let sc = valid(lattice.clone(), rule.clone(), load.clone());
+    let sc_sep = valid(lattice, rule, with_zero_loads(&load, 80, 1.0));
     let (d, d_sep) = (Domain::new(&sc), Domain::new(&sc_sep));
     let a = NoisyAlphaThreeNeighbour::new(fixed, alpha).unwrap();
     let fused = propagate_with(

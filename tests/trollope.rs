@@ -56,7 +56,9 @@ fn run_out(
 ) -> Outcome {
     let v = json!({"name": "test", "lattice": lattice, "rule": rule, "load": load,
                    "output": {"profiles": profiles, "row_forces": rows}});
-    let sc = forcelattice::scenario::Scenario::from_value(v, "test").expect("valid scenario");
+    let sc = forcelattice::scenario::Scenario::from_value(v, "test")
+        .and_then(forcelattice::scenario::Scenario::validate)
+        .expect("valid scenario");
     propagate(&sc).expect("propagates")
 }
 
@@ -867,7 +869,10 @@ fn an_unbalanced_row_is_reported_never_absorbed_silently() {
         let load = json!({"point_loads": [{"x": x, "layer": l0, "fz": dw, "via": via}]});
         let v = json!({"name": "unbalanced", "lattice": wedge(100, 1.6),
                        "rule": trollope("trollope", theta_deg, k), "load": load});
-        let sc = forcelattice::scenario::Scenario::from_value(v, "test").unwrap();
+        let sc = forcelattice::scenario::Scenario::from_value(v, "test")
+            .unwrap()
+            .validate()
+            .unwrap();
         let o = propagate(&sc).unwrap();
         let rb = o.row_balance.expect("reported");
         let summary = ResultDoc::new(&sc, &o, 0.0, 1).summary();

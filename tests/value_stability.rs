@@ -144,6 +144,8 @@ fn pin_noisy(rule: serde_json::Value, fz: &[f64]) {
         }),
         "test",
     )
+    .unwrap()
+    .validate()
     .unwrap();
     let p = ensemble::run(
         &sc,

@@ -1,7 +1,7 @@
 //! Shared helpers of the benches: scenarios and the list of rules.
 #![allow(dead_code)]
 
-use forcelattice::scenario::Scenario;
+use forcelattice::scenario::{Scenario, Valid};
 use serde_json::{json, Value};
 
 /// Widths every rule is benchmarked at.
@@ -110,7 +110,7 @@ pub fn slab_with(
     walls: bool,
     samples: u64,
     tension: &str,
-) -> Scenario {
+) -> Valid {
     Scenario::from_value(
         json!({
             "name": "bench",
@@ -124,11 +124,12 @@ pub fn slab_with(
         }),
         "bench",
     )
+    .and_then(Scenario::validate)
     .expect("valid bench scenario")
 }
 
 /// A slab scenario with unit grain weight and the scenario defaults (contacts checked).
-pub fn slab(rule: &Value, width: usize, layers: usize, walls: bool, samples: u64) -> Scenario {
+pub fn slab(rule: &Value, width: usize, layers: usize, walls: bool, samples: u64) -> Valid {
     slab_with(rule, width, layers, walls, samples, "allow")
 }
 

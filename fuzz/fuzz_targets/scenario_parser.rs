@@ -26,9 +26,9 @@ fuzz_target!(|data: &[u8]| {
     let Ok(sc) = Scenario::from_value(value, "fuzz") else {
         return;
     };
-    if sc.validate().is_err() {
+    let Ok(sc) = sc.validate() else {
         return;
-    }
+    };
     if estimate(&sc).grain_updates > 20_000.0 {
         return;
     }

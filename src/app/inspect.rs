@@ -3,7 +3,7 @@
 use super::{load_scenario, AppError, ScenarioSource};
 use crate::engine::check_point_loads;
 use crate::limits::{bytes, check_cost, estimate, CostEstimate, LimitsError};
-use crate::scenario::Scenario;
+use crate::scenario::Valid;
 use crate::theory::{self, Theory};
 
 /// The continuum predictions for a scenario, on the lattice's base sites: what
@@ -18,7 +18,7 @@ pub fn theory(source: ScenarioSource<'_>) -> Result<Theory, AppError> {
 #[derive(Debug)]
 pub struct ValidateOutput {
     /// The valid scenario.
-    pub scenario: Scenario,
+    pub scenario: Valid,
     /// Its estimated cost.
     pub estimate: CostEstimate,
     /// Why `run` would refuse it without `--force`, if it would.

@@ -25,7 +25,7 @@ use crate::engine::PropagationError;
 use crate::ensemble::EnsembleError;
 use crate::io::WriteError;
 use crate::limits::LimitsError;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError, Valid};
 use crate::theory::TheoryError;
 use std::path::{Path, PathBuf};
 use svgplot::PlotError;
@@ -136,14 +136,15 @@ impl<'a> ScenarioSource<'a> {
 }
 
 /// Read a scenario and validate it: the one way every entry point (run, resume, merge, sweep,
-/// theory, validate) obtains a scenario from a file.
-pub fn load_scenario(source: ScenarioSource<'_>) -> Result<Scenario, ScenarioError> {
+/// theory, validate) obtains a scenario from a file. Validation runs here, once per run: what
+/// comes back is a [`Valid`] scenario, which is what the engine, the ensembles and the theory
+/// take.
+pub fn load_scenario(source: ScenarioSource<'_>) -> Result<Valid, ScenarioError> {
     let sc = match source {
         ScenarioSource::File { path, overrides } => Scenario::load(path, overrides)?,
         ScenarioSource::Recorded { value, origin } => Scenario::from_value(value.clone(), origin)?,
     };
-    sc.validate()?;
-    Ok(sc)
+    sc.validate()
 }
 
 /// A partial result or checkpoint is only ever written for a noisy rule: refuse one whose

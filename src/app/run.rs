@@ -8,7 +8,7 @@ use crate::io::{claim_output_dir, write_atomic, CHECKPOINT, PARTIAL, RESULT};
 use crate::limits::check_cost;
 use crate::pictures::{self, ResponseField};
 use crate::report::{write_result, ResultDoc};
-use crate::scenario::Scenario;
+use crate::scenario::Valid;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -88,7 +88,7 @@ pub struct ComputeOptions {
 /// Run a validated scenario: one propagation, or the ensemble of a noisy rule (continuing
 /// `resume` when given). Nothing is written but checkpoints.
 pub fn compute(
-    sc: &Scenario,
+    sc: &Valid,
     opts: &ComputeOptions,
     resume: Option<Partial>,
     progress: &dyn Progress,
@@ -126,7 +126,7 @@ pub fn compute(
 
 /// Means and standard errors of an ensemble's sums, and their result document.
 pub fn finish(
-    sc: &Scenario,
+    sc: &Valid,
     partial: Partial,
     seconds: f64,
     threads: usize,
@@ -144,7 +144,7 @@ pub fn finish(
 /// Write a computed run into `dir`: partial.json (ensembles), the CSV tables, result.json and
 /// (with `plots`) the pictures; an ensemble's checkpoint is removed.
 pub fn write(
-    sc: &Scenario,
+    sc: &Valid,
     dir: &Path,
     c: Computed,
     overwrite: bool,

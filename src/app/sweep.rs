@@ -27,7 +27,7 @@ use crate::engine::Profile;
 use crate::ensemble::EnsembleOptions;
 use crate::io::{create_dir, write_atomic, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
 use crate::report::ResultDoc;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{ScenarioError, Valid};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use svgplot::{line_plot, Axis, LinePlot, PlotError, Series};
@@ -227,7 +227,7 @@ fn continuum_l1(doc: &ResultDoc) -> Option<f64> {
 
 /// One timed run of the grid: a deterministic run as the best of [`DETERMINISTIC_REPEATS`], an
 /// ensemble once.
-fn run_one(sc: &Scenario, threads: usize) -> Result<ResultDoc, AppError> {
+fn run_one(sc: &Valid, threads: usize) -> Result<ResultDoc, AppError> {
     let opts = ComputeOptions {
         ensemble: EnsembleOptions {
             threads,

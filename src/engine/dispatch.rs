@@ -8,28 +8,13 @@ use super::step::Engine;
 use crate::arch::Isa;
 use crate::coarse_graining::FieldAccumulator;
 use crate::lattice::Domain;
-use crate::rules::{Kernel, KernelVisitor, LatticeShape};
-use crate::scenario::{Construction, LatticeSpec, Scenario, ScenarioError};
-
-impl Domain {
-    /// Lay out the domain a (validated) scenario asks for: its lattice, with the lattice shape of
-    /// its nominal rule (the geometry is [`Domain::with_shape`], in `lattice/domain.rs`). A rule
-    /// whose nominal values do not exist (a scenario that failed validation) gets a NaN shape;
-    /// every entry point validates first.
-    pub fn new(sc: &Scenario) -> Domain {
-        let shape = sc.rule.shape().unwrap_or(LatticeShape {
-            spacing: f64::NAN,
-            drift: f64::NAN,
-            bond_dx: [f64::NAN; 3],
-        });
-        Domain::with_shape(&sc.lattice, shape)
-    }
-}
+use crate::rules::{Kernel, KernelVisitor};
+use crate::scenario::{Construction, LatticeSpec, ScenarioError, Valid};
 
 /// Runs a deterministic scenario with the kernels the registry builds.
 struct Run<'a> {
     domain: &'a Domain,
-    sc: &'a Scenario,
+    sc: &'a Valid,
     isa: Isa,
 }
 
@@ -44,7 +29,7 @@ impl KernelVisitor for Run<'_> {
 /// level `isa`), with the stress-field observer.
 pub(super) fn propagate_nominal(
     domain: &Domain,
-    sc: &Scenario,
+    sc: &Valid,
     isa: Isa,
 ) -> Result<Outcome, PropagationError> {
     let sieved = matches!(
@@ -62,7 +47,7 @@ pub(super) fn propagate_nominal(
 /// One deterministic run with `kernels` at level `isa`, observed by the stress-field accumulator.
 fn run<K: Kernel>(
     domain: &Domain,
-    sc: &Scenario,
+    sc: &Valid,
     kernels: [K; 2],
     isa: Isa,
 ) -> Result<Outcome, PropagationError> {

@@ -57,17 +57,17 @@ pub use outcome::{
 use crate::coarse_graining::FieldAccumulator;
 use crate::rng::BlockRng;
 use crate::rules::Kernel;
-use crate::scenario::Scenario;
+use crate::scenario::Valid;
 use observer::with_field;
 use step::Engine;
 
 /// Run a scenario with the given kernels (right part, left/mirrored part) and generator.
 ///
 /// Used by the ensemble (noisy kernels, one generator per realisation) and by the mean-response
-/// theory (a linear kernel with averaged coefficients). The scenario must be valid.
+/// theory (a linear kernel with averaged coefficients). `domain` is [`Domain::new`] of `sc`.
 pub fn propagate_with<K: Kernel>(
     domain: &Domain,
-    sc: &Scenario,
+    sc: &Valid,
     kernels: [K; 2],
     rng: Option<&mut BlockRng>,
 ) -> Result<Outcome, PropagationError> {
@@ -81,7 +81,7 @@ pub fn propagate_with<K: Kernel>(
 /// coarse-graining work (the internal sample costs a few grain updates per grain it visits).
 pub fn propagate_without_field<K: Kernel>(
     domain: &Domain,
-    sc: &Scenario,
+    sc: &Valid,
     kernels: [K; 2],
     rng: Option<&mut BlockRng>,
 ) -> Result<Outcome, PropagationError> {
@@ -91,7 +91,7 @@ pub fn propagate_without_field<K: Kernel>(
 
 /// Check that every point load falls on the lattice (what [`propagate`] would refuse), without
 /// running anything. Cost: one pass over each loaded layer.
-pub fn check_point_loads(sc: &Scenario) -> Result<(), PropagationError> {
+pub fn check_point_loads(sc: &Valid) -> Result<(), PropagationError> {
     let domain = Domain::new(sc);
     let mut placed = Vec::new();
     for (index, pl) in sc.load.point_loads.iter().enumerate() {
@@ -108,16 +108,15 @@ pub fn check_point_loads(sc: &Scenario) -> Result<(), PropagationError> {
     Ok(())
 }
 
-/// Run a validated scenario's deterministic propagation.
-pub fn propagate(sc: &Scenario) -> Result<Outcome, PropagationError> {
+/// Run a valid scenario's deterministic propagation.
+pub fn propagate(sc: &Valid) -> Result<Outcome, PropagationError> {
     propagate_on(sc, Isa::detect())
 }
 
 /// [`propagate`] with the bulk loop compiled for the instruction-set level of `isa` (a token of a
 /// level this CPU supports: [`Isa::available`] lists them). Every level gives the same bits; this
 /// exists for tests and benchmarks.
-pub fn propagate_on(sc: &Scenario, isa: Isa) -> Result<Outcome, PropagationError> {
-    sc.validate()?;
+pub fn propagate_on(sc: &Valid, isa: Isa) -> Result<Outcome, PropagationError> {
     if sc.rule.is_noisy() {
         return Err(PropagationError::NoisyRule);
     }

@@ -34,7 +34,7 @@ use crate::engine::{Outcome, PropagationError};
 use crate::io::WriteError;
 use crate::lattice::Domain;
 use crate::rules::NoisyPlan;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError, Valid};
 use plan::{noisy_plan, realisation};
 use recorder::{recorded_layers, recording_scenario, Contribution, Recorder};
 use std::path::PathBuf;
@@ -120,7 +120,7 @@ impl Progress for () {}
 /// the prepared noisy kernels, realisation 0 (the site grids and the total load are the same in
 /// every realisation) and the empty sums of that layout.
 struct Setup {
-    rec_sc: Scenario,
+    rec_sc: Valid,
     domain: Domain,
     plan: NoisyPlan,
     probe: Outcome,
@@ -128,9 +128,8 @@ struct Setup {
     recorder: Recorder,
 }
 
-/// Validate `sc` and prepare its realisations.
-fn setup(sc: &Scenario) -> Result<Setup, EnsembleError> {
-    sc.validate()?;
+/// Prepare the realisations of `sc`.
+fn setup(sc: &Valid) -> Result<Setup, EnsembleError> {
     let rec_sc = recording_scenario(sc);
     let domain = Domain::new(&rec_sc);
     let plan = noisy_plan(sc)?;
@@ -186,7 +185,7 @@ fn setup(sc: &Scenario) -> Result<Setup, EnsembleError> {
 
 /// Run realisations `start..end` (all of them unless sharded), continuing `resume` if given.
 pub fn run(
-    sc: &Scenario,
+    sc: &Valid,
     opts: &EnsembleOptions,
     resume: Option<Partial>,
 ) -> Result<Partial, EnsembleError> {
@@ -195,7 +194,7 @@ pub fn run(
 
 /// [`run`], telling `progress` how far it has come.
 pub fn run_with_progress(
-    sc: &Scenario,
+    sc: &Valid,
     opts: &EnsembleOptions,
     resume: Option<Partial>,
     progress: &dyn Progress,

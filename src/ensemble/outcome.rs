@@ -7,7 +7,7 @@ use super::sums::{HistogramCounts, ProfileSums};
 use super::EnsembleError;
 use crate::engine::{Outcome, Profile};
 use crate::rules::Force;
-use crate::scenario::Scenario;
+use crate::scenario::Valid;
 
 /// Mean and standard error of one ensemble run.
 #[derive(Clone, Debug)]
@@ -27,8 +27,8 @@ pub struct EnsembleOutcome {
 }
 
 /// Means and standard errors of a finished set of realisations.
-pub fn finish(sc: &Scenario, p: &Partial) -> Result<EnsembleOutcome, EnsembleError> {
-    // Validates the scenario; the geometry (positions, cell widths, total load) is the same in
+pub fn finish(sc: &Valid, p: &Partial) -> Result<EnsembleOutcome, EnsembleError> {
+    // The geometry (positions, cell widths, total load) is the same in
     // every realisation, so realisation 0 carries it.
     let super::Setup {
         probe: mut o,

@@ -5,7 +5,7 @@ use crate::engine::{propagate_without_field, Outcome, PropagationError};
 use crate::lattice::Domain;
 use crate::rng::block_stream;
 use crate::rules::{Kernel, KernelVisitor, NoisyPlan};
-use crate::scenario::{Construction, LatticeSpec, Scenario, ScenarioError};
+use crate::scenario::{Construction, LatticeSpec, Scenario, ScenarioError, Valid};
 
 /// The noisy kernels of a scenario, prepared once per run.
 pub(super) fn noisy_plan(sc: &Scenario) -> Result<NoisyPlan, ScenarioError> {
@@ -22,7 +22,7 @@ pub(super) fn noisy_plan(sc: &Scenario) -> Result<NoisyPlan, ScenarioError> {
 /// Runs one realisation with the kernels a [`NoisyPlan`] builds.
 struct Realise<'a> {
     domain: &'a Domain,
-    sc: &'a Scenario,
+    sc: &'a Valid,
     rng: &'a mut crate::rng::BlockRng,
 }
 
@@ -36,7 +36,7 @@ impl KernelVisitor for Realise<'_> {
 
 /// Realisation `index` of `sc` (its generator seeded from `(sc.seed, index)`).
 pub(super) fn realisation(
-    sc: &Scenario,
+    sc: &Valid,
     domain: &Domain,
     plan: &NoisyPlan,
     index: u64,

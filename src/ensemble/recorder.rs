@@ -5,7 +5,7 @@ use super::exact::{pow2, round_to_i128, MomentScales, Scales, PAIRS};
 use super::sums::HistogramCounts;
 use super::EnsembleError;
 use crate::engine::{Outcome, Profile};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Valid};
 
 /// One realisation's contribution.
 pub(super) struct Contribution {
@@ -138,14 +138,8 @@ pub(super) fn profile_at(o: &Outcome, layer: usize) -> Option<&Profile> {
 }
 
 /// The scenario an ensemble actually propagates: profiles for the histogram layer added.
-pub(super) fn recording_scenario(sc: &Scenario) -> Scenario {
-    let mut s = sc.clone();
-    if let Some(h) = &sc.output.force_histogram {
-        if h.layer != sc.lattice.layers() && !s.output.profiles.contains(&h.layer) {
-            s.output.profiles.push(h.layer);
-        }
-    }
-    s
+pub(super) fn recording_scenario(sc: &Valid) -> Valid {
+    sc.with_profiles(sc.output.force_histogram.as_ref().map(|h| h.layer))
 }
 
 /// The layers an ensemble records, sorted, the base last.

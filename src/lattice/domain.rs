@@ -3,7 +3,7 @@
 
 use super::{Extent, HighEnd, LowEnd, Part};
 use crate::rules::{Force, LatticeShape};
-use crate::scenario::{Construction, LatticeSpec, Sides, Symmetry};
+use crate::scenario::{Construction, LatticeSpec, Sides, Symmetry, Valid};
 
 /// A domain: its parts and how they connect.
 #[derive(Clone, Debug)]
@@ -38,9 +38,13 @@ fn mirrored_shape(s: LatticeShape) -> LatticeShape {
 }
 
 impl Domain {
+    /// Lay out the domain a valid scenario asks for: its lattice, with the lattice shape of its
+    /// nominal rule (found when the scenario was validated).
+    pub fn new(sc: &Valid) -> Domain {
+        Domain::with_shape(&sc.lattice, sc.shape())
+    }
+
     /// Lay out the domain of a (validated) lattice whose rule has the lattice shape `shape`.
-    /// (`Domain::new(scenario)`, which takes the shape from the scenario's rule, is defined with
-    /// the rule dispatch in `engine/dispatch.rs`.)
     pub fn with_shape(lattice: &LatticeSpec, shape: LatticeShape) -> Domain {
         let half = lattice.symmetry() == Symmetry::Half;
         match lattice {

@@ -318,8 +318,8 @@ pub fn angle_param(key: &'static str, meaning: &'static str) -> ParamInfo {
 /// and forwards to this trait.
 ///
 /// Methods that need plain numbers (the nominal rule: each parameter's value or the mean of its
-/// law) return a [`RuleError`] when a law is invalid; after
-/// [`crate::scenario::Scenario::validate`] they cannot fail.
+/// law) return a [`RuleError`] when a law is invalid; for the rule of a
+/// [`crate::scenario::Valid`] scenario they cannot fail.
 pub trait Rule {
     /// `rule.kind` as spelt in scenario files.
     const KIND: &'static str;

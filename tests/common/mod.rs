@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use forcelattice::engine::{propagate, Outcome};
-use forcelattice::scenario::Scenario;
+use forcelattice::scenario::{Scenario, Valid};
 use serde_json::{json, Value};
 
 /// Build a scenario from JSON parts.
@@ -11,9 +11,17 @@ pub fn scenario(lattice: Value, rule: Value, load: Value) -> Scenario {
     Scenario::from_value(v, "test").expect("valid scenario json")
 }
 
+/// Build a valid scenario from JSON parts.
+pub fn valid(lattice: Value, rule: Value, load: Value) -> Valid {
+    scenario(lattice, rule, load)
+        .validate()
+        .expect("valid scenario")
+}
+
 /// Run a scenario built from JSON.
 pub fn run(lattice: Value, rule: Value, load: Value) -> Outcome {
-    propagate(&scenario(lattice, rule, load)).expect("propagates")
+    let sc = scenario(lattice, rule, load).validate().expect("valid scenario");
+    propagate(&sc).expect("propagates")
 }
 
 /// Every rule with typical parameters.
