@@ -283,6 +283,21 @@ fn edited_partial_results_give_a_clean_error_not_a_panic() {
         ),
         // a count that does not match the realisation range
         (Box::new(|v| v["sums"]["count"] = 5.into()), "does not fit"),
+        // a range beyond the scenario's realisations
+        (
+            Box::new(|v| v["scenario"]["samples"] = 4.into()),
+            "does not fit",
+        ),
+        // an invalid lattice
+        (
+            Box::new(|v| v["scenario"]["lattice"]["layers"] = 0.into()),
+            "lattice.layers",
+        ),
+        // a deterministic rule: partial results belong to noisy rules
+        (
+            Box::new(|v| v["scenario"]["rule"]["alpha"] = 0.5.into()),
+            "deterministic",
+        ),
     ];
     for (k, (f, needle)) in cases.iter().enumerate() {
         edit(f.as_ref());
@@ -301,6 +316,23 @@ fn edited_partial_results_give_a_clean_error_not_a_panic() {
             "case {k}: `{err}` does not name {needle}"
         );
         assert!(!err.contains("panicked"), "case {k}: {err}");
+        // the same file as the checkpoint of an interrupted run: `run --resume` refuses it too
+        let resume = dir.join(format!("r{k}"));
+        std::fs::create_dir_all(&resume).unwrap();
+        std::fs::copy(shard.join("partial.json"), resume.join("checkpoint.json")).unwrap();
+        let st = Command::new(bin())
+            .args(["run", "--no-plots", "--resume"])
+            .arg(&resume)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert!(!st.status.success(), "resume case {k} accepted");
+        assert!(
+            err.contains(needle),
+            "resume case {k}: `{err}` does not name {needle}"
+        );
+        assert!(!err.contains("panicked"), "resume case {k}: {err}");
+        assert!(!resume.join("result.json").exists(), "resume case {k}");
     }
 }
 

@@ -20,7 +20,9 @@ pub fn valid(lattice: Value, rule: Value, load: Value) -> Valid {
 
 /// Run a scenario built from JSON.
 pub fn run(lattice: Value, rule: Value, load: Value) -> Outcome {
-    let sc = scenario(lattice, rule, load).validate().expect("valid scenario");
+    let sc = scenario(lattice, rule, load)
+        .validate()
+        .expect("valid scenario");
     propagate(&sc).expect("propagates")
 }
 
