@@ -238,7 +238,10 @@ fn draw_accepted(accept: Accept, mut draw: impl FnMut() -> f64) -> f64 {
 }
 
 impl Sampler {
-    /// A sampler that always gives `v` (and never touches a generator).
+    /// A sampler that always gives `v` (and never touches a generator); `v` must be finite.
+    ///
+    /// Used with constants only (the rules' `Sampler::fixed(0.0)`), never with a value read from
+    /// a file, so the `expect` below cannot fire.
     pub fn fixed(v: f64) -> Sampler {
         Param::Fixed(v)
             .sampler("fixed", ValidRange::REAL)
