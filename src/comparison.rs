@@ -48,7 +48,7 @@
 use crate::coarse_graining::StressField;
 use crate::continuum;
 use crate::engine::{Outcome, Profile};
-use crate::scenario::{Construction, FieldKernel, LatticeSpec, Valid};
+use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario, Valid};
 use crate::theory::{self, PredictedRay, Theory};
 use serde::Serialize;
 
@@ -450,7 +450,7 @@ pub fn compare_profile(
 /// parallel). When every bin used sees the same stress direction (`s σxz = λ σzz` in all of
 /// them, e.g. a point response whose rays all have slope ±λ) only `η + λμ` is determined and
 /// both are reported as undetermined; when σxz vanishes (a uniform slab) only η is fitted.
-pub fn fit_osl(sc: &Valid, field: &StressField) -> Option<OslFit> {
+pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
     let poured = matches!(
         sc.lattice,
         LatticeSpec::Wedge {

@@ -28,7 +28,7 @@ use crate::continuum::{self, Construction as CConstruction};
 use crate::engine::{Outcome, Profile};
 use crate::report::HistogramDoc;
 use crate::rules::rule::{Continuum, RayQuery};
-use crate::scenario::{Construction, LatticeSpec, LoadVia, Valid};
+use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario, Valid};
 use crate::theory;
 use std::path::{Path, PathBuf};
 use svgplot::{
@@ -52,7 +52,7 @@ pub fn continuum_wedge_base(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
 /// exists: the OSL solution along the characteristics for the two-ray rules and the rectified
 /// Trollope rule, the rule's own closed form for a rule with its own wedge solution; `None` for a rule without one or a
 /// slab.
-pub fn continuum_wedge_szz(sc: &Valid, xs: &[f64], h: f64) -> Option<Vec<f64>> {
+pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>> {
     let LatticeSpec::Wedge {
         surface_slope,
         construction,
@@ -85,13 +85,13 @@ pub fn continuum_wedge_szz(sc: &Valid, xs: &[f64], h: f64) -> Option<Vec<f64>> {
 }
 
 /// True for a point-load response: weightless grains, no overload, exactly one point load.
-pub fn is_point_response(sc: &Valid) -> bool {
+pub fn is_point_response(sc: &Scenario) -> bool {
     sc.load.is_point_response()
 }
 
 /// Profile layers recorded for the response heat map: up to [`HEATMAP_LAYERS`] evenly spaced
 /// layers below the load, ending at the base. Empty unless [`is_point_response`].
-pub fn heatmap_layers(sc: &Valid) -> Vec<usize> {
+pub fn heatmap_layers(sc: &Scenario) -> Vec<usize> {
     if !is_point_response(sc) {
         return Vec::new();
     }
@@ -138,7 +138,7 @@ pub struct ResponseField {
 /// Build the heat-map field from an outcome of [`recording_scenario`]`(sc)` and cut the
 /// outcome's profiles back to the ones `sc` asks for. `None` unless `sc` is a point-load
 /// response.
-pub fn take_field(sc: &Valid, out: &mut Outcome) -> Option<ResponseField> {
+pub fn take_field(sc: &Scenario, out: &mut Outcome) -> Option<ResponseField> {
     let field = if is_point_response(sc) {
         let mut rows: Vec<&Profile> = out.profiles.iter().collect();
         rows.push(&out.base);
@@ -166,7 +166,7 @@ pub fn mean_field(sc: &Valid) -> Option<ResponseField> {
 }
 
 fn grid_field(
-    sc: &Valid,
+    sc: &Scenario,
     rows: &[&Profile],
     spacing: f64,
     source: &'static str,
@@ -387,7 +387,7 @@ struct Scaling {
 }
 
 impl Scaling {
-    fn of(sc: &Valid, out: &Outcome) -> Scaling {
+    fn of(sc: &Scenario, out: &Outcome) -> Scaling {
         let rho_g = sc.load.grain_weight / (out.column_spacing * out.layer_spacing);
         let radial = match &sc.lattice {
             LatticeSpec::Wedge { surface_slope, .. } if rho_g > 0.0 => {
@@ -415,7 +415,7 @@ impl Scaling {
         }
     }
 
-    fn axes(&self, sc: &Valid) -> (Axis, Axis) {
+    fn axes(&self, sc: &Scenario) -> (Axis, Axis) {
         match self.radial {
             Some(_) => (Axis::new("x / (χ z)"), Axis::new("σzz / (ρg z)")),
             None if sc.load.grain_weight > 0.0 => (
@@ -450,7 +450,7 @@ fn curve(s: &Scaling, p: &Profile) -> Curve {
 
 /// Theory to overlay on a profile, as σzz in the lattice's units: the continuum (computed for
 /// ρg = 1, times `rho_g`) for a loaded wedge, the exact mean recursion for a noisy response.
-fn theory_for(sc: &Valid, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -> Option<Theory> {
+fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -> Option<Theory> {
     let pure_weight =
         sc.load.grain_weight > 0.0 && sc.load.point_loads.is_empty() && sc.load.overload == 0.0;
     if pure_weight {
@@ -480,7 +480,7 @@ fn exact_mean_of(sc: &Valid, samples: u64) -> Option<Outcome> {
 
 /// For a point-load response: the x range where some curve exceeds 1e-3 of the largest value,
 /// widened by 5 % on each side (the rest of a wide slab is empty).
-fn response_x_range(sc: &Valid, curves: &[&Curve]) -> Option<(f64, f64)> {
+fn response_x_range(sc: &Scenario, curves: &[&Curve]) -> Option<(f64, f64)> {
     if !is_point_response(sc) {
         return None;
     }
@@ -662,7 +662,7 @@ fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> 
     Ok(path)
 }
 
-fn force_histogram_plot(dir: &Path, sc: &Valid, h: &HistogramDoc) -> Result<PathBuf, PlotError> {
+fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<PathBuf, PlotError> {
     let title = format!(
         "{}: single-grain loads at layer {} ({} values, {} above v = {}, {} negative)",
         sc.name,
