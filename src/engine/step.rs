@@ -17,7 +17,7 @@ use crate::coarse_graining::LayerState;
 use crate::lattice::{mirror, Domain, PlacedLoad, Row};
 use crate::rng::BlockRng;
 use crate::rules::{Block, Kernel};
-use crate::scenario::{Scenario, TensionMode};
+use crate::scenario::{TensionMode, Valid};
 
 /// The state of one run: the domain, the kernels, the double buffers and what is recorded.
 pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
@@ -77,11 +77,11 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
-    /// Set up a run of a (valid) scenario on domain `d` with `kernels` (right part, left part),
+    /// Set up a run of a valid scenario on domain `d` with `kernels` (right part, left part),
     /// without an observer (see [`Engine::observed_by`]).
     pub(super) fn new(
         d: &'a Domain,
-        sc: &Scenario,
+        sc: &Valid,
         kernels: [K; 2],
     ) -> Result<Self, PropagationError> {
         let l = d.layers;
