@@ -48,7 +48,7 @@
 use crate::coarse_graining::StressField;
 use crate::continuum;
 use crate::engine::{Outcome, Profile};
-use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario};
+use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario, Valid};
 use crate::theory::{self, PredictedRay, Theory};
 use serde::Serialize;
 
@@ -238,7 +238,7 @@ pub struct FieldComparison {
 /// by the midpoint rule on `m × m` points (`m ≤ 16`, fewer for very large fields; the continuum
 /// field is piecewise linear, so only cells cut by a ray through the apex err). Gaussian fields
 /// are not compared (their x smoothing would have to be applied to the continuum too).
-pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparison> {
+pub fn compare_field(sc: &Valid, field: &StressField) -> Option<FieldComparison> {
     if field.kernel == FieldKernel::Gaussian {
         return None;
     }
@@ -768,7 +768,7 @@ fn compare_rays(out: &Outcome, th: &Theory) -> Option<RayComparison> {
 }
 
 /// The full comparison of a run with the theory of its scenario.
-pub fn compare(sc: &Scenario, out: &Outcome, th: &Theory) -> Comparison {
+pub fn compare(sc: &Valid, out: &Outcome, th: &Theory) -> Comparison {
     let mut notes = Vec::new();
     let wedge = matches!(sc.lattice, LatticeSpec::Wedge { .. });
     let spacing = out.column_spacing;

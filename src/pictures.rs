@@ -28,7 +28,7 @@ use crate::continuum::{self, Construction as CConstruction};
 use crate::engine::{Outcome, Profile};
 use crate::report::HistogramDoc;
 use crate::rules::rule::{Continuum, RayQuery};
-use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario};
+use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario, Valid};
 use crate::theory;
 use std::path::{Path, PathBuf};
 use svgplot::{
@@ -41,7 +41,7 @@ pub const HEATMAP_LAYERS: usize = 200;
 
 /// Continuum base profile σzz(x) (ρg = 1) for a wedge, where a continuum model applies
 /// (see [`theory::base_szz_unit_rho_g`]).
-pub fn continuum_wedge_base(sc: &Scenario, xs: &[f64]) -> Option<Vec<f64>> {
+pub fn continuum_wedge_base(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
     if !matches!(sc.lattice, LatticeSpec::Wedge { .. }) {
         return None;
     }
@@ -117,14 +117,8 @@ pub fn heatmap_layers(sc: &Scenario) -> Vec<usize> {
 
 /// A copy of `sc` that also records the heat-map layers ([`heatmap_layers`]), for pictures
 /// only: run it instead of `sc`, then call [`take_field`] before writing results.
-pub fn recording_scenario(sc: &Scenario) -> Scenario {
-    let mut s = sc.clone();
-    for l in heatmap_layers(sc) {
-        if l != sc.lattice.layers() && !s.output.profiles.contains(&l) {
-            s.output.profiles.push(l);
-        }
-    }
-    s
+pub fn recording_scenario(sc: &Valid) -> Valid {
+    sc.with_profiles(heatmap_layers(sc))
 }
 
 /// σzz of a point-load response on a regular (depth × x) grid, for the heat map.
@@ -161,7 +155,7 @@ pub fn take_field(sc: &Scenario, out: &mut Outcome) -> Option<ResponseField> {
 
 /// The heat-map field of a noisy point-load response: the exact ensemble-mean recursion at the
 /// heat-map layers. `None` unless `sc` is a point-load response (or the recursion fails).
-pub fn mean_field(sc: &Scenario) -> Option<ResponseField> {
+pub fn mean_field(sc: &Valid) -> Option<ResponseField> {
     if !is_point_response(sc) {
         return None;
     }
@@ -271,7 +265,7 @@ fn fmt_slope(s: f64) -> String {
 /// The characteristic rays a point-load response should follow (see the module docs), from the
 /// load `(x0, z0)`, with names that say what they are. Noisy rules get the mean rays of the
 /// averaged layer operator. Empty unless [`is_point_response`].
-pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
+pub fn predicted_rays(sc: &Valid) -> Vec<Ray> {
     if !is_point_response(sc) {
         return Vec::new();
     }
@@ -336,7 +330,7 @@ pub fn predicted_rays(sc: &Scenario) -> Vec<Ray> {
     rays
 }
 
-fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Scenario) -> Ray {
+fn row_ray(x0: f64, z0: f64, row_end: Option<f64>, sc: &Valid) -> Ray {
     match row_end {
         // Wedge: the row force runs toward the centreline.
         Some(c) if x0 != c => Ray::horizontal_to("row (horizontal) to the centreline", x0, z0, c),
@@ -365,7 +359,7 @@ pub struct EnsembleInfo<'a> {
 /// run, [`mean_field`] for an ensemble).
 pub fn write_pictures(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Valid,
     out: &Outcome,
     field: Option<&ResponseField>,
     ens: EnsembleInfo<'_>,
@@ -478,7 +472,7 @@ fn theory_for(sc: &Scenario, p: &Profile, exact: Option<&Outcome>, rho_g: f64) -
 }
 
 /// The exact ensemble-mean recursion of a noisy point-load response (for overlays).
-fn exact_mean_of(sc: &Scenario, samples: u64) -> Option<Outcome> {
+fn exact_mean_of(sc: &Valid, samples: u64) -> Option<Outcome> {
     (samples > 0 && sc.rule.is_noisy() && is_point_response(sc))
         .then(|| crate::mean_response::exact_mean(sc).ok())
         .flatten()
@@ -516,13 +510,13 @@ fn band_name(samples: u64) -> String {
 ///
 /// Kept for callers of the first version; [`write_pictures`] draws the same figure with ensemble
 /// bands.
-pub fn base_plot(dir: &Path, sc: &Scenario, out: &Outcome) -> Result<(), PlotError> {
+pub fn base_plot(dir: &Path, sc: &Valid, out: &Outcome) -> Result<(), PlotError> {
     base_plot_with(dir, sc, out, 0).map(|_| ())
 }
 
 fn base_plot_with(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Valid,
     out: &Outcome,
     samples: u64,
 ) -> Result<PathBuf, PlotError> {
@@ -560,7 +554,7 @@ fn base_plot_with(
 
 fn profiles_plot(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Valid,
     out: &Outcome,
     samples: u64,
 ) -> Result<PathBuf, PlotError> {
@@ -627,7 +621,7 @@ fn profiles_plot(
     Ok(path)
 }
 
-fn response_plot(dir: &Path, sc: &Scenario, f: &ResponseField) -> Result<PathBuf, PlotError> {
+fn response_plot(dir: &Path, sc: &Valid, f: &ResponseField) -> Result<PathBuf, PlotError> {
     let load = &sc.load.point_loads[0];
     let title = format!(
         "{}: σzz below a point load at x = {}, layer {} ({})",
@@ -718,9 +712,11 @@ mod tests {
             r#"{"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}"#,
             r#"{"kind": "trollope", "theta_deg": 30, "k": 0.4}"#,
         ] {
-            let sc = Scenario::from_json_str(&format!(
+            let sc = crate::scenario::Scenario::from_json_str(&format!(
                 r#"{{"lattice": {{"kind": "wedge", "layers": 120, "surface_slope": 1.7320508075688772, "construction": "poured"}}, "rule": {rule}}}"#
             ))
+            .unwrap()
+            .validate()
             .unwrap();
             let out = crate::engine::propagate(&sc).unwrap();
             let s = Scaling::of(&sc, &out);
@@ -744,10 +740,12 @@ mod tests {
 
     #[test]
     fn heatmap_layers_are_evenly_spaced_and_end_at_the_base() {
-        let sc = Scenario::from_json_str(
+        let sc = crate::scenario::Scenario::from_json_str(
             r#"{"lattice": {"kind": "slab", "width": 11, "layers": 1000}, "rule": {"kind": "symmetric", "theta_deg": 30},
                 "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 0, "fz": 1}]}}"#,
         )
+        .unwrap()
+        .validate()
         .unwrap();
         let l = heatmap_layers(&sc);
         assert_eq!(l.len(), HEATMAP_LAYERS);
