@@ -5,7 +5,7 @@ use super::exact::{pow2, round_to_i128, MomentScales, Scales, PAIRS};
 use super::sums::{Contribution, HistogramCounts};
 use super::EnsembleError;
 use crate::engine::{Outcome, Profile};
-use crate::scenario::{Scenario, Valid};
+use crate::scenario::Valid;
 
 /// What the ensemble records per realisation.
 pub(super) struct Recorder {
