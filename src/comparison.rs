@@ -242,9 +242,8 @@ pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparis
     if field.kernel == FieldKernel::Gaussian {
         return None;
     }
-    let idx: Vec<usize> = (0..field.len())
-        .filter(|&i| field.fill[i] >= 0.999)
-        .collect();
+    let (z, fill) = (field.z(), field.fill());
+    let idx: Vec<usize> = (0..field.len()).filter(|&i| fill[i] >= 0.999).collect();
     if idx.is_empty() {
         return None;
     }
@@ -255,8 +254,8 @@ pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparis
     for &i in &idx {
         let (x0, x1) = field.x_range(i);
         // the bin's layers: z = kL + L_k/2 is its centre, L_k = min(L, layers − kL)
-        let z_top = ((field.z[i] / lb).floor() * lb).min(layers);
-        let lk = 2.0 * (field.z[i] - z_top);
+        let z_top = ((z[i] / lb).floor() * lb).min(layers);
+        let lk = 2.0 * (z[i] - z_top);
         let pts: Vec<(f64, f64)> = (0..m * m)
             .map(|q| {
                 let (a, b) = ((q % m) as f64 + 0.5, (q / m) as f64 + 0.5);
@@ -292,9 +291,9 @@ pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparis
             "output.field"
         },
         bins: idx.len(),
-        sigma_zz: dev(&|i| field.sigma_zz[i], &|s| s.szz),
-        sigma_xx: dev(&|i| field.sigma_xx[i], &|s| s.sxx),
-        sigma_xz: dev(&|i| field.sigma_xz[i], &|s| s.sxz),
+        sigma_zz: dev(&|i| field.sigma_zz()[i], &|s| s.szz),
+        sigma_xx: dev(&|i| field.sigma_xx()[i], &|s| s.sxx),
+        sigma_xz: dev(&|i| field.sigma_xz()[i], &|s| s.sxz),
     })
 }
 
@@ -464,19 +463,23 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
     };
     let mut excluded = 0usize;
     let mut rows: Vec<[f64; 3]> = Vec::new();
-    for i in 0..field.len() {
+    for (i, bin) in field.bins().rows().into_iter().enumerate() {
         let (lo, hi) = field.x_range(i);
-        let zz = field.sigma_zz[i];
-        let xz = field.sigma_xz[i];
-        let xx = field.sigma_xx[i];
+        let zz = bin[StressField::SIGMA_ZZ];
+        let xz = bin[StressField::SIGMA_XZ];
+        let xx = bin[StressField::SIGMA_XX];
         if zz == 0.0 && xz == 0.0 && xx == 0.0 {
             continue;
         }
-        if field.fill[i] < 0.999 || (poured && band > 0.0 && hi > -band && lo < band) {
+        if bin[StressField::FILL] < 0.999 || (poured && band > 0.0 && hi > -band && lo < band) {
             excluded += 1;
             continue;
         }
-        let s = if poured { field.x[i].signum() } else { 1.0 };
+        let s = if poured {
+            bin[StressField::X].signum()
+        } else {
+            1.0
+        };
         rows.push([zz, s * xz, xx]);
     }
     let dot = |a: &dyn Fn(&[f64; 3]) -> f64, b: &dyn Fn(&[f64; 3]) -> f64| -> f64 {

@@ -55,6 +55,7 @@
 
 pub mod app;
 pub mod arch;
+mod arrays;
 pub mod catalog;
 pub mod coarse_graining;
 pub mod comparison;

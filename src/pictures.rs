@@ -24,12 +24,14 @@
 //! row (horizontal) from the load to where its row force ends (the left wall of a slab, the
 //! centreline of a wedge).
 
+use crate::arrays::row_major;
 use crate::continuum::{self, Construction as CConstruction};
 use crate::engine::{Outcome, Profile};
 use crate::report::HistogramDoc;
 use crate::rules::rule::{Continuum, RayQuery};
 use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario};
 use crate::theory;
+use ndarray::{s, Array2};
 use std::path::{Path, PathBuf};
 use svgplot::{
     heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
@@ -128,6 +130,8 @@ pub fn recording_scenario(sc: &Scenario) -> Scenario {
 }
 
 /// σzz of a point-load response on a regular (depth × x) grid, for the heat map.
+///
+/// Lengths are in layer spacings, σzz in force / length.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResponseField {
     /// Column centres (spacing: the lattice's column spacing).
@@ -135,8 +139,9 @@ pub struct ResponseField {
     /// Depths: a few rows above and at the load's layer (zero: nothing crosses above the load),
     /// then the recorded layers below it.
     pub z: Vec<f64>,
-    /// σzz, row-major: `sigma_zz[k * x.len() + i]` at `(x[i], z[k])`.
-    pub sigma_zz: Vec<f64>,
+    /// σzz, layers × sites: shape `(z.len(), x.len())`, `sigma_zz[[k, i]]` at `(x[i], z[k])`
+    /// (axis 0 the depth, axis 1 x; row-major, one row per depth).
+    pub sigma_zz: Array2<f64>,
     /// Where the numbers come from, for titles (`"lattice"`, `"exact ensemble mean"`).
     pub source: &'static str,
 }
@@ -196,28 +201,24 @@ fn grid_field(
         .find(|&d| d > 0.0)
         .unwrap_or(1.0);
     let pad = (rows.len() / 40).max(1);
+    let below: Vec<&&Profile> = rows.iter().filter(|p| p.z > z0).collect();
     let mut z: Vec<f64> = (0..=pad).rev().map(|k| z0 - k as f64 * dz).collect();
-    let mut v = vec![0.0; nx * (pad + 1)];
-    for p in rows {
-        if p.z <= z0 {
-            continue;
-        }
-        let mut sum = vec![0.0; nx];
+    z.extend(below.iter().map(|p| p.z));
+    if z.len() < 2 {
+        return None;
+    }
+    // the pad rows stay zero; each recorded layer below the load fills its row
+    let mut v = Array2::zeros((z.len(), nx));
+    for (p, mut row) in below.iter().zip(v.rows_mut().into_iter().skip(pad + 1)) {
         let mut cnt = vec![0u32; nx];
         for (&xx, &s) in p.x.iter().zip(&p.sigma_zz) {
             let i = (((xx - lo) / spacing).round().max(0.0) as usize).min(nx - 1);
-            sum[i] += s;
+            row[i] += s;
             cnt[i] += 1;
         }
-        z.push(p.z);
-        v.extend(
-            sum.iter()
-                .zip(&cnt)
-                .map(|(&s, &c)| if c > 0 { s / c as f64 } else { 0.0 }),
-        );
-    }
-    if z.len() < 2 {
-        return None;
+        for (r, &c) in row.iter_mut().zip(&cnt) {
+            *r = if c > 0 { *r / c as f64 } else { 0.0 };
+        }
     }
     Some(crop_field(ResponseField {
         x,
@@ -237,7 +238,7 @@ fn crop_field(f: ResponseField) -> ResponseField {
     }
     let mut first = nx;
     let mut last = 0;
-    for row in f.sigma_zz.chunks_exact(nx) {
+    for row in f.sigma_zz.rows() {
         for (i, v) in row.iter().enumerate() {
             if v.abs() > 1e-6 * max {
                 first = first.min(i);
@@ -251,11 +252,9 @@ fn crop_field(f: ResponseField) -> ResponseField {
     let margin = ((last - first + 1) / 20).max(2);
     let a = first.saturating_sub(margin);
     let b = (last + margin).min(nx - 1);
-    let sigma_zz = f
-        .sigma_zz
-        .chunks_exact(nx)
-        .flat_map(|row| row[a..=b].iter().copied())
-        .collect();
+    // a fresh row-major array of the kept columns
+    let mut sigma_zz = Array2::zeros((f.z.len(), b - a + 1));
+    sigma_zz.assign(&f.sigma_zz.slice(s![.., a..=b]));
     ResponseField {
         x: f.x[a..=b].to_vec(),
         z: f.z,
@@ -633,11 +632,12 @@ fn response_plot(dir: &Path, sc: &Scenario, f: &ResponseField) -> Result<PathBuf
         "{}: σzz below a point load at x = {}, layer {} ({})",
         sc.name, load.x, load.layer, f.source
     );
+    let values = row_major(&f.sigma_zz);
     let mut map = Heatmap {
         x_axis: Axis::new("x").with_unit("layer spacings"),
         z_axis: Axis::new("depth z").with_unit("layer spacings"),
         value_label: "σzz [force / length]".into(),
-        ..Heatmap::new(title, &f.x, &f.z, &f.sigma_zz)
+        ..Heatmap::new(title, &f.x, &f.z, &values)
     };
     map.width = 1000;
     map.height = 640;
@@ -654,10 +654,9 @@ fn response_plot(dir: &Path, sc: &Scenario, f: &ResponseField) -> Result<PathBuf
 
 fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> {
     let mut s = String::from("z [layer spacing],x [layer spacing],sigma_zz [force/length]\n");
-    let nx = f.x.len();
-    for (k, z) in f.z.iter().enumerate() {
-        for (i, x) in f.x.iter().enumerate() {
-            s += &format!("{z},{x},{}\n", f.sigma_zz[k * nx + i]);
+    for (z, row) in f.z.iter().zip(f.sigma_zz.rows()) {
+        for (x, v) in f.x.iter().zip(row) {
+            s += &format!("{z},{x},{v}\n");
         }
     }
     let path = dir.join("response_sigma_zz.csv");
@@ -678,10 +677,11 @@ fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<P
         h.edges.last().copied().unwrap_or(0.0),
         h.negative
     );
+    let (edges, density) = (row_major(&h.edges), row_major(&h.density));
     let mut hist = Histogram {
         x_axis: Axis::new("v = load / mean load"),
         y_axis: Axis::new("P(v)"),
-        ..Histogram::new(title, "lattice (pooled)", &h.edges, &h.density)
+        ..Histogram::new(title, "lattice (pooled)", &edges, &density)
     };
     hist.width = 960;
     // The theory on a fine grid (the q-model's mean-field law), else at the bin centres.
@@ -695,10 +695,12 @@ fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<P
         .theory_name
         .as_deref()
         .map(|n| n.rsplit(": ").next().unwrap_or(n).to_string());
+    let centres = row_major(&h.v);
+    let at_centres = h.theory.as_ref().map(row_major);
     if let Some(n) = &theory_name {
-        match (&smooth, &h.theory) {
+        match (&smooth, &at_centres) {
             (Some(t), _) => hist = hist.with_theory(Series::line(n.clone(), &fine, t)),
-            (None, Some(t)) => hist = hist.with_theory(Series::line(n.clone(), &h.v, t)),
+            (None, Some(t)) => hist = hist.with_theory(Series::line(n.clone(), &centres, t)),
             _ => {}
         }
     }

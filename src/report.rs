@@ -2,12 +2,14 @@
 //!
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
+use crate::arrays;
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
 use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
 use crate::io::{commit, create_dir, write_temp, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT};
 use crate::scenario::Scenario;
 use crate::theory::{self, Theory};
+use ndarray::Array1;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -176,18 +178,25 @@ pub struct EnsembleFacts {
 }
 
 /// The pooled distribution P(v) of v = load / mean load over one layer and the ensemble.
+///
+/// The per-bin arrays are 1-D over the bins (`edges` has one more value); v is dimensionless.
+/// result.json writes them as plain lists.
 #[derive(Clone, Debug, Serialize)]
 pub struct HistogramDoc {
     /// Layer whose received vertical forces were binned.
     pub layer: usize,
     /// Bin edges (bins + 1 values on [0, max]).
-    pub edges: Vec<f64>,
+    #[serde(serialize_with = "arrays::list")]
+    pub edges: Array1<f64>,
     /// Bin centres.
-    pub v: Vec<f64>,
+    #[serde(serialize_with = "arrays::list")]
+    pub v: Array1<f64>,
     /// Counts per bin.
-    pub counts: Vec<u64>,
+    #[serde(serialize_with = "arrays::list")]
+    pub counts: Array1<u64>,
     /// Normalised density: counts / (total × bin width), total including overflow and negatives.
-    pub density: Vec<f64>,
+    #[serde(serialize_with = "arrays::list")]
+    pub density: Array1<f64>,
     /// Values above max.
     pub overflow: u64,
     /// Negative (tensile) values.
@@ -195,8 +204,11 @@ pub struct HistogramDoc {
     /// All values pooled.
     pub total: u64,
     /// Theory density at the bin centres, where one exists (q-model, q uniform on the simplex).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub theory: Option<Vec<f64>>,
+    #[serde(
+        serialize_with = "arrays::option_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub theory: Option<Array1<f64>>,
     /// Which theory.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theory_name: Option<String>,
@@ -304,29 +316,24 @@ impl ResultDoc {
         doc.force_histogram = e.histogram.as_ref().map(|(spec, c)| {
             let width = spec.max / spec.bins as f64;
             let total = c.counts.iter().sum::<u64>() + c.overflow + c.negative;
-            let v: Vec<f64> = (0..spec.bins).map(|j| (j as f64 + 0.5) * width).collect();
+            let v = Array1::from_shape_fn(spec.bins, |j| (j as f64 + 0.5) * width);
             let (theory, theory_name) = match sc.rule.load_density() {
-                Some((name, density)) => {
-                    (Some(v.iter().map(|&x| density(x)).collect()), Some(name))
-                }
+                Some((name, density)) => (Some(v.mapv(density)), Some(name)),
                 None => (None, None),
             };
+            let counts = Array1::from_vec(c.counts.clone());
             HistogramDoc {
                 layer: spec.layer,
-                edges: (0..=spec.bins).map(|j| j as f64 * width).collect(),
-                density: c
-                    .counts
-                    .iter()
-                    .map(|&k| {
-                        if total > 0 {
-                            k as f64 / (total as f64 * width)
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect(),
+                edges: Array1::from_shape_fn(spec.bins + 1, |j| j as f64 * width),
+                density: counts.mapv(|k| {
+                    if total > 0 {
+                        k as f64 / (total as f64 * width)
+                    } else {
+                        0.0
+                    }
+                }),
                 v,
-                counts: c.counts.clone(),
+                counts,
                 overflow: c.overflow,
                 negative: c.negative,
                 total,

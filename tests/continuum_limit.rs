@@ -83,7 +83,7 @@ fn osl_residual(
 ) -> (f64, usize) {
     let (mut worst, mut n) = (0.0f64, 0);
     let global = f
-        .sigma_zz
+        .sigma_zz()
         .iter()
         .fold(0.0f64, |m, v| m.max(v.abs()))
         .max(f64::MIN_POSITIVE);
@@ -91,8 +91,8 @@ fn osl_residual(
         if !keep(i) {
             continue;
         }
-        let s = if poured { f.x[i].signum() } else { 1.0 };
-        let (zz, xx, xz) = (f.sigma_zz[i], f.sigma_xx[i], f.sigma_xz[i]);
+        let s = if poured { f.x()[i].signum() } else { 1.0 };
+        let (zz, xx, xz) = (f.sigma_zz()[i], f.sigma_xx()[i], f.sigma_xz()[i]);
         let r = xx - eta * zz - mu * s * xz;
         let scale = xx.abs() + eta * zz.abs() + (mu * xz).abs();
         if scale < 1e-12 * global {
@@ -185,7 +185,7 @@ fn two_neighbour_rules_obey_osl_bin_by_bin() {
         assert!(n > 50);
         assert!(worst < 1e-12, "{rule} gaussian: OSL residual {worst:e}");
         if poured {
-            let (mixed, _) = osl_residual(f, m.eta, m.mu, poured, |i| f.x[i].abs() < band);
+            let (mixed, _) = osl_residual(f, m.eta, m.mu, poured, |i| f.x()[i].abs() < band);
             println!("  gaussian: worst {worst:.2e}; inside the centre band {mixed:.2e}");
             assert!(mixed > 1e-6, "the centre band should mix the two halves");
         }
@@ -278,9 +278,9 @@ fn field_sums_the_contact_forces_layer_by_layer() {
             let zc = (7 * k) as f64 + 0.5 * lk as f64;
             let (mut fz, mut fx) = (0.0, 0.0);
             for i in 0..f.len() {
-                if (f.z[i] - zc).abs() < 1e-9 {
-                    fz += f.sigma_zz[i] * w * lk as f64;
-                    fx += f.sigma_xz[i] * w * lk as f64;
+                if (f.z()[i] - zc).abs() < 1e-9 {
+                    fz += f.sigma_zz()[i] * w * lk as f64;
+                    fx += f.sigma_xz()[i] * w * lk as f64;
                 }
             }
             let (mut ez, mut ex) = (0.0, 0.0);
@@ -301,14 +301,14 @@ fn field_sums_the_contact_forces_layer_by_layer() {
         }
         // inside the pile every bin is full
         let full = (0..f.len())
-            .filter(|&i| (f.fill[i] - 1.0).abs() < 1e-9)
+            .filter(|&i| (f.fill()[i] - 1.0).abs() < 1e-9)
             .count();
         assert!(
             full > f.len() / 3,
             "{rule}: {full} full bins of {}",
             f.len()
         );
-        assert!(f.fill.iter().all(|&v| (-1e-12..=1.0 + 1e-9).contains(&v)));
+        assert!(f.fill().iter().all(|&v| (-1e-12..=1.0 + 1e-9).contains(&v)));
     }
 }
 
@@ -333,14 +333,14 @@ fn half_domain_field_equals_full_domain_field() {
         );
         let (a, b) = (field(&full.out), field(&half.out));
         assert_eq!(a.len(), b.len(), "{rule}");
-        let scale = a.sigma_zz.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let scale = a.sigma_zz().iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for i in 0..a.len() {
-            assert!((a.x[i] - b.x[i]).abs() < 1e-12 && (a.z[i] - b.z[i]).abs() < 1e-12);
+            assert!((a.x()[i] - b.x()[i]).abs() < 1e-12 && (a.z()[i] - b.z()[i]).abs() < 1e-12);
             for (u, v) in [
-                (a.sigma_zz[i], b.sigma_zz[i]),
-                (a.sigma_xx[i], b.sigma_xx[i]),
-                (a.sigma_xz[i], b.sigma_xz[i]),
-                (a.fill[i], b.fill[i]),
+                (a.sigma_zz()[i], b.sigma_zz()[i]),
+                (a.sigma_xx()[i], b.sigma_xx()[i]),
+                (a.sigma_xz()[i], b.sigma_xz()[i]),
+                (a.fill()[i], b.fill()[i]),
             ] {
                 assert!((u - v).abs() < 1e-11 * scale, "{rule} bin {i}: {u} vs {v}");
             }
@@ -439,7 +439,7 @@ fn fitted_eta_and_mu_match_the_rule_and_can_fail() {
     let t2 = (30.0 * DEG).tan().powi(2);
     let f = field(&r.out);
     let extra: f64 = (0..f.len())
-        .map(|i| f.sigma_xx[i] - t2 * f.sigma_zz[i])
+        .map(|i| f.sigma_xx()[i] - t2 * f.sigma_zz()[i])
         .sum();
     assert!(extra > 0.0);
     let k1 = run_full(
