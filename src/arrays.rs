@@ -55,9 +55,15 @@ mod tests {
     struct Doc {
         #[serde(serialize_with = "list")]
         a: Array1<f64>,
-        #[serde(serialize_with = "option_list", skip_serializing_if = "Option::is_none")]
+        #[serde(
+            serialize_with = "option_list",
+            skip_serializing_if = "Option::is_none"
+        )]
         b: Option<Array1<u64>>,
-        #[serde(serialize_with = "option_list", skip_serializing_if = "Option::is_none")]
+        #[serde(
+            serialize_with = "option_list",
+            skip_serializing_if = "Option::is_none"
+        )]
         c: Option<Array1<u64>>,
     }
 

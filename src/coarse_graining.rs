@@ -69,10 +69,10 @@
 // The observer indexes several parallel arrays at once, like the engine.
 #![allow(clippy::needless_range_loop)]
 
+use crate::arrays::List;
 use crate::lattice::{Domain, Extent, HighEnd, LowEnd, Part, PlacedLoad, Row};
 use crate::rules::{Force, Kernel};
 use crate::scenario::{FieldKernel, Scenario};
-use crate::arrays::List;
 use ndarray::{Array2, ArrayView1};
 use serde::ser::{SerializeStruct, Serializer};
 use serde::Serialize;

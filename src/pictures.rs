@@ -744,6 +744,86 @@ mod tests {
         }
     }
 
+    /// The heat map's axis order: `sigma_zz[[k, i]]` is σzz at depth `z[k]` and `x[i]`, read
+    /// off the recorded profiles; `response_sigma_zz.csv` lists it row-major (z outer, x inner),
+    /// as it did when the grid was a flat `Vec`.
+    #[test]
+    fn response_field_is_depths_by_x() {
+        let sc = Scenario::from_json_str(
+            r#"{"lattice": {"kind": "slab", "width": 41, "layers": 12}, "rule": {"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5},
+                "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 2, "fz": 1}]}}"#,
+        )
+        .unwrap();
+        let mut out = crate::engine::propagate(&recording_scenario(&sc)).unwrap();
+        let mut rows: Vec<Profile> = out.profiles.clone();
+        rows.push(out.base.clone());
+        let f = take_field(&sc, &mut out).unwrap();
+        assert_eq!(f.sigma_zz.dim(), (f.z.len(), f.x.len()));
+        assert!(f.sigma_zz.is_standard_layout());
+        assert!(f.x.len() < 41, "cropped: {}", f.x.len());
+        let mut checked = 0;
+        for p in rows.iter().filter(|p| p.z > f.z[0]) {
+            let k = f.z.iter().position(|&z| z == p.z).unwrap();
+            for (i, &x) in f.x.iter().enumerate() {
+                let j = p.x.iter().position(|&px| (px - x).abs() < 1e-9).unwrap();
+                assert_eq!(f.sigma_zz[[k, i]], p.sigma_zz[j], "z = {}, x = {x}", p.z);
+                checked += 1;
+            }
+        }
+        assert!(checked > 100);
+        // the rows above the load are zero
+        assert!(f.sigma_zz.row(0).iter().all(|&v| v == 0.0));
+        let dir = std::env::temp_dir().join(format!("fl-response-axes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let csv = std::fs::read_to_string(write_field_csv(&dir, &f).unwrap()).unwrap();
+        let flat = row_major(&f.sigma_zz);
+        let nx = f.x.len();
+        let mut old = String::from("z [layer spacing],x [layer spacing],sigma_zz [force/length]\n");
+        for (k, z) in f.z.iter().enumerate() {
+            for (i, x) in f.x.iter().enumerate() {
+                old += &format!("{z},{x},{}\n", flat[k * nx + i]);
+            }
+        }
+        assert_eq!(csv, old);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Cropping keeps the same columns of every depth as the flat-`Vec` crop did.
+    #[test]
+    fn crop_keeps_the_responding_columns() {
+        let (nz, nx) = (3, 60);
+        let x: Vec<f64> = (0..nx).map(|i| i as f64 - 30.0).collect();
+        let z = vec![0.0, 1.0, 2.0];
+        let flat: Vec<f64> = (0..nz * nx)
+            .map(|q| {
+                let (k, i) = (q / nx, q % nx);
+                if (25..=27 + k).contains(&i) {
+                    (q + 1) as f64
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let f = ResponseField {
+            x: x.clone(),
+            z: z.clone(),
+            sigma_zz: Array2::from_shape_vec((nz, nx), flat.clone()).unwrap(),
+            source: "lattice",
+        };
+        let c = crop_field(f);
+        // columns 25 ..= 29 respond, margin 2
+        let (a, b) = (23, 31);
+        assert_eq!(c.x, x[a..=b].to_vec());
+        assert_eq!(c.z, z);
+        let old: Vec<f64> = flat
+            .chunks_exact(nx)
+            .flat_map(|row| row[a..=b].iter().copied())
+            .collect();
+        assert_eq!(row_major(&c.sigma_zz).as_ref(), old.as_slice());
+        assert_eq!(c.sigma_zz.dim(), (nz, b - a + 1));
+        assert_eq!(c.sigma_zz[[2, 29 - a]], (2 * nx + 29 + 1) as f64);
+    }
+
     #[test]
     fn heatmap_layers_are_evenly_spaced_and_end_at_the_base() {
         let sc = Scenario::from_json_str(

@@ -558,3 +558,65 @@ pub fn write_result(
     written.extend(staged.into_iter().map(|(_, path)| path));
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::HistogramDoc;
+    use ndarray::array;
+    use serde::Serialize;
+
+    /// The layout of `HistogramDoc` before its arrays became `Array1`s.
+    #[derive(Serialize)]
+    struct OldHistogramDoc {
+        layer: usize,
+        edges: Vec<f64>,
+        v: Vec<f64>,
+        counts: Vec<u64>,
+        density: Vec<f64>,
+        overflow: u64,
+        negative: u64,
+        total: u64,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        theory: Option<Vec<f64>>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        theory_name: Option<String>,
+    }
+
+    /// result.json keeps the histogram's layout (plain lists), with and without a theory; the
+    /// arrays are 1-D over the bins, `edges` one longer.
+    #[test]
+    fn histogram_json_is_the_old_layout() {
+        for theory in [None, Some(vec![0.9, 0.4, 0.1])] {
+            let new = HistogramDoc {
+                layer: 7,
+                edges: array![0.0, 0.5, 1.0, 1.5],
+                v: array![0.25, 0.75, 1.25],
+                counts: array![3, 0, 1],
+                density: array![1.2, 0.0, 0.4],
+                overflow: 1,
+                negative: 0,
+                total: 5,
+                theory: theory.clone().map(ndarray::Array1::from_vec),
+                theory_name: theory.as_ref().map(|_| "q-model".to_string()),
+            };
+            let old = OldHistogramDoc {
+                layer: 7,
+                edges: vec![0.0, 0.5, 1.0, 1.5],
+                v: vec![0.25, 0.75, 1.25],
+                counts: vec![3, 0, 1],
+                density: vec![1.2, 0.0, 0.4],
+                overflow: 1,
+                negative: 0,
+                total: 5,
+                theory_name: theory.as_ref().map(|_| "q-model".to_string()),
+                theory,
+            };
+            assert_eq!(
+                serde_json::to_string_pretty(&new).unwrap(),
+                serde_json::to_string_pretty(&old).unwrap()
+            );
+            assert_eq!(new.edges.len(), new.counts.len() + 1);
+            assert_eq!(new.v.dim(), new.density.dim());
+        }
+    }
+}
