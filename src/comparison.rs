@@ -284,6 +284,7 @@ pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparis
             max_rel: if scale > 0.0 { max / scale } else { max },
         }
     };
+    let (zz, xx, xz) = (field.sigma_zz(), field.sigma_xx(), field.sigma_xz());
     Some(FieldComparison {
         source: if field.is_sampled() {
             "sampled"
@@ -291,9 +292,9 @@ pub fn compare_field(sc: &Scenario, field: &StressField) -> Option<FieldComparis
             "output.field"
         },
         bins: idx.len(),
-        sigma_zz: dev(&|i| field.sigma_zz()[i], &|s| s.szz),
-        sigma_xx: dev(&|i| field.sigma_xx()[i], &|s| s.sxx),
-        sigma_xz: dev(&|i| field.sigma_xz()[i], &|s| s.sxz),
+        sigma_zz: dev(&|i| zz[i], &|s| s.szz),
+        sigma_xx: dev(&|i| xx[i], &|s| s.sxx),
+        sigma_xz: dev(&|i| xz[i], &|s| s.sxz),
     })
 }
 
