@@ -72,8 +72,10 @@
 use crate::lattice::{Domain, Extent, HighEnd, LowEnd, Part, PlacedLoad, Row};
 use crate::rules::{Force, Kernel};
 use crate::scenario::{FieldKernel, Scenario};
-use serde::Serialize;
 use thiserror::Error;
+
+mod stress_field;
+pub use stress_field::StressField;
 
 /// Largest number of bins a requested field may have (it is held in memory and written out).
 pub const MAX_BINS: usize = 10_000_000;
@@ -89,81 +91,6 @@ pub enum FieldError {
         /// The limit, [`MAX_BINS`].
         limit: usize,
     },
-}
-
-/// A coarse-grained stress field: one entry per bin, row by row from the top.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct StressField {
-    /// Layers per bin.
-    pub bin_layers: usize,
-    /// Grain spacings per bin.
-    pub bin_columns: usize,
-    /// Contact weighting in x.
-    pub kernel: FieldKernel,
-    /// Gaussian kernel: standard deviation in x (length units).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sigma: Option<f64>,
-    /// Bin width in x (`bin_columns × column_spacing`).
-    pub bin_width: f64,
-    /// Only these layers were observed (the comparison's internal sample), if not all.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sampled_layers: Option<Vec<usize>>,
-    /// Bin centre, x.
-    pub x: Vec<f64>,
-    /// Bin centre, depth z.
-    pub z: Vec<f64>,
-    /// σzz.
-    pub sigma_zz: Vec<f64>,
-    /// σxx.
-    pub sigma_xx: Vec<f64>,
-    /// σxz.
-    pub sigma_xz: Vec<f64>,
-    /// Fraction of the bin covered by grain cells.
-    pub fill: Vec<f64>,
-}
-
-impl StressField {
-    /// Number of bins.
-    pub fn len(&self) -> usize {
-        self.x.len()
-    }
-
-    /// True if no bin was recorded.
-    pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
-    }
-
-    /// Whether this is the internal sample rather than a requested field.
-    pub fn is_sampled(&self) -> bool {
-        self.sampled_layers.is_some()
-    }
-
-    /// x interval `[lo, hi)` of bin `i`.
-    pub fn x_range(&self, i: usize) -> (f64, f64) {
-        let h = 0.5 * self.bin_width;
-        (self.x[i] - h, self.x[i] + h)
-    }
-
-    /// CSV: a comment header, then `x,z,sigma_zz,sigma_xx,sigma_xz,fill`, one row per bin.
-    pub fn csv(&self) -> String {
-        let mut s = format!(
-            "# forcelattice coarse-grained stress field: sigma_ab = (1/A) sum f_a l_b over the contacts in each bin; bins of {} layers x {} columns (width {}), kernel {:?}\n",
-            self.bin_layers, self.bin_columns, self.bin_width, self.kernel
-        );
-        s += "x,z,sigma_zz,sigma_xx,sigma_xz,fill\n";
-        for i in 0..self.len() {
-            s += &format!(
-                "{},{},{},{},{},{}\n",
-                self.x[i],
-                self.z[i],
-                self.sigma_zz[i],
-                self.sigma_xx[i],
-                self.sigma_xz[i],
-                self.fill[i]
-            );
-        }
-        s
-    }
 }
 
 /// The state of one layer handed to the observer by the engine.
@@ -360,20 +287,7 @@ impl FieldAccumulator {
             run: (i64::MIN, [0.0; 3]),
             gbase: Vec::new(),
             gtab: Vec::new(),
-            out: StressField {
-                bin_layers,
-                bin_columns,
-                kernel,
-                sigma,
-                bin_width: width,
-                sampled_layers: sample,
-                x: Vec::new(),
-                z: Vec::new(),
-                sigma_zz: Vec::new(),
-                sigma_xx: Vec::new(),
-                sigma_xz: Vec::new(),
-                fill: Vec::new(),
-            },
+            out: StressField::empty(bin_layers, bin_columns, kernel, sigma, width, sample),
         }
     }
 
@@ -403,12 +317,14 @@ impl FieldAccumulator {
         let per = if self.gauss.is_some() { lk } else { area };
         for (i, s) in self.sums.iter().enumerate() {
             let j = self.j0 + i as i64;
-            self.out.x.push((j as f64 + 0.5) * self.width);
-            self.out.z.push(z);
-            self.out.sigma_zz.push(s[0] / per);
-            self.out.sigma_xx.push(s[1] / per);
-            self.out.sigma_xz.push(s[2] / per);
-            self.out.fill.push(s[3] / area);
+            self.out.push([
+                (j as f64 + 0.5) * self.width,
+                z,
+                s[0] / per,
+                s[1] / per,
+                s[2] / per,
+                s[3] / area,
+            ]);
         }
         self.sums.clear();
     }
