@@ -749,6 +749,8 @@ mod tests {
             r#"{"lattice": {"kind": "slab", "width": 41, "layers": 12}, "rule": {"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5},
                 "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 2, "fz": 1}]}}"#,
         )
+        .unwrap()
+        .validate()
         .unwrap();
         let mut out = crate::engine::propagate(&recording_scenario(&sc)).unwrap();
         let mut rows: Vec<Profile> = out.profiles.clone();
