@@ -2,11 +2,11 @@
 //! colour bar and overlaid rays.
 
 use crate::axis::Axis;
-use crate::chart::{chart_in, draw_frame, draw_mesh, draw_title, left_margin, Area, Chart, Frame};
-use crate::chart::{BOTTOM_MARGIN, TOP_MARGIN};
+use crate::chart::{chart_in, draw_frame, draw_mesh, Area, Chart};
 use crate::colorbar;
 use crate::colormap::{sample_map, ColorMapping, ColorScale};
 use crate::coord::TickAxis;
+use crate::figure::{draw_figure, frame_left_of};
 use crate::grid::{downsample, Grid};
 use crate::legend::{draw_legend, legend_width};
 use crate::rays::{draw_rays, ray_entries, Ray};
@@ -16,10 +16,8 @@ use crate::ticks::linear_ticks;
 use crate::validate::{check_finite, check_increasing, check_size};
 use crate::write::write_atomic;
 use crate::PlotError;
-use plotters::backend::SVGBackend;
-use plotters::drawing::IntoDrawingArea;
 use plotters::element::Rectangle;
-use plotters::style::{Color, WHITE};
+use plotters::style::Color;
 use std::path::Path;
 
 /// A depth × x map of a scalar field.
@@ -97,6 +95,48 @@ pub fn heatmap(path: impl AsRef<Path>, map: &Heatmap<'_>) -> Result<(), PlotErro
 
 /// Validates and draws a heat map.
 fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
+    check_heatmap(m)?;
+    let grid = downsample(m.x, m.z, m.values, m.max_cells);
+    let cmap = ColorMapping::build(m.scale, m.value_range, &grid.values)?;
+    let (xmin, xmax) = (grid.ex[0], grid.ex[grid.nx]);
+    let (zmin, zmax) = (grid.ez[0], grid.ez[grid.nz]);
+    let xticks = linear_ticks(xmin, xmax, 7);
+    let zticks = linear_ticks(zmin, zmax, 6);
+    let cticks = cmap.ticks();
+    let ray_entries = ray_entries(&m.rays);
+    // Layout: [z labels | map | colour bar + labels | legend].
+    let bar_block = colorbar::block_width(&cticks);
+    let legend_block = if ray_entries.is_empty() {
+        0.0
+    } else {
+        legend_width(&ray_entries) + 12.0
+    };
+    let right = m.width as f64 - 10.0 - legend_block - bar_block;
+    let f = frame_left_of(&zticks, right, m.height);
+    let id = |v: f64| v;
+    draw_figure(m.width, m.height, &m.title, |root, sp| {
+        let mut chart = chart_in(
+            root,
+            &f,
+            TickAxis::new(xmin, xmax, &xticks, id, false),
+            TickAxis::new(zmin, zmax, &zticks, id, true),
+        )?;
+        draw_cells(root, sp, &mut chart, &grid, &cmap)?;
+        draw_mesh(&mut chart, &m.x_axis.title(), &m.z_axis.title(), false)?;
+        draw_frame(&chart)?;
+        let (xs, zs) = ((xmin, xmax), (zmin, zmax));
+        draw_rays(root, sp, &chart, &m.rays, &ray_entries, xs, zs)?;
+        let bar_at = (f.right, f.top, f.bottom);
+        colorbar::draw_colorbar(root, sp, &cmap, &cticks, bar_at, &m.value_label)?;
+        let legend_x = f.right + bar_block + 6.0;
+        let legend_bg = Rgb(0xe6, 0xe6, 0xe6);
+        draw_legend(root, sp, legend_x, f.top, &ray_entries, legend_bg)
+    })
+}
+
+/// Checks the figure size, the grid (not empty, `values` of its shape, finite and increasing
+/// coordinates, finite values), `max_cells` > 0 and that every ray is finite.
+fn check_heatmap(m: &Heatmap<'_>) -> Result<(), PlotError> {
     check_size(m.width, m.height)?;
     let (nx, nz) = (m.x.len(), m.z.len());
     if nx == 0 || nz == 0 {
@@ -125,77 +165,7 @@ fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
             });
         }
     }
-
-    let grid = downsample(m.x, m.z, m.values, m.max_cells);
-    let cmap = ColorMapping::build(m.scale, m.value_range, &grid.values)?;
-
-    let (xmin, xmax) = (grid.ex[0], grid.ex[grid.nx]);
-    let (zmin, zmax) = (grid.ez[0], grid.ez[grid.nz]);
-    let xticks = linear_ticks(xmin, xmax, 7);
-    let zticks = linear_ticks(zmin, zmax, 6);
-    let cticks = cmap.ticks();
-    let ray_entries = ray_entries(&m.rays);
-
-    // Layout: [z labels | map | colour bar + labels | legend].
-    let (w, h) = (m.width as f64, m.height as f64);
-    let bar_block = colorbar::block_width(&cticks);
-    let legend_block = if ray_entries.is_empty() {
-        0.0
-    } else {
-        legend_width(&ray_entries) + 12.0
-    };
-    let left = left_margin(&zticks);
-    let f = Frame {
-        left,
-        top: TOP_MARGIN,
-        right: (w - 10.0 - legend_block - bar_block).max(left + 60.0),
-        bottom: h - BOTTOM_MARGIN,
-    };
-    let id = |v: f64| v;
-
-    let mut buf = String::new();
-    let mut sp = Splices::default();
-    {
-        let root = SVGBackend::with_string(&mut buf, (m.width, m.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(render_err)?;
-        draw_title(&root, m.width, &m.title)?;
-        let mut chart = chart_in(
-            &root,
-            &f,
-            TickAxis::new(xmin, xmax, &xticks, id, false),
-            TickAxis::new(zmin, zmax, &zticks, id, true),
-        )?;
-        draw_cells(&root, &mut sp, &mut chart, &grid, &cmap)?;
-        draw_mesh(&mut chart, &m.x_axis.title(), &m.z_axis.title(), false)?;
-        draw_frame(&chart)?;
-        draw_rays(
-            &root,
-            &mut sp,
-            &chart,
-            &m.rays,
-            &ray_entries,
-            (xmin, xmax),
-            (zmin, zmax),
-        )?;
-        colorbar::draw_colorbar(
-            &root,
-            &mut sp,
-            &cmap,
-            &cticks,
-            (f.right, f.top, f.bottom),
-            &m.value_label,
-        )?;
-        draw_legend(
-            &root,
-            &mut sp,
-            f.right + bar_block + 6.0,
-            f.top,
-            &ray_entries,
-            Rgb(0xe6, 0xe6, 0xe6),
-        )?;
-        root.present().map_err(render_err)?;
-    }
-    sp.apply(&buf)
+    Ok(())
 }
 
 /// `<g class="heatmap-cells">`: the grid's cells, horizontal runs of one colour level (of

@@ -2,21 +2,18 @@
 //! curves, and [`density_histogram`] to bin samples into one.
 
 use crate::axis::{axis_range, transform, Axis};
-use crate::chart::{chart_in, draw_frame, draw_mesh, draw_title, left_margin, Frame};
-use crate::chart::{BOTTOM_MARGIN, TOP_MARGIN};
+use crate::chart::{chart_in, draw_frame, draw_mesh, Chart};
 use crate::coord::TickAxis;
-use crate::legend::{draw_legend, legend_width, Sample};
-use crate::series::{draw_series_body, series_sample, validate_series, Series};
+use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend};
+use crate::legend::{draw_legend, Sample};
+use crate::series::{draw_series_body, validate_series, Series};
 use crate::style::{color, render_err, Rgb, PALETTE};
-use crate::tags::Splices;
 use crate::ticks::axis_ticks;
 use crate::validate::{
     check_finite, check_increasing, check_positive, check_size, min_max, Extent,
 };
 use crate::write::write_atomic;
 use crate::PlotError;
-use plotters::backend::SVGBackend;
-use plotters::drawing::IntoDrawingArea;
 use plotters::element::Rectangle;
 use plotters::style::{Color, WHITE};
 use std::path::Path;
@@ -143,6 +140,46 @@ pub fn histogram_plot(path: impl AsRef<Path>, hist: &Histogram<'_>) -> Result<()
 
 /// Validates and draws a histogram.
 fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
+    check_histogram(hg)?;
+    let log_y = hg.y_axis.log;
+    let ext = histogram_extent(hg)?;
+    let (x0, x1) = axis_range(&hg.x_axis, ext.x, false)?;
+    let (y0, y1) = density_range(hg, ext.y)?;
+    let xticks = axis_ticks(hg.x_axis.log, x0, x1, 7);
+    let yticks = axis_ticks(log_y, y0, y1, 6);
+    let bar_color = hg.color.unwrap_or(PALETTE[0]);
+    let colors = series_colors(&hg.theory, 1);
+    let mut legend = vec![(hg.name.clone(), Sample::Bar { color: bar_color })];
+    legend.extend(series_legend(&hg.theory, &colors));
+    let f = frame_with_legend(&yticks, &legend, hg.width, hg.height);
+    let (tx, ty) = (transform(hg.x_axis.log), transform(log_y));
+    draw_figure(hg.width, hg.height, &hg.title, |root, sp| {
+        let mut chart = chart_in(
+            root,
+            &f,
+            TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
+            TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
+        )?;
+        draw_mesh(&mut chart, &hg.x_axis.title(), &hg.y_axis.title(), true)?;
+        sp.put(root, "<g class=\"data\">")?;
+        sp.open_group(root, "series", 0, &hg.name, " data-kind=\"bars\"")?;
+        let narrow = (f.right - f.left) / hg.density.len() as f64 <= 4.0;
+        draw_bars(&mut chart, hg, bar_color, narrow, &tx, &ty)?;
+        sp.close_group(root)?;
+        for (i, (s, &c)) in hg.theory.iter().zip(&colors).enumerate() {
+            sp.open_group(root, "series", i + 1, &s.name, " data-kind=\"theory\"")?;
+            draw_series_body(&chart, s, c, &tx, &ty, log_y)?;
+            sp.close_group(root)?;
+        }
+        sp.close_group(root)?;
+        draw_frame(&chart)?;
+        draw_legend(root, sp, f.right + 15.0, f.top, &legend, Rgb(255, 255, 255))
+    })
+}
+
+/// Checks the figure size and the bars: at least one, one more edge than densities, finite,
+/// increasing edges (positive on a logarithmic x axis), no negative density.
+fn check_histogram(hg: &Histogram<'_>) -> Result<(), PlotError> {
     check_size(hg.width, hg.height)?;
     if hg.density.is_empty() {
         return Err(PlotError::EmptySeries {
@@ -169,8 +206,13 @@ fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
     if hg.x_axis.log {
         check_positive(&format!("histogram `{}` bin edges", hg.name), hg.bin_edges)?;
     }
-    let log_y = hg.y_axis.log;
+    Ok(())
+}
 
+/// The data extent of the bars (down to 0 on a linear y axis, the positive densities on a
+/// logarithmic one) and of the validated theory curves.
+fn histogram_extent(hg: &Histogram<'_>) -> Result<Extent, PlotError> {
+    let log_y = hg.y_axis.log;
     let mut ext = Extent::new();
     ext.add_x(hg.bin_edges);
     if log_y {
@@ -188,101 +230,57 @@ fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
             hg.name
         )));
     }
-    let (x0, x1) = axis_range(&hg.x_axis, ext.x, false)?;
-    let (y0, y1) = if log_y || hg.y_axis.range.is_some() {
-        axis_range(&hg.y_axis, ext.y, true)?
+    Ok(ext)
+}
+
+/// The density axis' range for the data range `y`: padded on a logarithmic or fixed axis;
+/// otherwise from 0 (or below) to 5% above the highest bar.
+fn density_range(hg: &Histogram<'_>, y: (f64, f64)) -> Result<(f64, f64), PlotError> {
+    if hg.y_axis.log || hg.y_axis.range.is_some() {
+        axis_range(&hg.y_axis, y, true)
     } else {
-        let (lo, hi) = axis_range(&hg.y_axis, ext.y, false)?;
-        (lo.min(0.0), if hi > 0.0 { hi * 1.05 } else { hi })
-    };
-    let xticks = axis_ticks(hg.x_axis.log, x0, x1, 7);
-    let yticks = axis_ticks(log_y, y0, y1, 6);
+        let (lo, hi) = axis_range(&hg.y_axis, y, false)?;
+        Ok((lo.min(0.0), if hi > 0.0 { hi * 1.05 } else { hi }))
+    }
+}
 
-    let bar_color = hg.color.unwrap_or(PALETTE[0]);
-    let colors: Vec<Rgb> = hg
-        .theory
-        .iter()
-        .enumerate()
-        .map(|(i, s)| s.color.unwrap_or(PALETTE[(i + 1) % PALETTE.len()]))
-        .collect();
-    let mut legend = vec![(hg.name.clone(), Sample::Bar { color: bar_color })];
-    legend.extend(
-        hg.theory
-            .iter()
-            .zip(&colors)
-            .map(|(s, &c)| (s.name.clone(), series_sample(s, c))),
-    );
-
-    let (w, h) = (hg.width as f64, hg.height as f64);
-    let lw = legend_width(&legend);
-    let left = left_margin(&yticks);
-    let f = Frame {
-        left,
-        top: TOP_MARGIN,
-        right: (w - 15.0 - lw - 15.0).max(left + 60.0),
-        bottom: h - BOTTOM_MARGIN,
-    };
-    let (tx, ty) = (transform(hg.x_axis.log), transform(log_y));
-    let mut buf = String::new();
-    let mut sp = Splices::default();
-    {
-        let root = SVGBackend::with_string(&mut buf, (hg.width, hg.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(render_err)?;
-        draw_title(&root, hg.width, &hg.title)?;
-        let mut chart = chart_in(
-            &root,
-            &f,
-            TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
-            TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
-        )?;
-        draw_mesh(&mut chart, &hg.x_axis.title(), &hg.y_axis.title(), true)?;
-        sp.put(&root, "<g class=\"data\">")?;
-        sp.open_group(&root, "series", 0, &hg.name, " data-kind=\"bars\"")?;
-        let (xr, yr) = (chart.x_range(), chart.y_range());
-        let base = if log_y { yr.start } else { 0.0 };
-        let narrow = (f.right - f.left) / hg.density.len() as f64 <= 4.0;
-        let mut bars = Vec::new();
-        for (e, &d) in hg.bin_edges.windows(2).zip(hg.density) {
-            if log_y && d <= 0.0 {
-                continue;
-            }
-            let xa = tx(e[0]).clamp(xr.start, xr.end);
-            let xb = tx(e[1]).clamp(xr.start, xr.end);
-            let top = ty(d).clamp(yr.start, yr.end);
-            if xb <= xa {
-                continue;
-            }
+/// The bars, clamped to the plotting area and filled in `bar_color`; outlined in white unless
+/// `narrow` (bars of 4 pixels or less). Empty bars are left out on a logarithmic axis.
+fn draw_bars(
+    chart: &mut Chart<'_, '_>,
+    hg: &Histogram<'_>,
+    bar_color: Rgb,
+    narrow: bool,
+    tx: &dyn Fn(f64) -> f64,
+    ty: &dyn Fn(f64) -> f64,
+) -> Result<(), PlotError> {
+    let log_y = hg.y_axis.log;
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let base = if log_y { yr.start } else { 0.0 };
+    let mut bars = Vec::new();
+    for (e, &d) in hg.bin_edges.windows(2).zip(hg.density) {
+        if log_y && d <= 0.0 {
+            continue;
+        }
+        let xa = tx(e[0]).clamp(xr.start, xr.end);
+        let xb = tx(e[1]).clamp(xr.start, xr.end);
+        let top = ty(d).clamp(yr.start, yr.end);
+        if xb <= xa {
+            continue;
+        }
+        bars.push(Rectangle::new(
+            [(xa, base), (xb, top)],
+            color(bar_color).mix(0.75).filled(),
+        ));
+        if !narrow {
             bars.push(Rectangle::new(
                 [(xa, base), (xb, top)],
-                color(bar_color).mix(0.75).filled(),
+                WHITE.stroke_width(1),
             ));
-            if !narrow {
-                bars.push(Rectangle::new(
-                    [(xa, base), (xb, top)],
-                    WHITE.stroke_width(1),
-                ));
-            }
         }
-        chart.draw_series(bars).map_err(render_err)?;
-        sp.close_group(&root)?;
-        for (i, (s, &c)) in hg.theory.iter().zip(&colors).enumerate() {
-            sp.open_group(&root, "series", i + 1, &s.name, " data-kind=\"theory\"")?;
-            draw_series_body(&chart, s, c, &tx, &ty, log_y)?;
-            sp.close_group(&root)?;
-        }
-        sp.close_group(&root)?;
-        draw_frame(&chart)?;
-        draw_legend(
-            &root,
-            &mut sp,
-            f.right + 15.0,
-            f.top,
-            &legend,
-            Rgb(255, 255, 255),
-        )?;
-        root.present().map_err(render_err)?;
     }
-    sp.apply(&buf)
+    chart.draw_series(bars).map_err(render_err)?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -96,6 +96,7 @@ mod colorbar;
 mod colormap;
 mod coord;
 mod error;
+mod figure;
 mod grid;
 mod heatmap;
 mod histogram;

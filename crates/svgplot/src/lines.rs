@@ -2,20 +2,16 @@
 //! linear or logarithmic axes, with a legend.
 
 use crate::axis::{axis_range, transform, Axis};
-use crate::chart::{chart_in, draw_frame, draw_mesh, draw_title, left_margin, Frame};
-use crate::chart::{BOTTOM_MARGIN, TOP_MARGIN};
+use crate::chart::{chart_in, draw_frame, draw_mesh};
 use crate::coord::TickAxis;
-use crate::legend::{draw_legend, legend_width, Sample};
-use crate::series::{draw_series_body, series_sample, validate_series, Series, SeriesKind};
-use crate::style::{render_err, Rgb, PALETTE};
-use crate::tags::Splices;
+use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend};
+use crate::legend::draw_legend;
+use crate::series::{draw_series_body, validate_series, Series, SeriesKind};
+use crate::style::Rgb;
 use crate::ticks::axis_ticks;
 use crate::validate::{check_size, Extent};
 use crate::write::write_atomic;
 use crate::PlotError;
-use plotters::backend::SVGBackend;
-use plotters::drawing::IntoDrawingArea;
-use plotters::style::WHITE;
 use std::path::Path;
 
 /// A figure of named series against shared axes.
@@ -83,61 +79,28 @@ fn render_line_plot(p: &LinePlot<'_>) -> Result<String, PlotError> {
     let (y0, y1) = axis_range(&p.y_axis, ext.y, true)?;
     let xticks = axis_ticks(p.x_axis.log, x0, x1, 7);
     let yticks = axis_ticks(p.y_axis.log, y0, y1, 6);
-
-    let colors: Vec<Rgb> = p
-        .series
-        .iter()
-        .enumerate()
-        .map(|(i, s)| s.color.unwrap_or(PALETTE[i % PALETTE.len()]))
-        .collect();
-    let legend: Vec<(String, Sample)> = p
-        .series
-        .iter()
-        .zip(&colors)
-        .map(|(s, &c)| (s.name.clone(), series_sample(s, c)))
-        .collect();
-
-    let (w, h) = (p.width as f64, p.height as f64);
-    let lw = legend_width(&legend);
-    let f = Frame {
-        left: left_margin(&yticks),
-        top: TOP_MARGIN,
-        right: (w - 15.0 - lw - 15.0).max(left_margin(&yticks) + 60.0),
-        bottom: h - BOTTOM_MARGIN,
-    };
+    let colors = series_colors(&p.series, 0);
+    let legend = series_legend(&p.series, &colors);
+    let f = frame_with_legend(&yticks, &legend, p.width, p.height);
     let (tx, ty) = (transform(p.x_axis.log), transform(p.y_axis.log));
-    let mut buf = String::new();
-    let mut sp = Splices::default();
-    {
-        let root = SVGBackend::with_string(&mut buf, (p.width, p.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(render_err)?;
-        draw_title(&root, p.width, &p.title)?;
+    draw_figure(p.width, p.height, &p.title, |root, sp| {
         let mut chart = chart_in(
-            &root,
+            root,
             &f,
             TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
             TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
         )?;
         draw_mesh(&mut chart, &p.x_axis.title(), &p.y_axis.title(), true)?;
-        sp.put(&root, "<g class=\"data\">")?;
+        sp.put(root, "<g class=\"data\">")?;
         for (i, (s, &c)) in p.series.iter().zip(&colors).enumerate() {
-            sp.open_group(&root, "series", i, &s.name, "")?;
+            sp.open_group(root, "series", i, &s.name, "")?;
             draw_series_body(&chart, s, c, &tx, &ty, p.y_axis.log)?;
-            sp.close_group(&root)?;
+            sp.close_group(root)?;
         }
-        sp.close_group(&root)?;
+        sp.close_group(root)?;
         draw_frame(&chart)?;
-        draw_legend(
-            &root,
-            &mut sp,
-            f.right + 15.0,
-            f.top,
-            &legend,
-            Rgb(255, 255, 255),
-        )?;
-        root.present().map_err(render_err)?;
-    }
-    sp.apply(&buf)
+        draw_legend(root, sp, f.right + 15.0, f.top, &legend, Rgb(255, 255, 255))
+    })
 }
 
 #[cfg(test)]
