@@ -27,107 +27,148 @@ impl Param {
     /// Validates the parameter (see [`Param::validate`]) and prepares a
     /// sampler for it, to be built once per run.
     pub fn sampler(&self, name: &str, range: ValidRange) -> Result<Sampler, NoiseError> {
-        self.check_form().map_err(|reason| NoiseError::Malformed {
-            name: name.to_string(),
-            reason,
-        })?;
-        let support_error = |lo: f64, hi: f64| NoiseError::SupportOutsideRange {
-            name: name.to_string(),
-            law: self.to_string(),
-            lo,
-            hi,
-            range,
-        };
-        let fixed = |value: f64| {
-            if range.contains(value) {
-                Ok(Kind::Fixed(value))
-            } else {
-                Err(NoiseError::OutOfRange {
-                    name: name.to_string(),
-                    value,
-                    range,
-                })
-            }
-        };
+        self.check_form()
+            .map_err(|reason| malformed(name, reason))?;
         let kind = match *self {
-            Param::Fixed(x) => fixed(x)?,
-            Param::Uniform { lo, hi } if lo == hi => fixed(lo)?,
-            Param::Normal { mean, std: 0.0 } => fixed(mean)?,
-            Param::Uniform { lo, hi } => {
-                if !range.admits_support(lo, hi) {
-                    return Err(support_error(lo, hi));
-                }
-                Kind::Uniform {
-                    lo,
-                    hi,
-                    dist: UniformF64::new_inclusive(lo, hi).ok_or_else(|| {
-                        NoiseError::Malformed {
-                            name: name.to_string(),
-                            reason: format!("uniform [{lo}, {hi}]: not a finite, ordered range"),
-                        }
-                    })?,
-                    accept: Accept::new(range, lo, hi),
-                }
-            }
-            Param::Normal { mean, std } => {
-                let mass = normal_mass((range.lo() - mean) / std, (range.hi() - mean) / std);
-                if mass.is_nan() || mass < MIN_ACCEPTANCE {
-                    return Err(NoiseError::TruncationTooSevere {
-                        name: name.to_string(),
-                        law: self.to_string(),
-                        range,
-                        acceptance: mass,
-                        min: MIN_ACCEPTANCE,
-                    });
-                }
-                let (lo_c, hi_c) = range.closed_bounds();
-                Kind::Normal {
-                    dist: Normal::new(mean, std).map_err(|e| NoiseError::Malformed {
-                        name: name.to_string(),
-                        reason: format!("normal(mean = {mean}, std = {std}): {e}"),
-                    })?,
-                    accept: Accept {
-                        lo: lo_c,
-                        hi: hi_c,
-                        needed: range.lo().is_finite() || range.hi().is_finite(),
-                    },
-                    mean,
-                    std,
-                    mass,
-                }
-            }
-            Param::Beta { a, b, lo, hi } => {
-                if !range.admits_support(lo, hi) {
-                    return Err(support_error(lo, hi));
-                }
-                if gauss_jacobi_beta(a, b, BETA_NODES).is_none() {
-                    return Err(NoiseError::Malformed {
-                        name: name.to_string(),
-                        reason: format!(
-                            "beta shape parameters this large (a = {a:e}, b = {b:e}) make the \
-                             quadrature of its exact statistics overflow; use smaller shapes (a \
-                             beta law this concentrated is practically a fixed value)"
-                        ),
-                    });
-                }
-                Kind::Beta {
-                    a,
-                    b,
-                    dist: Beta::new(a, b).map_err(|e| NoiseError::Malformed {
-                        name: name.to_string(),
-                        reason: format!("beta(a = {a}, b = {b}): {e}"),
-                    })?,
-                    lo,
-                    hi,
-                    width: hi - lo,
-                    accept: Accept::new(range, lo, hi),
-                }
-            }
+            Param::Fixed(x) => fixed_kind(name, range, x)?,
+            Param::Uniform { lo, hi } if lo == hi => fixed_kind(name, range, lo)?,
+            Param::Normal { mean, std: 0.0 } => fixed_kind(name, range, mean)?,
+            Param::Uniform { lo, hi } => self.uniform_kind(name, range, lo, hi)?,
+            Param::Normal { mean, std } => self.normal_kind(name, range, mean, std)?,
+            Param::Beta { a, b, lo, hi } => self.beta_kind(name, range, (a, b), lo, hi)?,
         };
         Ok(Sampler {
             param: *self,
             range,
             kind,
+        })
+    }
+
+    /// The uniform law on `[lo, hi]` (`lo < hi`), refused unless the range admits its support.
+    fn uniform_kind(
+        &self,
+        name: &str,
+        range: ValidRange,
+        lo: f64,
+        hi: f64,
+    ) -> Result<Kind, NoiseError> {
+        if !range.admits_support(lo, hi) {
+            return Err(self.support_error(name, range, lo, hi));
+        }
+        let dist = UniformF64::new_inclusive(lo, hi).ok_or_else(|| {
+            malformed(
+                name,
+                format!("uniform [{lo}, {hi}]: not a finite, ordered range"),
+            )
+        })?;
+        Ok(Kind::Uniform {
+            lo,
+            hi,
+            dist,
+            accept: Accept::new(range, lo, hi),
+        })
+    }
+
+    /// The normal law (`std > 0`) truncated to the range, refused when the range keeps less than
+    /// [`MIN_ACCEPTANCE`] of its mass.
+    fn normal_kind(
+        &self,
+        name: &str,
+        range: ValidRange,
+        mean: f64,
+        std: f64,
+    ) -> Result<Kind, NoiseError> {
+        let mass = normal_mass((range.lo() - mean) / std, (range.hi() - mean) / std);
+        if mass.is_nan() || mass < MIN_ACCEPTANCE {
+            return Err(NoiseError::TruncationTooSevere {
+                name: name.to_string(),
+                law: self.to_string(),
+                range,
+                acceptance: mass,
+                min: MIN_ACCEPTANCE,
+            });
+        }
+        let (lo_c, hi_c) = range.closed_bounds();
+        let dist = Normal::new(mean, std)
+            .map_err(|e| malformed(name, format!("normal(mean = {mean}, std = {std}): {e}")))?;
+        Ok(Kind::Normal {
+            dist,
+            accept: Accept {
+                lo: lo_c,
+                hi: hi_c,
+                needed: range.lo().is_finite() || range.hi().is_finite(),
+            },
+            mean,
+            std,
+            mass,
+        })
+    }
+
+    /// The beta law of shapes `(a, b)` scaled to `[lo, hi]`, refused unless the range admits its
+    /// support and the quadrature of its statistics is finite.
+    fn beta_kind(
+        &self,
+        name: &str,
+        range: ValidRange,
+        (a, b): (f64, f64),
+        lo: f64,
+        hi: f64,
+    ) -> Result<Kind, NoiseError> {
+        if !range.admits_support(lo, hi) {
+            return Err(self.support_error(name, range, lo, hi));
+        }
+        if gauss_jacobi_beta(a, b, BETA_NODES).is_none() {
+            return Err(malformed(
+                name,
+                format!(
+                    "beta shape parameters this large (a = {a:e}, b = {b:e}) make the \
+                     quadrature of its exact statistics overflow; use smaller shapes (a \
+                     beta law this concentrated is practically a fixed value)"
+                ),
+            ));
+        }
+        let dist =
+            Beta::new(a, b).map_err(|e| malformed(name, format!("beta(a = {a}, b = {b}): {e}")))?;
+        Ok(Kind::Beta {
+            a,
+            b,
+            dist,
+            lo,
+            hi,
+            width: hi - lo,
+            accept: Accept::new(range, lo, hi),
+        })
+    }
+
+    /// The error for a law whose support `[lo, hi]` the range does not admit.
+    fn support_error(&self, name: &str, range: ValidRange, lo: f64, hi: f64) -> NoiseError {
+        NoiseError::SupportOutsideRange {
+            name: name.to_string(),
+            law: self.to_string(),
+            lo,
+            hi,
+            range,
+        }
+    }
+}
+
+/// The error for a parameter `name` that is not a well-formed law (`reason` says why).
+fn malformed(name: &str, reason: String) -> NoiseError {
+    NoiseError::Malformed {
+        name: name.to_string(),
+        reason,
+    }
+}
+
+/// A fixed `value`, refused outside the range.
+fn fixed_kind(name: &str, range: ValidRange, value: f64) -> Result<Kind, NoiseError> {
+    if range.contains(value) {
+        Ok(Kind::Fixed(value))
+    } else {
+        Err(NoiseError::OutOfRange {
+            name: name.to_string(),
+            value,
+            range,
         })
     }
 }
