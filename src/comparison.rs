@@ -556,25 +556,41 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
 
 /// Split a force profile into rays and measure each (see the module docs). `x` ascending.
 pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
-    let m = x.len();
-    if m == 0 {
+    if x.is_empty() {
         return Vec::new();
     }
-    let sm: Vec<f64> = (0..m)
+    let smooth = smoothed(&fz[..x.len()]);
+    let top = smooth.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if top == 0.0 {
+        return Vec::new();
+    }
+    let clusters = clusters_above(&smooth, 1e-3 * top);
+    let spacing = mean_spacing(x);
+    let bounds = domain_bounds(x, &clusters);
+    let profile = ForceProfile { x, fz, fx };
+    clusters
+        .iter()
+        .enumerate()
+        .filter_map(|(k, &(ca, _))| profile.measure_ray(x[ca], (bounds[k], bounds[k + 1]), spacing))
+        .collect()
+}
+
+/// `fz` smoothed by the (¼, ½, ¼) filter, zero beyond the ends.
+fn smoothed(fz: &[f64]) -> Vec<f64> {
+    let m = fz.len();
+    (0..m)
         .map(|i| {
             let l = if i > 0 { fz[i - 1] } else { 0.0 };
             let r = if i + 1 < m { fz[i + 1] } else { 0.0 };
             0.25 * l + 0.5 * fz[i] + 0.25 * r
         })
-        .collect();
-    let top = sm.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if top == 0.0 {
-        return Vec::new();
-    }
-    let thr = 1e-3 * top;
-    // clusters [a, b] of sites above threshold, bridging gaps of up to two sites
+        .collect()
+}
+
+/// Clusters `[a, b]` of the sites where `|v| > thr`, bridging gaps of up to two sites.
+fn clusters_above(v: &[f64], thr: f64) -> Vec<(usize, usize)> {
     let mut clusters: Vec<(usize, usize)> = Vec::new();
-    for (i, v) in sm.iter().enumerate() {
+    for (i, v) in v.iter().enumerate() {
         if v.abs() > thr {
             match clusters.last_mut() {
                 Some(c) if i <= c.1 + 3 => c.1 = i,
@@ -582,89 +598,127 @@ pub fn measure_rays(x: &[f64], fz: &[f64], fx: &[f64]) -> Vec<MeasuredRay> {
             }
         }
     }
-    let spacing = if m > 1 {
+    clusters
+}
+
+/// The mean site spacing of `x` (1 for a single site).
+fn mean_spacing(x: &[f64]) -> f64 {
+    let m = x.len();
+    if m > 1 {
         (x[m - 1] - x[0]) / (m - 1) as f64
     } else {
         1.0
-    };
-    let tol = 1e-9 * spacing;
-    // Domain boundaries: midway between consecutive clusters; a site on a boundary is shared.
+    }
+}
+
+/// Domain boundaries, one more than clusters: midway between consecutive clusters, infinite at
+/// the ends; a site on a boundary is shared.
+fn domain_bounds(x: &[f64], clusters: &[(usize, usize)]) -> Vec<f64> {
     let mut bounds = vec![f64::NEG_INFINITY];
     for w in clusters.windows(2) {
         bounds.push(0.5 * (x[w[0].1] + x[w[1].0]));
     }
     bounds.push(f64::INFINITY);
-    let mut rays = Vec::new();
-    for (k, &(ca, _)) in clusters.iter().enumerate() {
-        let (xl, xr) = (bounds[k], bounds[k + 1]);
-        let weight = |i: usize, wl: f64, wr: f64| -> f64 {
-            let v = x[i];
-            let lo = wl.max(xl);
-            let hi = wr.min(xr);
-            if v < lo - tol || v > hi + tol {
-                0.0
-            } else if (v - xl).abs() <= tol || (v - xr).abs() <= tol {
-                0.5
-            } else {
-                1.0
-            }
-        };
-        let i0 = x.partition_point(|&v| v < xl - tol);
-        let i1 = x.partition_point(|&v| v <= xr + tol);
+    bounds
+}
+
+/// A force profile: sites `x` (ascending) and the forces on them.
+struct ForceProfile<'a> {
+    x: &'a [f64],
+    fz: &'a [f64],
+    fx: &'a [f64],
+}
+
+impl ForceProfile<'_> {
+    /// The ray of the domain `(xl, xr)` whose cluster peaks at `peak_x`: its moments over a
+    /// window (first the domain) recentred on the ray's mean, 8 widths + 2 spacings on each
+    /// side, until it stops moving (at most 8 times). `None` when no site was counted.
+    fn measure_ray(&self, peak_x: f64, domain: (f64, f64), spacing: f64) -> Option<MeasuredRay> {
+        let x = self.x;
+        let (xl, xr) = domain;
+        let tol = 1e-9 * spacing;
+        let sites = x.partition_point(|&v| v < xl - tol)..x.partition_point(|&v| v <= xr + tol);
         let (mut wl, mut wr) = (xl, xr);
         let mut ray = MeasuredRay {
             x: 0.0,
             width: 0.0,
             fz: 0.0,
             fx: 0.0,
-            peak_x: x[ca],
+            peak_x,
             sites: 0,
         };
         for _ in 0..8 {
-            let (mut m0, mut m1, mut f1, mut sites) = (0.0, 0.0, 0.0, 0);
-            let mut peak = (0.0f64, x[ca]);
-            for i in i0..i1 {
-                let w = weight(i, wl, wr);
-                if w == 0.0 {
-                    continue;
-                }
-                sites += 1;
-                m0 += w * fz[i];
-                m1 += w * fz[i] * x[i];
-                f1 += w * fx[i];
-                if fz[i].abs() > peak.0 {
-                    peak = (fz[i].abs(), x[i]);
-                }
-            }
-            if m0 == 0.0 {
+            let weight = |i: usize| site_weight(x[i], (wl, wr), domain, tol);
+            let Some(moments) = self.moments(sites.clone(), &weight, peak_x) else {
                 break;
-            }
-            let mean = m1 / m0;
-            let var: f64 = (i0..i1)
-                .map(|i| weight(i, wl, wr) * fz[i] * (x[i] - mean) * (x[i] - mean))
-                .sum::<f64>()
-                / m0;
-            let sd = var.max(0.0).sqrt();
-            ray = MeasuredRay {
-                x: mean,
-                width: sd,
-                fz: m0,
-                fx: f1,
-                peak_x: peak.1,
-                sites,
             };
-            let half = 8.0 * sd + 2.0 * spacing;
-            let (nl, nr) = (mean - half, mean + half);
+            ray = moments;
+            let half = 8.0 * ray.width + 2.0 * spacing;
+            let (nl, nr) = (ray.x - half, ray.x + half);
             if (nl - wl).abs() <= tol && (nr - wr).abs() <= tol {
                 break;
             }
             (wl, wr) = (nl, nr);
         }
-        if ray.sites > 0 {
-            rays.push(ray);
-        }
+        (ray.sites > 0).then_some(ray)
     }
-    rays
+
+    /// The weighted moments of the profile over `sites`: Σ w f_z, its mean position and spread,
+    /// Σ w f_x, the peak |f_z| (from `peak_x` when none is above 0) and the sites of non-zero
+    /// weight. `None` when Σ w f_z = 0.
+    fn moments(
+        &self,
+        sites: std::ops::Range<usize>,
+        weight: &dyn Fn(usize) -> f64,
+        peak_x: f64,
+    ) -> Option<MeasuredRay> {
+        let (x, fz, fx) = (self.x, self.fz, self.fx);
+        let (mut m0, mut m1, mut f1, mut count) = (0.0, 0.0, 0.0, 0);
+        let mut peak = (0.0f64, peak_x);
+        for i in sites.clone() {
+            let w = weight(i);
+            if w == 0.0 {
+                continue;
+            }
+            count += 1;
+            m0 += w * fz[i];
+            m1 += w * fz[i] * x[i];
+            f1 += w * fx[i];
+            if fz[i].abs() > peak.0 {
+                peak = (fz[i].abs(), x[i]);
+            }
+        }
+        if m0 == 0.0 {
+            return None;
+        }
+        let mean = m1 / m0;
+        let var: f64 = sites
+            .map(|i| weight(i) * fz[i] * (x[i] - mean) * (x[i] - mean))
+            .sum::<f64>()
+            / m0;
+        Some(MeasuredRay {
+            x: mean,
+            width: var.max(0.0).sqrt(),
+            fz: m0,
+            fx: f1,
+            peak_x: peak.1,
+            sites: count,
+        })
+    }
+}
+
+/// A site's weight in a ray: 0 outside the window `(wl, wr)` cut to the domain `(xl, xr)`
+/// (within `tol`), ½ on a domain boundary (shared with the neighbouring ray), else 1.
+fn site_weight(v: f64, (wl, wr): (f64, f64), (xl, xr): (f64, f64), tol: f64) -> f64 {
+    let lo = wl.max(xl);
+    let hi = wr.min(xr);
+    if v < lo - tol || v > hi + tol {
+        0.0
+    } else if (v - xl).abs() <= tol || (v - xr).abs() <= tol {
+        0.5
+    } else {
+        1.0
+    }
 }
 
 /// Match measured rays to predicted ones (both ascending in x).

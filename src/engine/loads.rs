@@ -78,8 +78,47 @@ pub(super) fn place_load(
 ) -> Result<(), PropagationError> {
     let spacing = d.parts[0].shape.spacing;
     let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
-    // (distance, part, site, mirrored image)
-    let mut cands: Vec<(f64, usize, i64, bool)> = Vec::new();
+    let (cands, (min, max)) = candidates(d, layer, x, periodic);
+    if cands.is_empty() || (!periodic && (x < min - 0.5 * spacing || x > max + 0.5 * spacing)) {
+        return Err(PropagationError::LoadOutside {
+            index,
+            x,
+            layer,
+            min,
+            max,
+        });
+    }
+    let chosen = nearest(d, layer, &cands, SITE_EPS * spacing);
+    let share = 1.0 / chosen.len() as f64;
+    for c in chosen {
+        if c.mirrored {
+            // the mirror image of a half-domain site: its share is carried by the implicit twin
+            continue;
+        }
+        let g = [share * f[0], share * f[1]];
+        push_on_grain(d, layer, c.part, c.site, g, contacts, out);
+    }
+    Ok(())
+}
+
+/// A grain a point load may go on.
+#[derive(Clone, Copy)]
+struct Candidate {
+    /// Its distance from the load (around the ring in a periodic slab).
+    dist: f64,
+    /// Its part.
+    part: usize,
+    /// Its site in the row.
+    site: i64,
+    /// Whether this is the mirror image of a half domain's site.
+    mirrored: bool,
+}
+
+/// Every grain of layer `layer` (and in a half domain every mirror image) as a candidate for a
+/// load at `x`, and the lowest and highest of their positions.
+fn candidates(d: &Domain, layer: usize, x: f64, periodic: bool) -> (Vec<Candidate>, (f64, f64)) {
+    let spacing = d.parts[0].shape.spacing;
+    let mut cands = Vec::new();
     let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
     for (p, part) in d.parts.iter().enumerate() {
         let row = part.row(layer);
@@ -95,74 +134,78 @@ pub(super) fn place_load(
                     let l = row.len() as f64 * spacing;
                     dist = dist.min(l - dist);
                 }
-                cands.push((dist, p, a, m));
-            }
-        }
-    }
-    let outside = PropagationError::LoadOutside {
-        index,
-        x,
-        layer,
-        min,
-        max,
-    };
-    if cands.is_empty() || (!periodic && (x < min - 0.5 * spacing || x > max + 0.5 * spacing)) {
-        return Err(outside);
-    }
-    let best = cands.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
-    let tol = SITE_EPS * spacing;
-    let mut chosen: Vec<(usize, i64, bool)> = cands
-        .iter()
-        .filter(|c| c.0 <= best + tol)
-        .map(|c| (c.1, c.2, c.3))
-        .collect();
-    // A centre grain appears in both parts (and as its own mirror image): keep one entry per grain.
-    chosen.sort_by_key(|c| (c.0, c.1, c.2));
-    chosen.dedup_by(|a, b| {
-        let ca = d.parts[a.0].row(layer);
-        let cb = d.parts[b.0].row(layer);
-        (ca.centre && a.1 == ca.lo) && (cb.centre && b.1 == cb.lo)
-    });
-    let share = 1.0 / chosen.len() as f64;
-    for (p, a, m) in chosen {
-        if m {
-            // the mirror image of a half-domain site: its share is carried by the implicit twin
-            continue;
-        }
-        let g = [share * f[0], share * f[1]];
-        let part = d.parts[p];
-        let row = part.row(layer);
-        if row.centre && a == row.lo {
-            let half = [0.5 * g[0], 0.5 * g[1]];
-            out.push(PlacedLoad {
-                layer,
-                part: p,
-                site: a,
-                force: part.to_real(half),
-                contacts,
-            });
-            if !d.aliased {
-                let q = d.partner[p];
-                let qrow = d.parts[q].row(layer);
-                out.push(PlacedLoad {
-                    layer,
-                    part: q,
-                    site: qrow.lo,
-                    force: d.parts[q].to_real(half),
-                    contacts,
+                cands.push(Candidate {
+                    dist,
+                    part: p,
+                    site: a,
+                    mirrored: m,
                 });
             }
-        } else {
+        }
+    }
+    (cands, (min, max))
+}
+
+/// The candidates nearest the load (within `tol` of the nearest), sorted by part, site and image,
+/// one entry per grain: a centre grain appears in both parts (and as its own mirror image).
+fn nearest(d: &Domain, layer: usize, cands: &[Candidate], tol: f64) -> Vec<Candidate> {
+    let best = cands.iter().map(|c| c.dist).fold(f64::INFINITY, f64::min);
+    let mut chosen: Vec<Candidate> = cands
+        .iter()
+        .filter(|c| c.dist <= best + tol)
+        .copied()
+        .collect();
+    chosen.sort_by_key(|c| (c.part, c.site, c.mirrored));
+    chosen.dedup_by(|a, b| {
+        let ca = d.parts[a.part].row(layer);
+        let cb = d.parts[b.part].row(layer);
+        (ca.centre && a.site == ca.lo) && (cb.centre && b.site == cb.lo)
+    });
+    chosen
+}
+
+/// Puts the share `g` of a load on grain `a` of part `p`'s row `layer`; a shared centre
+/// grain takes half in each of its two parts (in a half domain the other half is implicit).
+fn push_on_grain(
+    d: &Domain,
+    layer: usize,
+    p: usize,
+    a: i64,
+    g: Force,
+    contacts: bool,
+    out: &mut Vec<PlacedLoad>,
+) {
+    let part = d.parts[p];
+    let row = part.row(layer);
+    if row.centre && a == row.lo {
+        let half = [0.5 * g[0], 0.5 * g[1]];
+        out.push(PlacedLoad {
+            layer,
+            part: p,
+            site: a,
+            force: part.to_real(half),
+            contacts,
+        });
+        if !d.aliased {
+            let q = d.partner[p];
+            let qrow = d.parts[q].row(layer);
             out.push(PlacedLoad {
                 layer,
-                part: p,
-                site: a,
-                force: part.to_real(g),
+                part: q,
+                site: qrow.lo,
+                force: d.parts[q].to_real(half),
                 contacts,
             });
         }
+    } else {
+        out.push(PlacedLoad {
+            layer,
+            part: p,
+            site: a,
+            force: part.to_real(g),
+            contacts,
+        });
     }
-    Ok(())
 }
 
 /// The own load of grain `i` of part `p`'s row: its weight (half for the centre grain; `weight`:
