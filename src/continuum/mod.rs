@@ -128,6 +128,15 @@ pub fn positive(name: &'static str, value: f64) -> ContinuumResult<f64> {
     }
 }
 
+/// `value` if finite and not negative, else an error naming it.
+pub fn non_negative(name: &'static str, value: f64) -> ContinuumResult<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ContinuumError::InvalidParameter { name, value })
+    }
+}
+
 /// How the pile was built, which decides whether the OSL closure is mirrored at `x = 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Construction {

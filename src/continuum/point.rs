@@ -1,7 +1,7 @@
 //! The point-load (Green) response of an OSL medium: a force resolved along the two
 //! characteristics through the load, refracted at the centreline of a poured wedge.
 
-use super::{finite, ContinuumError, ContinuumResult, OslModel};
+use super::{finite, non_negative, ContinuumResult, OslModel};
 use serde::{Deserialize, Serialize};
 
 /// Continuum point-load (Green) response of an OSL medium: one of the rays.
@@ -31,13 +31,7 @@ pub fn point_response(
     model.check()?;
     finite("fx", fx)?;
     finite("fz", fz)?;
-    let d = finite("depth_below", depth_below)?;
-    if d < 0.0 {
-        return Err(ContinuumError::InvalidParameter {
-            name: "depth_below",
-            value: d,
-        });
-    }
+    let d = non_negative("depth_below", depth_below)?;
     let (lp, lm) = model.slopes();
     let (fp, fm) = model.ray_forces(fx, fz);
     let ray = |l: f64, f: f64| Ray {
@@ -68,13 +62,7 @@ pub fn point_response_poured(
     let x0 = finite("x0", x0)?;
     finite("fx", fx)?;
     finite("fz", fz)?;
-    let d = finite("depth_below", depth_below)?;
-    if d < 0.0 {
-        return Err(ContinuumError::InvalidParameter {
-            name: "depth_below",
-            value: d,
-        });
-    }
+    let d = non_negative("depth_below", depth_below)?;
     if x0 < 0.0 {
         let rays = point_response_poured(model, -x0, -fx, fz, d)?;
         return Ok(rays

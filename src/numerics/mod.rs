@@ -5,3 +5,20 @@
 pub mod eigen;
 pub mod quadrature;
 pub mod special;
+
+/// Whether `got` is within the relative tolerance `tol` of `want` (the tests' check).
+#[cfg(test)]
+pub(crate) fn rel_close(got: f64, want: f64, tol: f64) -> bool {
+    (got - want).abs() <= tol * want.abs().max(f64::MIN_POSITIVE)
+}
+
+/// Asserts [`rel_close`], naming the relative error when it fails.
+#[cfg(test)]
+#[track_caller]
+pub(crate) fn assert_rel(got: f64, want: f64, tol: f64) {
+    assert!(
+        rel_close(got, want, tol),
+        "got {got:e}, want {want:e}, relative error {:e} > {tol:e}",
+        ((got - want) / want).abs()
+    );
+}

@@ -143,15 +143,7 @@ pub fn gauss_jacobi_beta(a: f64, b: f64, n: usize) -> Option<Vec<(f64, f64)>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[track_caller]
-    fn assert_rel(got: f64, want: f64, tol: f64) {
-        assert!(
-            (got - want).abs() <= tol * want.abs().max(f64::MIN_POSITIVE),
-            "got {got:e}, want {want:e}, relative error {:e} > {tol:e}",
-            ((got - want) / want).abs()
-        );
-    }
+    use crate::numerics::assert_rel;
 
     #[test]
     fn gauss_legendre_is_exact_for_polynomials() {

@@ -3,6 +3,7 @@
 //! helpers are here.
 
 use super::*;
+use crate::numerics::{assert_rel, rel_close};
 use crate::rng::stream;
 
 mod fractions;
@@ -25,19 +26,6 @@ fn parse_q(s: &str) -> Result<QParam, String> {
 
 fn sampler(p: Param, range: ValidRange) -> Sampler {
     p.sampler("x", range).expect("valid parameter")
-}
-
-fn rel_close(got: f64, want: f64, tol: f64) -> bool {
-    (got - want).abs() <= tol * want.abs().max(f64::MIN_POSITIVE)
-}
-
-#[track_caller]
-fn assert_rel(got: f64, want: f64, tol: f64) {
-    assert!(
-        rel_close(got, want, tol),
-        "got {got:e}, want {want:e}, relative error {:e} > {tol:e}",
-        ((got - want) / want).abs()
-    );
 }
 
 /// Pins exact bit patterns (for laws computed without transcendental
