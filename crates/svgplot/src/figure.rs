@@ -2,7 +2,10 @@
 //! title, spliced group tags), the frame left of a right-hand block, and the series' default
 //! colours and legend entries.
 
-use crate::chart::{draw_title, left_margin, Area, Frame, BOTTOM_MARGIN, TOP_MARGIN};
+use crate::axis::{transform, Axis};
+use crate::chart::{chart_in, draw_mesh, draw_title, left_margin, Area, Chart, Frame};
+use crate::chart::{BOTTOM_MARGIN, TOP_MARGIN};
+use crate::coord::TickAxis;
 use crate::legend::{legend_width, Sample};
 use crate::series::{series_sample, Series};
 use crate::style::{render_err, Rgb, PALETTE};
@@ -57,6 +60,28 @@ pub(crate) fn frame_with_legend(
 ) -> Frame {
     let lw = legend_width(legend);
     frame_left_of(yticks, width as f64 - 15.0 - lw - 15.0, height)
+}
+
+/// One axis of an x-y chart: the axis, its range (data values) and its ticks.
+pub(crate) type AxisSpan<'t> = (&'t Axis, (f64, f64), &'t [Tick]);
+
+/// The chart of an x-y figure (line plot, histogram) in the plotting area `f`, each axis linear
+/// or logarithmic, with its grid, ticks and axis titles drawn.
+pub(crate) fn xy_chart<'a, 'b>(
+    root: &'a Area<'b>,
+    f: &Frame,
+    (x_axis, (x0, x1), xticks): AxisSpan<'_>,
+    (y_axis, (y0, y1), yticks): AxisSpan<'_>,
+) -> Result<Chart<'a, 'b>, PlotError> {
+    let (tx, ty) = (transform(x_axis.log), transform(y_axis.log));
+    let mut chart = chart_in(
+        root,
+        f,
+        TickAxis::new(tx(x0), tx(x1), xticks, &tx, false),
+        TickAxis::new(ty(y0), ty(y1), yticks, &ty, false),
+    )?;
+    draw_mesh(&mut chart, &x_axis.title(), &y_axis.title(), true)?;
+    Ok(chart)
 }
 
 /// Each series' colour: its own, or else the palette's, counting from palette entry `first`.

@@ -2,9 +2,8 @@
 //! curves, and [`density_histogram`] to bin samples into one.
 
 use crate::axis::{axis_range, transform, Axis};
-use crate::chart::{chart_in, draw_frame, draw_mesh, Chart};
-use crate::coord::TickAxis;
-use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend};
+use crate::chart::{draw_frame, Chart};
+use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend, xy_chart};
 use crate::legend::{draw_legend, Sample};
 use crate::series::{draw_series_body, validate_series, Series};
 use crate::style::{color, render_err, Rgb, PALETTE};
@@ -154,13 +153,9 @@ fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
     let f = frame_with_legend(&yticks, &legend, hg.width, hg.height);
     let (tx, ty) = (transform(hg.x_axis.log), transform(log_y));
     draw_figure(hg.width, hg.height, &hg.title, |root, sp| {
-        let mut chart = chart_in(
-            root,
-            &f,
-            TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
-            TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
-        )?;
-        draw_mesh(&mut chart, &hg.x_axis.title(), &hg.y_axis.title(), true)?;
+        let x = (&hg.x_axis, (x0, x1), &xticks[..]);
+        let y = (&hg.y_axis, (y0, y1), &yticks[..]);
+        let mut chart = xy_chart(root, &f, x, y)?;
         sp.put(root, "<g class=\"data\">")?;
         sp.open_group(root, "series", 0, &hg.name, " data-kind=\"bars\"")?;
         let narrow = (f.right - f.left) / hg.density.len() as f64 <= 4.0;

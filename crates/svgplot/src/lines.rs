@@ -2,9 +2,8 @@
 //! linear or logarithmic axes, with a legend.
 
 use crate::axis::{axis_range, transform, Axis};
-use crate::chart::{chart_in, draw_frame, draw_mesh};
-use crate::coord::TickAxis;
-use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend};
+use crate::chart::draw_frame;
+use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend, xy_chart};
 use crate::legend::draw_legend;
 use crate::series::{draw_series_body, validate_series, Series, SeriesKind};
 use crate::style::Rgb;
@@ -84,13 +83,9 @@ fn render_line_plot(p: &LinePlot<'_>) -> Result<String, PlotError> {
     let f = frame_with_legend(&yticks, &legend, p.width, p.height);
     let (tx, ty) = (transform(p.x_axis.log), transform(p.y_axis.log));
     draw_figure(p.width, p.height, &p.title, |root, sp| {
-        let mut chart = chart_in(
-            root,
-            &f,
-            TickAxis::new(tx(x0), tx(x1), &xticks, &tx, false),
-            TickAxis::new(ty(y0), ty(y1), &yticks, &ty, false),
-        )?;
-        draw_mesh(&mut chart, &p.x_axis.title(), &p.y_axis.title(), true)?;
+        let x = (&p.x_axis, (x0, x1), &xticks[..]);
+        let y = (&p.y_axis, (y0, y1), &yticks[..]);
+        let chart = xy_chart(root, &f, x, y)?;
         sp.put(root, "<g class=\"data\">")?;
         for (i, (s, &c)) in p.series.iter().zip(&colors).enumerate() {
             sp.open_group(root, "series", i, &s.name, "")?;
