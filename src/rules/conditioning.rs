@@ -12,7 +12,7 @@
 //!
 //! Distributed parameters are judged at the worst value they can take ([`span`]).
 
-use super::rule::ANGLE_RANGE;
+use super::rule::{invalid, RuleError, ANGLE_RANGE};
 use crate::noise::Param;
 
 /// Largest accepted condition number of a rule's decomposition.
@@ -61,4 +61,24 @@ pub fn too_large(kappa: f64) -> String {
     format!(
         "the decomposition's condition number is {kappa:.3e}, above the limit {CONDITION_MAX:e} (bond forces, and their rounding errors, would be amplified that much)"
     )
+}
+
+/// `kappa` if at most [`CONDITION_MAX`], else the error for the rule parameter `key` (at
+/// `value`): [`too_large`], then `advice` (κ's formula and the admissible interval), which is
+/// given the [`min_angle`].
+pub fn within_limit(
+    kappa: f64,
+    key: &str,
+    value: impl std::fmt::Display,
+    advice: impl FnOnce(f64) -> String,
+) -> Result<f64, RuleError> {
+    if kappa <= CONDITION_MAX {
+        return Ok(kappa);
+    }
+    let a_min = min_angle();
+    Err(invalid(
+        key,
+        value,
+        format!("{}: {}", too_large(kappa), advice(a_min)),
+    ))
 }

@@ -11,11 +11,10 @@ pub use continuum::ThreeNeighbourLattice;
 pub use kernel::ThreeNeighbour;
 pub use noisy::{NoisyAlphaThreeNeighbour, NoisyThreeNeighbour};
 
-use super::conditioning::{angle_span, inv, min_angle, span, too_large, CONDITION_MAX};
+use super::conditioning::{angle_span, inv, span, within_limit};
 use super::rule::{
-    angle_param, invalid, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse,
-    ParamInfo, PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, ANGLE_RANGE,
-    NUMBER_OR_LAW,
+    angle_param, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse, ParamInfo,
+    PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, ANGLE_RANGE, NUMBER_OR_LAW,
 };
 use super::{expect2, LatticeShape, LinearCoefs};
 use crate::continuum::OslModel;
@@ -88,20 +87,17 @@ impl Rule for ThreeNeighbourSpec {
     }
 
     fn check_conditioning(&self) -> Result<f64, RuleError> {
-        let kappa = self.condition_number();
-        if kappa <= CONDITION_MAX {
-            return Ok(kappa);
-        }
-        let a_min = min_angle();
-        Err(invalid(
+        within_limit(
+            self.condition_number(),
             "rule.theta_deg",
             format!("{} (alpha = {})", self.theta_deg, self.alpha),
-            format!(
-                "{}: κ = max(1/sin θ, 1/(cos θ + α)). Keep θ ≥ {a_min:.6}° (and, with α near 0, θ ≤ {:.6}°)",
-                too_large(kappa),
-                90.0 - a_min
-            ),
-        ))
+            |a_min| {
+                format!(
+                    "κ = max(1/sin θ, 1/(cos θ + α)). Keep θ ≥ {a_min:.6}° (and, with α near 0, θ ≤ {:.6}°)",
+                    90.0 - a_min
+                )
+            },
+        )
     }
 
     fn shape(&self) -> Result<LatticeShape, RuleError> {

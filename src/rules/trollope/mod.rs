@@ -17,7 +17,7 @@ pub use kernel::Trollope;
 pub use noisy::NoisyTrollope;
 pub use rectified::TrollopeRectified;
 
-use super::conditioning::{angle_span, inv, min_angle, too_large, CONDITION_MAX};
+use super::conditioning::{angle_span, inv, within_limit};
 use super::rule::{
     invalid, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse, ParamInfo,
     PointRay, PointRayError, PointRays, RayQuery, RowRay, Rule, RuleError, RuleInfo, Scene,
@@ -87,20 +87,12 @@ fn condition(theta_deg: &Param) -> f64 {
 }
 
 fn check_conditioning(theta_deg: &Param) -> Result<f64, RuleError> {
-    let kappa = condition(theta_deg);
-    if kappa <= CONDITION_MAX {
-        return Ok(kappa);
-    }
-    let a_min = min_angle();
-    Err(invalid(
-        "rule.theta_deg",
-        theta_deg,
+    within_limit(condition(theta_deg), "rule.theta_deg", theta_deg, |a_min| {
         format!(
-            "{}: κ = max(1/sin θ, 1/cos θ). Keep θ within [{a_min:.6}°, {:.6}°]",
-            too_large(kappa),
+            "κ = max(1/sin θ, 1/cos θ). Keep θ within [{a_min:.6}°, {:.6}°]",
             90.0 - a_min
-        ),
-    ))
+        )
+    })
 }
 
 /// The lattice checks of a rule with a row force; `horizontal`: horizontal point loads given as

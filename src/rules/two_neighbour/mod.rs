@@ -10,10 +10,10 @@ mod noisy;
 pub use kernel::TwoNeighbour;
 pub use noisy::NoisyTwoNeighbour;
 
-use super::conditioning::{angle_span, inv_sin_worst, min_angle, too_large, CONDITION_MAX};
+use super::conditioning::{angle_span, inv_sin_worst, within_limit};
 use super::rule::{
-    angle_param, invalid, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse,
-    PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, ANGLE_RANGE,
+    angle_param, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse, PointRayError,
+    PointRays, RayQuery, Rule, RuleError, RuleInfo, ANGLE_RANGE,
 };
 use super::{expect2, LatticeShape, LinearCoefs};
 use crate::continuum::OslModel;
@@ -94,21 +94,18 @@ impl Rule for SymmetricSpec {
     }
 
     fn check_conditioning(&self) -> Result<f64, RuleError> {
-        let kappa = self.condition_number();
-        if kappa <= CONDITION_MAX {
-            return Ok(kappa);
-        }
-        let a_min = min_angle();
-        Err(invalid(
+        within_limit(
+            self.condition_number(),
             "rule.theta_deg",
             self.theta_deg,
-            format!(
-                "{}: κ = 1/sin(2θ); the two bonds are nearly parallel. Keep θ within [{:.6}°, {:.6}°]",
-                too_large(kappa),
-                a_min / 2.0,
-                90.0 - a_min / 2.0
-            ),
-        ))
+            |a_min| {
+                format!(
+                    "κ = 1/sin(2θ); the two bonds are nearly parallel. Keep θ within [{:.6}°, {:.6}°]",
+                    a_min / 2.0,
+                    90.0 - a_min / 2.0
+                )
+            },
+        )
     }
 
     fn shape(&self) -> Result<LatticeShape, RuleError> {
@@ -208,21 +205,18 @@ impl Rule for AsymmetricSpec {
     }
 
     fn check_conditioning(&self) -> Result<f64, RuleError> {
-        let kappa = self.condition_number();
-        if kappa <= CONDITION_MAX {
-            return Ok(kappa);
-        }
-        let a_min = min_angle();
-        Err(invalid(
+        within_limit(
+            self.condition_number(),
             "rule.theta_left_deg + rule.theta_right_deg",
             format!("{} + {}", self.theta_left_deg, self.theta_right_deg),
-            format!(
-                "{}: κ = 1/sin(θL + θR); the two bonds are nearly parallel. Keep θL + θR within [{:.6}°, {:.6}°]",
-                too_large(kappa),
-                a_min,
-                180.0 - a_min
-            ),
-        ))
+            |a_min| {
+                format!(
+                    "κ = 1/sin(θL + θR); the two bonds are nearly parallel. Keep θL + θR within [{:.6}°, {:.6}°]",
+                    a_min,
+                    180.0 - a_min
+                )
+            },
+        )
     }
 
     fn shape(&self) -> Result<LatticeShape, RuleError> {
