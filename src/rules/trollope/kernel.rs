@@ -111,12 +111,7 @@ impl Trollope {
 
     /// Staggered lattice: spacing `2 tan θ`, drift `tan θ`.
     pub fn shape(&self) -> LatticeShape {
-        let t = self.theta.tan();
-        LatticeShape {
-            spacing: 2.0 * t,
-            drift: t,
-            bond_dx: [-t, t, 0.0],
-        }
+        staggered_shape(self.theta)
     }
 
     /// Diagonal magnitudes `(p, q)` carried by an incident force that arrived along the diagonals.
@@ -125,6 +120,17 @@ impl Trollope {
         let a = inc[1] * self.inv_cos;
         let b = inc[0] * self.inv_sin;
         (0.5 * (a + b), 0.5 * (a - b))
+    }
+}
+
+/// Trollope's staggered lattice for the bond angle `theta` (radians): spacing `2 tan θ`, drift
+/// `tan θ`, bonds at `∓tan θ` and the row contact.
+pub(super) fn staggered_shape(theta: f64) -> LatticeShape {
+    let t = theta.tan();
+    LatticeShape {
+        spacing: 2.0 * t,
+        drift: t,
+        bond_dx: [-t, t, 0.0],
     }
 }
 

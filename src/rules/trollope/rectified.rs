@@ -81,6 +81,7 @@
 //! assert!(r.row_out(0, [s, c]).abs() < 1e-15);
 //! ```
 
+use super::kernel::staggered_shape;
 use crate::rules::{Force, Kernel, LatticeShape};
 
 /// Rectified Trollope rule with diagonal angle `θ` and share `0 < k ≤ 1` (see the module docs).
@@ -128,12 +129,7 @@ impl TrollopeRectified {
 
     /// Trollope's lattice: spacing `2 tan θ`, drift `tan θ`.
     pub fn shape(&self) -> LatticeShape {
-        let t = self.theta.tan();
-        LatticeShape {
-            spacing: 2.0 * t,
-            drift: t,
-            bond_dx: [-t, t, 0.0],
-        }
+        staggered_shape(self.theta)
     }
 
     /// OSL coefficients `(η, μ)` of the continuum limit (right half of a wedge, row toward −x):
