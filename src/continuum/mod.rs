@@ -182,12 +182,7 @@ pub struct Stress {
 #[cfg(test)]
 mod tests {
     use super::*;
-    #[allow(unused_imports)]
     use crate::continuum::test_util::*;
-    #[allow(unused_imports)]
-    use crate::continuum::*;
-    #[allow(unused_imports)]
-    use approx::{assert_abs_diff_eq, assert_relative_eq};
 
     #[test]
     fn continuum_serializes() {

@@ -286,11 +286,8 @@ pub fn integrate_upward(
 #[cfg(test)]
 mod tests {
     use super::*;
-    #[allow(unused_imports)]
     use crate::continuum::test_util::*;
-    #[allow(unused_imports)]
     use crate::continuum::*;
-    #[allow(unused_imports)]
     use approx::{assert_abs_diff_eq, assert_relative_eq};
 
     #[test]
