@@ -128,6 +128,15 @@ pub fn positive(name: &'static str, value: f64) -> ContinuumResult<f64> {
     }
 }
 
+/// `value` if finite and not negative, else an error naming it.
+pub fn non_negative(name: &'static str, value: f64) -> ContinuumResult<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ContinuumError::InvalidParameter { name, value })
+    }
+}
+
 /// How the pile was built, which decides whether the OSL closure is mirrored at `x = 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Construction {
@@ -173,12 +182,7 @@ pub struct Stress {
 #[cfg(test)]
 mod tests {
     use super::*;
-    #[allow(unused_imports)]
     use crate::continuum::test_util::*;
-    #[allow(unused_imports)]
-    use crate::continuum::*;
-    #[allow(unused_imports)]
-    use approx::{assert_abs_diff_eq, assert_relative_eq};
 
     #[test]
     fn continuum_serializes() {
