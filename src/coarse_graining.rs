@@ -159,6 +159,9 @@ pub struct FieldAccumulator {
     /// `bin_columns`), its own bin at `i < bin_columns` and its `2·reach + 1` weights.
     gbase: Vec<i64>,
     gtab: Vec<f64>,
+    /// Finished bins, row-major in the order of [`StressField::COLUMNS`] (made into the field's
+    /// table once, at the end: appending to an ndarray bin by bin costs more than the binning).
+    bins: Vec<f64>,
     out: StressField,
 }
 
@@ -287,6 +290,7 @@ impl FieldAccumulator {
             run: (i64::MIN, [0.0; 3]),
             gbase: Vec::new(),
             gtab: Vec::new(),
+            bins: Vec::new(),
             out: StressField::empty(bin_layers, bin_columns, kernel, sigma, width, sample),
         }
     }
@@ -302,6 +306,7 @@ impl FieldAccumulator {
     /// The finished field.
     pub(crate) fn finish(mut self) -> StressField {
         self.flush();
+        self.out.set_bins(std::mem::take(&mut self.bins));
         self.out
     }
 
@@ -317,7 +322,7 @@ impl FieldAccumulator {
         let per = if self.gauss.is_some() { lk } else { area };
         for (i, s) in self.sums.iter().enumerate() {
             let j = self.j0 + i as i64;
-            self.out.push([
+            self.bins.extend_from_slice(&[
                 (j as f64 + 0.5) * self.width,
                 z,
                 s[0] / per,

@@ -81,10 +81,14 @@ impl StressField {
         }
     }
 
-    /// Append one bin (its values in the order of [`StressField::COLUMNS`]).
-    pub(super) fn push(&mut self, bin: [f64; 6]) {
-        let pushed = self.bins.push_row(ArrayView1::from(&bin));
-        debug_assert!(pushed.is_ok(), "a bin has COLUMNS.len() values");
+    /// Set the bins from their values, row-major, each bin in the order of
+    /// [`StressField::COLUMNS`] (a trailing partial bin, which the accumulator never makes, is
+    /// dropped).
+    pub(super) fn set_bins(&mut self, mut flat: Vec<f64>) {
+        let c = Self::COLUMNS.len();
+        let n = flat.len() / c;
+        flat.truncate(n * c);
+        self.bins = Array2::from_shape_vec((n, c), flat).unwrap_or_else(|_| Array2::zeros((0, c)));
     }
 
     /// The table of bins: shape `(len, 6)`, axis 0 the bin, axis 1 the column (see the type's
@@ -232,9 +236,7 @@ mod tests {
 
     fn field(sigma: Option<f64>, sampled: Option<Vec<usize>>) -> StressField {
         let mut f = StressField::empty(2, 3, FieldKernel::Box, sigma, 2.1, sampled);
-        for b in bins() {
-            f.push(b);
-        }
+        f.set_bins(bins().concat());
         f
     }
 
