@@ -109,6 +109,10 @@ pub(crate) struct LayerState<'s> {
     pub weight: f64,
     /// Extra loads on grains of this layer.
     pub loads: &'s [PlacedLoad],
+    /// Rules whose row force is part of the split sum (`Kernel::ROW_IN_SUM`): the row force each
+    /// grain passed to its inner neighbour on this layer, per part (the incident forces `fx`
+    /// already include the row terms).
+    pub row_r: Option<[&'s [f64]; 2]>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -658,7 +662,13 @@ impl FieldAccumulator {
                     self.grain(i, sum(kern.split(i, [fx[i], fz[i]], own)));
                 }
             }
-            for l in st.loads.iter().filter(|l| l.part == p) {
+            // loads through the contacts (every load of a ROW_IN_SUM rule) are in the incident
+            // force already, as in the engine
+            for l in st
+                .loads
+                .iter()
+                .filter(|l| l.part == p && !(l.contacts || K::ROW_IN_SUM))
+            {
                 let li = (l.site - row.lo) as usize;
                 self.grain(li, sum(kern.split(li, [0.0, 0.0], l.force)));
             }
@@ -684,6 +694,20 @@ impl FieldAccumulator {
             }
             let kern = &kernels[p.min(1)];
             let s = part.shape.spacing;
+            if let Some(rr) = st.row_r {
+                // ROW_IN_SUM: the engine's row sweep gave each grain's row force; the contact
+                // from grain i to grain i − 1 carries rr[i]
+                let rr = &rr[p][..len.min(rr[p].len())];
+                self.begin_row(&part, part.x_own(n, row.lo), image);
+                for i in (1..rr.len()).rev() {
+                    if rr[i] != 0.0 {
+                        self.grain(i, [0.0, rr[i] * s, 0.0]);
+                    }
+                }
+                self.end_run();
+                total[p] = rr.first().copied().unwrap_or(0.0);
+                continue;
+            }
             let mut push = std::mem::take(&mut self.push);
             push.clear();
             push.resize(len, 0.0);
@@ -696,7 +720,7 @@ impl FieldAccumulator {
                 };
                 push[i] = kern.row_push(i, own);
             }
-            for l in st.loads.iter().filter(|l| l.part == p) {
+            for l in st.loads.iter().filter(|l| l.part == p && !l.contacts) {
                 let li = (l.site - row.lo) as usize;
                 push[li] += kern.row_push(li, l.force);
             }

@@ -23,7 +23,9 @@
 //! # OSL fit
 //! η and μ are fitted by least squares, `σxx = η σzz + μ s σxz` over the bins of the field
 //! (`s = sign(x)` of the bin centre in a poured pile, else 1). Bins are used when they lie fully
-//! inside the pile (`fill ≥ 0.999`); with a Gaussian kernel in a poured pile, also not within
+//! inside the pile (`fill ≥ 0.999`) and, for a rule with a row force, do not touch the end of a
+//! row (the centreline of a wedge, a wall of a slab), whose contact is a boundary contact (shorter
+//! than a row bond); with a Gaussian kernel in a poured pile, also not within
 //! 5σ of the centreline, where the kernel mixes contacts of the two mirrored halves (box bins
 //! hold one half each, see `coarse_graining`). If the shear data do not determine μ (e.g. a
 //! uniform slab, σxz ≡ 0) only η is fitted; if every bin sees one stress direction (a point
@@ -45,10 +47,12 @@
 //! the measured speed `Δx/Δd` and variance growth `Δ(width²)/Δd` of each ray with the predicted
 //! ones.
 
+pub mod checks;
+
 use crate::coarse_graining::StressField;
 use crate::continuum;
 use crate::engine::{Outcome, Profile};
-use crate::scenario::{Construction, FieldKernel, LatticeSpec, Scenario, Valid};
+use crate::scenario::{Construction, FieldKernel, LatticeSpec, Valid};
 use crate::theory::{self, PredictedRay, Theory};
 use serde::Serialize;
 
@@ -102,7 +106,8 @@ pub struct OslFit {
     pub source: &'static str,
     /// Bins used.
     pub bins_used: usize,
-    /// Bins left out (cut by the free surface, or at the centreline of a poured pile).
+    /// Bins left out (cut by the free surface, at the centreline of a poured pile, or holding the
+    /// end of a row).
     pub bins_excluded: usize,
     /// Fitted η (None if the bins do not determine it, see `note`).
     pub eta: Option<f64>,
@@ -316,6 +321,11 @@ pub struct Comparison {
     /// Point-load rays.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rays: Option<RayComparison>,
+    /// Every fitted or measured constant against its prediction ([`checks`]).
+    pub checks: Vec<checks::ConstantCheck>,
+    /// A failing check or an unstable mean response, one sentence each (also printed in the
+    /// summary as `warning:` lines).
+    pub warnings: Vec<String>,
     /// Why something is missing.
     pub notes: Vec<String>,
 }
@@ -444,13 +454,39 @@ pub fn compare_profile(
     }
 }
 
+/// Where the rows of a rule with a row force end (the centreline of a wedge, the walls of a
+/// walled slab): the contact there is a boundary contact (shorter than a row bond, or a wall's),
+/// so the bins holding it do not obey the bulk OSL relation, which holds grain by grain
+/// elsewhere (`rules/trollope/rectified.rs`). Empty for rules without a row force.
+fn row_ends(sc: &Valid) -> Vec<f64> {
+    if sc.rule.row_force_k().is_none() {
+        return Vec::new();
+    }
+    let d = crate::lattice::Domain::new(sc);
+    let mut ends = Vec::new();
+    for p in &d.parts {
+        match p.extent {
+            crate::lattice::Extent::Box { xmin, xmax, .. } => ends.extend([xmin, xmax]),
+            crate::lattice::Extent::Wedge { .. } => ends.push(0.0),
+            crate::lattice::Extent::Periodic { .. } => {}
+        }
+    }
+    if d.aliased {
+        let mirrored: Vec<f64> = ends.iter().map(|e| -e).collect();
+        ends.extend(mirrored);
+    }
+    ends
+}
+
 /// Least-squares fit of `σxx = η σzz + μ s σxz` over the usable bins of a field.
 ///
 /// Solved by modified Gram–Schmidt on the columns `(σzz, s σxz)` (stable when they are nearly
 /// parallel). When every bin used sees the same stress direction (`s σxz = λ σzz` in all of
 /// them, e.g. a point response whose rays all have slope ±λ) only `η + λμ` is determined and
 /// both are reported as undetermined; when σxz vanishes (a uniform slab) only η is fitted.
-pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
+pub fn fit_osl(sc: &Valid, field: &StressField) -> Option<OslFit> {
+    let ends = row_ends(sc);
+    let tol = sc.shape().spacing;
     let poured = matches!(
         sc.lattice,
         LatticeSpec::Wedge {
@@ -472,7 +508,11 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
         if zz == 0.0 && xz == 0.0 && xx == 0.0 {
             continue;
         }
-        if bin[StressField::FILL] < 0.999 || (poured && band > 0.0 && hi > -band && lo < band) {
+        let at_row_end = ends.iter().any(|&e| lo <= e + tol && hi >= e - tol);
+        if bin[StressField::FILL] < 0.999
+            || (poured && band > 0.0 && hi > -band && lo < band)
+            || at_row_end
+        {
             excluded += 1;
             continue;
         }
@@ -858,12 +898,16 @@ pub fn compare(sc: &Valid, out: &Outcome, th: &Theory) -> Comparison {
         None
     };
     let rays = compare_rays(out, th);
+    let checks = checks::all_checks(osl_fit.as_ref(), out, th, sc.rule.is_noisy());
+    let warnings = checks::warnings(&checks, th);
     Comparison {
         base,
         profiles,
         osl_fit,
         field,
         rays,
+        checks,
+        warnings,
         notes,
     }
 }

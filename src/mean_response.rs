@@ -26,6 +26,10 @@ pub fn mean_coefs(sc: &Scenario) -> Result<[LinearCoefs; 2], RuleError> {
 }
 
 /// The rule's exact mean recursion (coefficients and linear-kernel shape).
+///
+/// An error naming the random parameters if a mean coefficient is not finite (a law whose exact
+/// statistics the quadrature cannot give; such laws are refused when the scenario is validated,
+/// so for a valid scenario this is a guard, never a panic).
 fn mean_of(sc: &Scenario) -> Result<MeanResponse, RuleError> {
     let sieved = matches!(
         sc.lattice,
@@ -34,7 +38,23 @@ fn mean_of(sc: &Scenario) -> Result<MeanResponse, RuleError> {
             ..
         }
     );
-    sc.rule.mean_response(sieved)
+    let m = sc.rule.mean_response(sieved)?;
+    if m.coefs.iter().flat_map(|c| c.to_vec()).all(f64::is_finite) {
+        return Ok(m);
+    }
+    let params = sc.rule.params();
+    let random: Vec<String> = params
+        .iter()
+        .filter(|(_, p, _)| !p.is_fixed())
+        .map(|(k, p, _)| format!("rule.{k} = {p}"))
+        .collect();
+    Err(crate::rules::rule::invalid(
+        random
+            .first()
+            .map_or("rule", |s| s.split(" = ").next().unwrap_or("rule")),
+        random.join(", "),
+        "the exact mean of the rule's coefficients over this law is not finite (the quadrature of its statistics failed); use a less extreme law",
+    ))
 }
 
 /// The exact ensemble-mean outcome: the engine run with the averaged coefficients.
@@ -154,13 +174,111 @@ pub fn symbol_rays(
     rays
 }
 
-/// Mean rays of a scenario's rule (right part's rule, own coordinates = real for x > 0).
+/// Mean rays of a scenario's rule (right part's rule, own coordinates = real for x > 0); empty
+/// if the mean coefficients cannot be computed (see [`noise_stability`] for the error).
 pub fn mean_rays(sc: &Valid) -> Vec<RayTheory> {
     let Ok(m) = mean_of(sc) else {
         return Vec::new();
     };
     let shape = sc.shape();
     symbol_rays(&m.coefs[0], &shape, m.bonds, m.scalar)
+}
+
+/// How far above 1 the growth per layer may be and still count as stable (rounding of the
+/// symbol's eigenvalues of a rule whose modes all have modulus 1 is ~1e-15).
+pub const STABILITY_TOLERANCE: f64 = 1e-9;
+
+/// Noise stability of a noisy rule (result.json `theory.mean_response`): the largest modulus of
+/// the eigenvalues of the exactly averaged layer operator's symbol over all wavenumbers.
+///
+/// The ensemble mean of any force pattern obeys `⟨G_{n+1}⟩(k) = ⟨T⟩(k) ⟨G_n⟩(k)`, so a mode with
+/// `|λ(k)| > 1` grows by that factor per layer: the mean response is unstable, and single
+/// realisations (whose fluctuations the mean bounds from below) blow up with it. For the
+/// two-neighbour rules with a random contact angle `|λ(k)|² = 1 + (g − 1) sin²(k s/2)` with
+/// `g = ⟨tan θ⟩⟨cot θ⟩ ≥ 1` (`s` the column spacing), largest at the alternating mode
+/// `k s = π` (docs/ensembles.md, "Noise stability").
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct NoiseStability {
+    /// `max_k |λ(k)|`.
+    pub growth_per_layer: f64,
+    /// The wavenumber of the largest growth, times the column spacing, in `[0, π]` (`π`: the
+    /// alternating mode, neighbouring grains of a row in antiphase).
+    pub wavenumber_times_spacing: f64,
+    /// `growth_per_layer ≤ 1 +` [`STABILITY_TOLERANCE`].
+    pub stable: bool,
+    /// The tolerance used.
+    pub tolerance: f64,
+}
+
+/// `|λ|max` of the symbol at `k` (the larger eigenvalue modulus).
+fn symbol_growth(m: &MeanResponse, dx: &[f64; 3], k: f64) -> f64 {
+    symbol_eigs(&m.coefs[0], m.bonds, dx, k, m.scalar)
+        .iter()
+        .map(|l| l.0.hypot(l.1))
+        .fold(0.0, f64::max)
+}
+
+/// Largest eigenvalue modulus of the averaged symbol over `k s ∈ [0, π]` (the symbol's modulus
+/// is periodic in `k` with period `2π/s` and even in `k`): a grid of 2048 intervals, refined by
+/// golden-section search around the best grid point. Deterministic rules give 1 (two sharp rays)
+/// or less.
+pub fn growth_of(m: &MeanResponse, shape: &LatticeShape) -> (f64, f64) {
+    let s = shape.spacing;
+    let dx = &shape.bond_dx;
+    let n = 2048usize;
+    let h = std::f64::consts::PI / n as f64;
+    let f = |u: f64| symbol_growth(m, dx, u / s);
+    let (mut best_u, mut best) = (0.0, f(0.0));
+    for i in 1..=n {
+        let u = i as f64 * h;
+        let g = f(u);
+        if g > best {
+            (best_u, best) = (u, g);
+        }
+    }
+    // golden section on [best_u − h, best_u + h]: 80 steps shrink it below 1e-16 of π
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (best_u - h, best_u + h);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..80 {
+        if fc > fd {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - r * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + r * (b - a);
+            fd = f(d);
+        }
+    }
+    for (u, g) in [(c, fc), (d, fd)] {
+        if g > best {
+            (best_u, best) = (u, g);
+        }
+    }
+    let u = best_u.abs();
+    let u = if u > std::f64::consts::PI {
+        2.0 * std::f64::consts::PI - u
+    } else {
+        u
+    };
+    (best, u)
+}
+
+/// The noise stability of a scenario's noisy rule (see [`NoiseStability`]); an error naming the
+/// random parameters if their exact statistics cannot be computed.
+pub fn noise_stability(sc: &Valid) -> Result<NoiseStability, RuleError> {
+    let m = mean_of(sc)?;
+    let (growth, u) = growth_of(&m, &sc.shape());
+    Ok(NoiseStability {
+        growth_per_layer: growth,
+        wavenumber_times_spacing: u,
+        stable: growth <= 1.0 + STABILITY_TOLERANCE,
+        tolerance: STABILITY_TOLERANCE,
+    })
 }
 
 /// Zeroth, first and second moments `(Σ f, Σ f x, Σ f x²)` of the vertical force of each lobe of a

@@ -398,6 +398,10 @@ impl ResultDoc {
         }
         if let Some(c) = &self.comparison {
             s += &comparison_summary(c);
+            // fit-versus-prediction mismatches and noise instability (comparison::checks)
+            for w in &c.warnings {
+                s += &format!("warning: {w}\n");
+            }
         }
         let dg = &self.diagnostics;
         if let Some(t) = &dg.first_tensile {

@@ -146,6 +146,53 @@ pub struct PointResponseTheory {
     pub fz: f64,
     /// Predicted rays at each recorded profile below the load and at the base.
     pub depths: Vec<RaySetTheory>,
+    /// A walled slab whose rays reach the base without touching a wall: the forces the walls
+    /// take, `[fx, fz]` each (the left wall takes the row force, `fx = −row_force`, through
+    /// whichever load path the load takes; see [`point_rays`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walls: Option<PredictedWalls>,
+}
+
+/// Forces the side walls of a walled slab take from a point load (result.json
+/// `theory.point_response.walls`), compared with the lattice's `walls`.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct PredictedWalls {
+    /// Left wall `[fx, fz]`.
+    pub left: [f64; 2],
+    /// Right wall `[fx, fz]`.
+    pub right: [f64; 2],
+}
+
+/// The walls of a full walled slab, `(xmin, xmax)` in real coordinates (None otherwise).
+fn slab_walls(sc: &Valid) -> Option<(f64, f64)> {
+    let d = Domain::new(sc);
+    match (d.parts.len(), d.parts.first().map(|p| p.extent)) {
+        (
+            1,
+            Some(Extent::Box {
+                xmin,
+                xmax,
+                from_centre: false,
+            }),
+        ) if !d.aliased => Some((xmin, xmax)),
+        _ => None,
+    }
+}
+
+/// The predicted wall forces of a point response whose deepest ray set is `last`: the left wall
+/// takes the row force, the right wall nothing, provided every ray (its centre ± 8 widths and
+/// 2 spacings) stays clear of both walls down to the base.
+fn predicted_walls(sc: &Valid, last: &RaySetTheory) -> Option<PredictedWalls> {
+    let (xmin, xmax) = slab_walls(sc)?;
+    let margin = 2.0 * column_spacing(sc);
+    let clear = last
+        .rays
+        .iter()
+        .all(|r| r.x - 8.0 * r.width - margin > xmin && r.x + 8.0 * r.width + margin < xmax);
+    clear.then(|| PredictedWalls {
+        left: [-last.row_force.unwrap_or(0.0), 0.0],
+        right: [0.0, 0.0],
+    })
 }
 
 /// Everything the continuum says about a scenario (`theory` in result.json).
@@ -182,6 +229,10 @@ pub struct Theory {
     /// operator's symbol (`mean_response`); the full comparison is in result.json `mean_response`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_rays: Option<Vec<crate::mean_response::RayTheory>>,
+    /// Noisy rules: the noise stability of the exactly averaged layer operator
+    /// (`growth_per_layer`, `stable`); an unstable rule's mean response grows without bound.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_response: Option<crate::mean_response::NoiseStability>,
     /// Why a prediction is missing, and caveats.
     pub notes: Vec<String>,
 }
@@ -512,6 +563,7 @@ fn point_response(sc: &Valid) -> Result<PointResponseTheory, TheoryError> {
             row_force,
         });
     }
+    let walls = depths.last().and_then(|last| predicted_walls(sc, last));
     Ok(PointResponseTheory {
         x_requested: pl.x,
         x_grain: x0,
@@ -519,6 +571,7 @@ fn point_response(sc: &Valid) -> Result<PointResponseTheory, TheoryError> {
         fx: pl.fx,
         fz: pl.fz,
         depths,
+        walls,
     })
 }
 
@@ -574,6 +627,25 @@ pub fn predict(sc: &Valid, base_x: &[f64]) -> Result<Theory, TheoryError> {
         }
     });
     let rule_specific = sc.rule.theory(&bond_dx(sc))?.into_iter().collect();
+    let mean_response = if sc.rule.is_noisy() {
+        match crate::mean_response::noise_stability(sc) {
+            Ok(st) => {
+                if !st.stable {
+                    notes.push(format!(
+                        "noise: the exactly averaged layer operator grows by {:.9} per layer (at k·spacing = {:.4}): the mean response is unstable and single realisations blow up (docs/ensembles.md, \"Noise stability\")",
+                        st.growth_per_layer, st.wavenumber_times_spacing
+                    ));
+                }
+                Some(st)
+            }
+            Err(e) => {
+                notes.push(format!("mean response: {e}"));
+                None
+            }
+        }
+    } else {
+        None
+    };
     let height = sc.lattice.layers() as f64;
     let weighted = sc.load.grain_weight != 0.0 || sc.load.overload != 0.0;
     let base_profile = if weighted {
@@ -618,6 +690,7 @@ pub fn predict(sc: &Valid, base_x: &[f64]) -> Result<Theory, TheoryError> {
         point_response,
         mean_rays: (sc.rule.is_noisy() && sc.load.is_point_response())
             .then(|| crate::mean_response::mean_rays(sc)),
+        mean_response,
         notes,
     })
 }

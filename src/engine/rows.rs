@@ -22,7 +22,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         let k = &self.kernels[p.min(1)];
         let own = [0.0, self.weight];
         let centre_own = [0.0, 0.5 * self.weight];
-        let rec = self.recording;
+        let rec = self.store_r;
         let cur = &mut self.cur[p];
         let rr = &mut self.row_r[p];
         let mut r_in = 0.0;

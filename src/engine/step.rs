@@ -43,6 +43,9 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) row_r: Vec<Vec<f64>>,
     /// Whether the layer being stepped is one of `row_layers`.
     pub(super) recording: bool,
+    /// Whether the row sweep of the layer being stepped stores each grain's row force in
+    /// `row_r` (ROW_IN_SUM rules, on a recorded layer or one the observer wants).
+    pub(super) store_r: bool,
     /// Per part: the forces arriving on the layer being stepped (read).
     pub(super) cur: Vec<Buf>,
     /// Per part: the forces arriving on the next layer (written).
@@ -112,11 +115,9 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         };
         row_layers.sort_unstable();
         row_layers.dedup();
-        let row_cap = if K::ROW_IN_SUM && !row_layers.is_empty() {
-            cap
-        } else {
-            0
-        };
+        // ROW_IN_SUM rules keep each grain's row force of a recorded or observed layer (the
+        // stress-field observer books the row contacts from it)
+        let row_cap = if K::ROW_IN_SUM { cap } else { 0 };
         Ok(Engine {
             d,
             kernels,
@@ -128,6 +129,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             row_layers,
             row_r: vec![vec![0.0; row_cap]; np],
             recording: false,
+            store_r: false,
             cur: (0..np).map(|_| Buf::new(cap)).collect(),
             next: (0..np).map(|_| Buf::new(cap)).collect(),
             walls: vec![[ForceSum::default(); 2]; np],
@@ -254,7 +256,9 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         }
         let mut row_push = vec![Accumulator::default(); np];
         self.recording = self.row_layers.binary_search(&n).is_ok();
-        if self.recording {
+        self.store_r = K::ROW_IN_SUM
+            && (self.recording || self.observer.as_ref().is_some_and(|o| o.wants(n)));
+        if self.store_r {
             for v in &mut self.row_r {
                 v.fill(0.0);
             }
@@ -556,6 +560,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
                 windows: [window(0), window(last)],
                 weight: self.weight,
                 loads,
+                row_r: K::ROW_IN_SUM.then(|| [&self.row_r[0][..], &self.row_r[last][..]]),
             };
             field.observe(self.d, &self.kernels, &st);
         }

@@ -5,7 +5,74 @@
 use crate::continuum::{
     finite, integrate_upward, positive, ContinuumError, ContinuumResult, OslModel, Stress,
 };
+use crate::rules::rule::{PointRay, PointRays, RowRay};
 use serde::{Deserialize, Serialize};
+
+/// The point-load response of Trollope's rule in an open medium (a slab), following the load
+/// path.
+///
+/// * Given as **extra weight** (`via_weight`), a load `(fx, fz)` is shared by the grain's rule:
+///   `fz/(1+k)` (vertical) down the outward diagonal `+tan θ`, `k fz/(1+k)` down the inward one
+///   `−tan θ`, and `(1−k) tan θ fz/(1+k) − fx` horizontally along its own row toward −x (the
+///   horizontal part of the load goes into the row).
+/// * Pushed **through the contacts**, the load is resolved along the grain's two upper contacts
+///   and carried straight on: `(fz + fx/tan θ)/2` down `+tan θ`, `(fz − fx/tan θ)/2` down
+///   `−tan θ` (the unique decomposition along `(sin θ, cos θ)` and `(−sin θ, cos θ)`), and no row
+///   force.
+///
+/// The row force is returned in both cases (zero through the contacts), so a walled slab's left
+/// wall takes `−row` as its horizontal thrust either way.
+pub fn trollope_point_rays(
+    theta: f64,
+    k: f64,
+    fx: f64,
+    fz: f64,
+    depth: f64,
+    via_weight: bool,
+) -> PointRays {
+    let t = theta.tan();
+    let (out, inw, row, labels) = if via_weight {
+        (
+            fz / (1.0 + k),
+            k * fz / (1.0 + k),
+            (1.0 - k) * t * fz / (1.0 + k) - fx,
+            [
+                "diagonal {slope}: 1/(1+k) of the load".to_string(),
+                "diagonal {slope}: k/(1+k)".to_string(),
+            ],
+        )
+    } else {
+        let half = |f: f64| format!("diagonal {{slope}}: {f:.3} of the load (along the contacts)");
+        let (o, i) = (0.5 * (fz + fx / t), 0.5 * (fz - fx / t));
+        let share = |f: f64| if fz != 0.0 { f / fz } else { f };
+        (o, i, 0.0, [half(share(o)), half(share(i))])
+    };
+    let [l_out, l_in] = labels;
+    PointRays {
+        rays: vec![
+            PointRay {
+                x_offset: t * depth,
+                slope: t,
+                fz: out,
+                fx: t * out,
+                width: 0.0,
+                label: l_out,
+            },
+            PointRay {
+                x_offset: -t * depth,
+                slope: -t,
+                fz: inw,
+                fx: -t * inw,
+                width: 0.0,
+                label: l_in,
+            },
+        ],
+        row: Some(RowRay {
+            force: row,
+            label: via_weight.then(|| format!("(1−k)tanθ/(1+k) = {:.3}", (1.0 - k) * t / (1.0 + k))),
+        }),
+    }
+}
 
 impl OslModel {
     /// Rectified Trollope rule (`rules::TrollopeRectified`), diagonals at `±theta`, share `k`:
@@ -262,6 +329,27 @@ mod tests {
         assert!(
             trollope_wedge_szz(&TrollopeModel { theta: 0.9, k: 0.5 }, 1.0, 1.0, 0.0, 1.0).is_err()
         );
+    }
+
+    /// Both load paths conserve the load: the two diagonals carry `(fx + row, fz)` (the row force
+    /// `row` is sent toward −x, so the grain's reaction adds it to the diagonals).
+    #[test]
+    fn trollope_point_rays_conserve_the_load_on_both_paths() {
+        for (theta, k) in [(30.0 * DEG, 0.5), (20.0 * DEG, 0.2), (45.0 * DEG, 1.0)] {
+            for (fx, fz) in [(0.0, 1.0), (0.3, 1.0), (-0.2, 0.7)] {
+                for via_weight in [true, false] {
+                    let r = trollope_point_rays(theta, k, fx, fz, 3.0, via_weight);
+                    let row = r.row.as_ref().map_or(f64::NAN, |r| r.force);
+                    let sx: f64 = r.rays.iter().map(|r| r.fx).sum();
+                    let sz: f64 = r.rays.iter().map(|r| r.fz).sum();
+                    assert_abs_diff_eq!(sz, fz, epsilon = 1e-15);
+                    assert_abs_diff_eq!(sx - row, fx, epsilon = 1e-15);
+                    if !via_weight {
+                        assert_eq!(row, 0.0);
+                    }
+                }
+            }
+        }
     }
 
     #[test]

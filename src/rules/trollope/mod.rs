@@ -20,7 +20,7 @@ pub use rectified::TrollopeRectified;
 use super::conditioning::{angle_span, inv, within_limit};
 use super::rule::{
     invalid, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse, ParamInfo,
-    PointRay, PointRayError, PointRays, RayQuery, RowRay, Rule, RuleError, RuleInfo, Scene,
+    PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, Scene,
     SceneKind, WedgeModel, ANGLE_RANGE, NUMBER_OR_LAW,
 };
 use super::{expect2, LatticeShape, LinearCoefs};
@@ -267,52 +267,15 @@ impl Rule for TrollopeSpec {
             ));
         }
         let (theta, k) = nominal_pair(&self.theta_deg, &self.k)?;
-        let (t, d, fz) = (theta.tan(), q.depth, q.fz);
-        let out = fz / (1.0 + k);
-        let inw = k * fz / (1.0 + k);
-        // Pushes through the upper contacts are carried straight on: two equal diagonals, no
-        // row force. Extra weight: 1/(1+k) of it down the outward diagonal, k/(1+k) down the
-        // inward one, (1−k) tan θ/(1+k) horizontally along its row.
-        let (l_out, l_in, row_label) = if q.via_weight {
-            (
-                "diagonal {slope}: 1/(1+k) of the load",
-                "diagonal {slope}: k/(1+k)",
-                Some(format!(
-                    "(1−k)tanθ/(1+k) = {:.3}",
-                    (1.0 - k) * t / (1.0 + k)
-                )),
-            )
-        } else {
-            (
-                "diagonal {slope}: half the load",
-                "diagonal {slope}: half the load",
-                None,
-            )
-        };
-        Ok(PointRays {
-            rays: vec![
-                PointRay {
-                    x_offset: t * d,
-                    slope: t,
-                    fz: out,
-                    fx: t * out,
-                    width: 0.0,
-                    label: l_out.to_string(),
-                },
-                PointRay {
-                    x_offset: -t * d,
-                    slope: -t,
-                    fz: inw,
-                    fx: -t * inw,
-                    width: 0.0,
-                    label: l_in.to_string(),
-                },
-            ],
-            row: Some(RowRay {
-                force: (1.0 - k) * t * fz / (1.0 + k) - q.fx,
-                label: row_label,
-            }),
-        })
+        // The load path decides the shares (see `trollope_point_rays`).
+        Ok(continuum::trollope_point_rays(
+            theta,
+            k,
+            q.fx,
+            q.fz,
+            q.depth,
+            q.via_weight,
+        ))
     }
 
     fn theory(
