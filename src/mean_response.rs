@@ -123,8 +123,8 @@ impl C {
     }
 }
 
-/// Eigenvalues of the 2×2 complex symbol at wavenumber `k` (incident-force block `A`).
-fn symbol_eigs(coefs: &LinearCoefs, bonds: usize, dx: &[f64; 3], k: f64, scalar: bool) -> [C; 2] {
+/// The 2×2 complex symbol at wavenumber `k` (incident-force block `A`), row-major.
+fn symbol(coefs: &LinearCoefs, bonds: usize, dx: &[f64; 3], k: f64) -> [C; 4] {
     let mut t = [C(0.0, 0.0); 4];
     for (b, d) in dx.iter().enumerate().take(bonds) {
         let ph = C((k * d).cos(), -(k * d).sin());
@@ -132,6 +132,12 @@ fn symbol_eigs(coefs: &LinearCoefs, bonds: usize, dx: &[f64; 3], k: f64, scalar:
             *te = te.add(ph.scale(coefs.a[b][e]));
         }
     }
+    t
+}
+
+/// Eigenvalues of the 2×2 complex symbol at wavenumber `k` (incident-force block `A`).
+fn symbol_eigs(coefs: &LinearCoefs, bonds: usize, dx: &[f64; 3], k: f64, scalar: bool) -> [C; 2] {
+    let t = symbol(coefs, bonds, dx, k);
     if scalar {
         // q-model: only the vertical component is carried
         return [t[3], t[3]];
@@ -210,9 +216,19 @@ pub struct NoiseStability {
     pub tolerance: f64,
 }
 
-/// `|λ|max` of the symbol at `k` (the larger eigenvalue modulus).
+/// `|λ|max` of the symbol at `k` (the larger eigenvalue modulus). The eigenvalues are
+/// `(t00 + t11)/2 ± √(((t00 − t11)/2)² + t01 t10)`: unlike `tr² − 4 det`, the discriminant keeps
+/// its relative accuracy where the two eigenvalues nearly coincide (k → 0, where both tend to 1),
+/// so the modulus is accurate to rounding there instead of to its square root.
 fn symbol_growth(m: &MeanResponse, dx: &[f64; 3], k: f64) -> f64 {
-    symbol_eigs(&m.coefs[0], m.bonds, dx, k, m.scalar)
+    let t = symbol(&m.coefs[0], m.bonds, dx, k);
+    if m.scalar {
+        return t[3].0.hypot(t[3].1);
+    }
+    let half = t[0].sub(t[3]).scale(0.5);
+    let r = half.mul(half).add(t[1].mul(t[2])).sqrt();
+    let mid = t[0].add(t[3]).scale(0.5);
+    [mid.add(r), mid.sub(r)]
         .iter()
         .map(|l| l.0.hypot(l.1))
         .fold(0.0, f64::max)

@@ -190,7 +190,7 @@ fn predicted_walls(sc: &Valid, last: &RaySetTheory) -> Option<PredictedWalls> {
         .iter()
         .all(|r| r.x - 8.0 * r.width - margin > xmin && r.x + 8.0 * r.width + margin < xmax);
     clear.then(|| PredictedWalls {
-        left: [-last.row_force.unwrap_or(0.0), 0.0],
+        left: [0.0 - last.row_force.unwrap_or(0.0), 0.0],
         right: [0.0, 0.0],
     })
 }

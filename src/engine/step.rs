@@ -256,8 +256,8 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         }
         let mut row_push = vec![Accumulator::default(); np];
         self.recording = self.row_layers.binary_search(&n).is_ok();
-        self.store_r = K::ROW_IN_SUM
-            && (self.recording || self.observer.as_ref().is_some_and(|o| o.wants(n)));
+        self.store_r =
+            K::ROW_IN_SUM && (self.recording || self.observer.as_ref().is_some_and(|o| o.wants(n)));
         if self.store_r {
             for v in &mut self.row_r {
                 v.fill(0.0);

@@ -69,7 +69,8 @@ pub fn trollope_point_rays(
         ],
         row: Some(RowRay {
             force: row,
-            label: via_weight.then(|| format!("(1−k)tanθ/(1+k) = {:.3}", (1.0 - k) * t / (1.0 + k))),
+            label: via_weight
+                .then(|| format!("(1−k)tanθ/(1+k) = {:.3}", (1.0 - k) * t / (1.0 + k))),
         }),
     }
 }

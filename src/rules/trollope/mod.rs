@@ -20,8 +20,8 @@ pub use rectified::TrollopeRectified;
 use super::conditioning::{angle_span, inv, within_limit};
 use super::rule::{
     invalid, nominal, osl_rays, sampler, Continuum, KernelVisitor, MeanResponse, ParamInfo,
-    PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, Scene,
-    SceneKind, WedgeModel, ANGLE_RANGE, NUMBER_OR_LAW,
+    PointRayError, PointRays, RayQuery, Rule, RuleError, RuleInfo, Scene, SceneKind, WedgeModel,
+    ANGLE_RANGE, NUMBER_OR_LAW,
 };
 use super::{expect2, LatticeShape, LinearCoefs};
 use crate::continuum::{ContinuumError, OslModel, Stress};
