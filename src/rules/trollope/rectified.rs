@@ -30,13 +30,23 @@
 //! the rows of the two halves of a wedge meet, they are balanced and reported exactly as for
 //! Trollope's rule.
 //!
-//! # Continuum limit: an OSL model
-//! With the stress of the contact forces (`σ = (1/A) Σ f ⊗ ℓ`, area `A = 2t` per grain, row bond
-//! `ℓ = 2t`), the diagonals give `σxx = t² σzz` and the row bond `σxx,row = r`. In a smooth field
-//! `r_in = r_out = r`, so `r = (1−k) t (Fz − Fx/t)/(2k)` with `(Fx, Fz) = 2t (σxz, σzz)`:
+//! # Continuum limit: an OSL model, grain by grain
+//! With the stress of the contact forces (`σ = (1/A) Σ f ⊗ ℓ`, area `A = 2t` per grain), one grain
+//! contributes through its two diagonal bonds (`ℓ = (±t, 1)`, each force along its bond) and its
+//! row contact to the inner neighbour (`f = (−r_out, 0)`, `ℓ = (−2t, 0)`). The diagonals carry
+//! `D = (Fx + r_out, Fz)`, so `A σzz = Fz`, `A σxz = Dx = Fx + r_out` and
+//! `A σxx = t² Fz + 2t r_out`. Eliminating `Fx = Dx − r_out` from `r_out = β (Fz − Fx/t)` gives
+//! `r_out (1 − β/t) = β (Fz − Dx/t)`, i.e. `r_out = (1−k) t (Fz − Dx/t)/(2k)` **exactly, for every
+//! grain** (whatever `r_in`), hence
 //!
 //! `σxx = (t²/k) σzz − (t(1−k)/k) σxz`, i.e. **η = tan²θ / k, μ = −tanθ (1−k)/k**
 //!
+//! contact by contact in every bin that holds whole grains (`coarse_graining` books each row
+//! contact with the grain that pushes through it, its force taken from the engine's row sweep);
+//! only the contact where a row ends (the shorter junction across a wedge's centreline, a wall)
+//! breaks it, so the OSL fit leaves the bins touching a row's end out
+//! (`tests/fit_vs_prediction.rs`: fitted η, μ equal the prediction to < 5e-15). No smoothness
+//! of the field is needed. This holds
 //! for the right half of a wedge (the half whose row runs toward −x; the left half of a poured
 //! wedge is its mirror image, `μ → −μ`). The characteristic slopes, roots of `λ² − μλ − η =
 //! (λ − t)(λ + t/k) = 0`, are `λ+ = tanθ` (the outward diagonal) and `λ− = −tanθ/k`: the
