@@ -23,8 +23,8 @@
 //! # OSL fit
 //! η and μ are fitted by least squares, `σxx = η σzz + μ s σxz` over the bins of the field
 //! (`s = sign(x)` of the bin centre in a poured pile, else 1). Bins are used when they lie fully
-//! inside the pile (`fill ≥ 0.999`) and, for a rule with a row force, do not touch the end of a
-//! row (the centreline of a wedge, a wall of a slab), whose contact is a boundary contact (shorter
+//! inside the pile (`fill ≥ 0.999`) and, for an OSL rule with a row force (rectified Trollope),
+//! do not touch the end of a row (the centreline of a wedge, a wall of a slab), whose contact is a boundary contact (shorter
 //! than a row bond); with a Gaussian kernel in a poured pile, also not within
 //! 5σ of the centreline, where the kernel mixes contacts of the two mirrored halves (box bins
 //! hold one half each, see `coarse_graining`). If the shear data do not determine μ (e.g. a
@@ -457,9 +457,10 @@ pub fn compare_profile(
 /// Where the rows of a rule with a row force end (the centreline of a wedge, the walls of a
 /// walled slab): the contact there is a boundary contact (shorter than a row bond, or a wall's),
 /// so the bins holding it do not obey the bulk OSL relation, which holds grain by grain
-/// elsewhere (`rules/trollope/rectified.rs`). Empty for rules without a row force.
+/// elsewhere (`rules/trollope/rectified.rs`). Empty for rules without a row force or without an
+/// OSL model (Trollope's own rule: its fit measures how far from OSL the whole field is).
 fn row_ends(sc: &Valid) -> Vec<f64> {
-    if sc.rule.row_force_k().is_none() {
+    if sc.rule.row_force_k().is_none() || !matches!(sc.rule.osl_model(), Ok(Some(_))) {
         return Vec::new();
     }
     let d = crate::lattice::Domain::new(sc);

@@ -337,6 +337,17 @@ fn degenerate_laws_are_refused_up_front_naming_the_parameter() {
         let e = r.expect_err("refused");
         assert!(e.to_string().contains(key), "{e}");
     }
+    // the mean-response layer itself, handed an unvalidated scenario with such a law, returns an
+    // error naming the parameter (never a panic)
+    let raw = Scenario::from_value(
+        json!({"name": "d", "lattice": {"kind": "slab", "width": 41, "layers": 10, "sides": "periodic"},
+               "rule": {"kind": "three_neighbour", "theta_deg": 45, "alpha": {"beta": {"a": 1e300, "b": 2, "lo": 0, "hi": 2}}},
+               "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 0, "fz": 1}]}, "samples": 3}),
+        "test",
+    )
+    .unwrap();
+    let e = mean_response::mean_coefs(&raw).expect_err("no mean coefficients");
+    assert!(e.to_string().contains("rule.alpha"), "{e}");
     // extreme but computable laws: a result, finite stability, no panic
     for a in [1e-300, 1e-20, 1e20, 1e150] {
         let sc = point_response(

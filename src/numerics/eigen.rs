@@ -148,5 +148,12 @@ mod tests {
         assert!(symmetric_tridiagonal_eigen(&mut [1.0, 2.0], &mut [0.5]).is_none());
         let mut d = [1.0, f64::NAN, 2.0];
         assert!(symmetric_tridiagonal_eigen(&mut d, &mut [0.5, 0.5, 0.0]).is_none());
+        // entries whose products overflow: the sweeps are bounded, so this ends (None or a
+        // result), it never loops or panics
+        for big in [1e308, f64::MAX, f64::INFINITY] {
+            let mut d = [-big, big, 0.5 * big];
+            let mut e = [big, big, 0.0];
+            let _ = symmetric_tridiagonal_eigen(&mut d, &mut e);
+        }
     }
 }

@@ -42,10 +42,15 @@ pub fn trollope_point_rays(
             ],
         )
     } else {
-        let half = |f: f64| format!("diagonal {{slope}}: {f:.3} of the load (along the contacts)");
         let (o, i) = (0.5 * (fz + fx / t), 0.5 * (fz - fx / t));
-        let share = |f: f64| if fz != 0.0 { f / fz } else { f };
-        (o, i, 0.0, [half(share(o)), half(share(i))])
+        let label = |f: f64| {
+            if fx == 0.0 {
+                "diagonal {slope}: half the load".to_string()
+            } else {
+                format!("diagonal {{slope}}: vertical {f:.3} (along the contacts)")
+            }
+        };
+        (o, i, 0.0, [label(o), label(i)])
     };
     let [l_out, l_in] = labels;
     PointRays {
