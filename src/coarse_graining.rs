@@ -62,7 +62,10 @@
 //! with 100 × 100 bins, 1.8 s with 100 × 3), a Gaussian kernel about 10 times. A requested
 //! field is limited to [`MAX_BINS`] bins (estimated before the run).
 //!
-//! When a scenario does not ask for a field, the engine still records a *sampled* field (32
+//! A **wedge** without `output.field` gets a default field of box bins ([`default_bins`]:
+//! [`DEFAULT_ROWS`] rows of about square bins), written to result.json and field.csv like a
+//! requested one (marked `default_bins`): every wedge gets its Coulomb verdict
+//! ([`coulomb`]). When a slab does not ask for a field, the engine still records a *sampled* field (32
 //! single layers spread over the lower three quarters of the pile, about 256 bins across) from
 //! which the comparison fits η and μ at negligible cost; it is not written to result.json.
 
@@ -74,6 +77,7 @@ use crate::rules::{Force, Kernel};
 use crate::scenario::{FieldKernel, Scenario};
 use thiserror::Error;
 
+pub mod coulomb;
 mod stress_field;
 pub use stress_field::StressField;
 
@@ -202,6 +206,35 @@ const CUTOFF2: f64 = 12.5;
 const SAMPLED_LAYERS: usize = 32;
 const SAMPLED_BINS: usize = 256;
 
+/// Rows of bins of a wedge's default field (fewer for piles under `DEFAULT_ROWS ×
+/// MIN_DEFAULT_BIN_LAYERS` layers).
+pub const DEFAULT_ROWS: usize = 20;
+
+/// Smallest number of layers of a default bin: smaller bins show grain-scale fluctuations of the
+/// mobilised angle (FPA at repose φ = 20°, 400 layers: bins of 5, 10, 20, 40 layers mobilise
+/// up to φ + 1.8°, + 0.47°, + 0.03°, − 0.01°).
+pub const MIN_DEFAULT_BIN_LAYERS: usize = 20;
+
+/// The default bins of a wedge without `output.field`: `max(⌈layers / DEFAULT_ROWS⌉,
+/// MIN_DEFAULT_BIN_LAYERS)` layers (at most `layers`) by the nearest whole number of grain
+/// spacings (at least one) to the same length, so that the bins are about square and the pile is
+/// [`DEFAULT_ROWS`] bins deep (at most `2χ·DEFAULT_ROWS` bins across its base) whatever its
+/// size, fewer for piles under 400 layers.
+pub fn default_bins(layers: usize, spacing: f64) -> (usize, usize) {
+    let bin_layers = layers
+        .div_ceil(DEFAULT_ROWS)
+        .max(MIN_DEFAULT_BIN_LAYERS)
+        .min(layers)
+        .max(1);
+    let cols = (bin_layers as f64 / spacing).round();
+    let bin_columns = if cols.is_finite() && cols >= 1.0 {
+        cols as usize
+    } else {
+        1
+    };
+    (bin_layers, bin_columns)
+}
+
 impl FieldAccumulator {
     /// The accumulator a scenario asks for, or the internal sample (see the module docs).
     pub(crate) fn for_scenario(sc: &Scenario, d: &Domain) -> Result<FieldAccumulator, FieldError> {
@@ -210,7 +243,15 @@ impl FieldAccumulator {
             d.parts.iter().map(|p| p.row(n).len()).sum::<usize>() * if d.aliased { 2 } else { 1 }
         };
         let widest = |_: &Domain| sites(0).max(sites(d.layers));
+        let wedge = matches!(sc.lattice, crate::scenario::LatticeSpec::Wedge { .. });
         Ok(match &sc.output.field {
+            None if wedge => {
+                let (bin_layers, bin_columns) = default_bins(d.layers, spacing);
+                let mut acc =
+                    FieldAccumulator::new(d, bin_layers, bin_columns, FieldKernel::Box, None, None);
+                acc.out.default_bins = true;
+                acc
+            }
             Some(f) => {
                 let rows = d.layers.div_ceil(f.bin_layers);
                 // rows grow linearly with depth in a wedge, so their mean width is the mean of
@@ -329,6 +370,7 @@ impl FieldAccumulator {
                 s[1] / per,
                 s[2] / per,
                 s[3] / area,
+                coulomb::mobilised_deg(s[1] / per, s[0] / per, s[2] / per),
             ]);
         }
         self.sums.clear();

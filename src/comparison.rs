@@ -98,7 +98,8 @@ pub struct ProfileComparison {
 /// η and μ fitted from the coarse-grained field, next to the predicted ones.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct OslFit {
-    /// `output.field`, or `sampled` (the internal sample of single layers).
+    /// `output.field`, `default` (a wedge's default bins) or `sampled` (the internal sample of
+    /// single layers).
     pub source: &'static str,
     /// Bins used.
     pub bins_used: usize,
@@ -220,7 +221,7 @@ pub struct FieldDeviation {
 /// The coarse-grained field against the continuum stress averaged over the same bins.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct FieldComparison {
-    /// `output.field` or `sampled`.
+    /// `output.field`, `default` or `sampled`.
     pub source: &'static str,
     /// Bins compared (those fully inside the pile).
     pub bins: usize,
@@ -286,11 +287,7 @@ pub fn compare_field(sc: &Valid, field: &StressField) -> Option<FieldComparison>
     };
     let (zz, xx, xz) = (field.sigma_zz(), field.sigma_xx(), field.sigma_xz());
     Some(FieldComparison {
-        source: if field.is_sampled() {
-            "sampled"
-        } else {
-            "output.field"
-        },
+        source: field.source(),
         bins: idx.len(),
         sigma_zz: dev(&|i| zz[i], &|s| s.szz),
         sigma_xx: dev(&|i| xx[i], &|s| s.sxx),
@@ -533,11 +530,7 @@ pub fn fit_osl(sc: &Scenario, field: &StressField) -> Option<OslFit> {
     };
     let model = sc.rule.osl_model().ok().flatten();
     Some(OslFit {
-        source: if field.is_sampled() {
-            "sampled"
-        } else {
-            "output.field"
-        },
+        source: field.source(),
         bins_used: rows.len(),
         bins_excluded: excluded,
         eta,

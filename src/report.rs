@@ -3,6 +3,7 @@
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
 use crate::arrays;
+use crate::coarse_graining::coulomb::{coulomb_verdict, CoulombVerdict};
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
 use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
@@ -97,9 +98,14 @@ pub struct ResultDoc {
     /// Noisy point-load responses: mean rays, predicted and measured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_response: Option<MeanResponseDoc>,
-    /// The coarse-grained stress field `output.field` asked for.
+    /// The coarse-grained stress field `output.field` asked for (or a wedge's default field,
+    /// marked `default_bins`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub field: Option<StressField>,
+    /// The Coulomb verdict on the coarse-grained field (every run with a field that is not the
+    /// internal sample: wedges always, slabs with `output.field`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coulomb: Option<CoulombVerdict>,
     /// Continuum predictions for the scenario (base profile on the base's x grid).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theory: Option<Theory>,
@@ -232,8 +238,12 @@ impl ResultDoc {
         };
         let theory = theory::predict(sc, &out.base.x).ok();
         let comparison = theory.as_ref().map(|t| comparison::compare(sc, out, t));
+        let field = out.field.clone().filter(|f| !f.is_sampled());
         ResultDoc {
-            field: out.field.clone().filter(|f| !f.is_sampled()),
+            coulomb: field
+                .as_ref()
+                .and_then(|f| coulomb_verdict(f, sc.material.as_ref())),
+            field,
             theory,
             comparison,
             forcelattice_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -399,6 +409,9 @@ impl ResultDoc {
         if let Some(c) = &self.comparison {
             s += &comparison_summary(c);
         }
+        if let Some(c) = &self.coulomb {
+            s += &coulomb_summary(c);
+        }
         let dg = &self.diagnostics;
         if let Some(t) = &dg.first_tensile {
             s += &format!(
@@ -424,6 +437,23 @@ impl ResultDoc {
         }
         s
     }
+}
+
+/// The Coulomb verdict's line, and its warning when the pile could not stand.
+fn coulomb_summary(c: &CoulombVerdict) -> String {
+    let verdict = match (c.friction_deg, c.admissible) {
+        (Some(phi), Some(true)) => format!("admissible for friction {phi} deg"),
+        (Some(phi), _) => format!("NOT admissible for friction {phi} deg"),
+        _ => "no material.friction_deg given".to_string(),
+    };
+    let mut s = format!(
+        "coulomb: max mobilised friction {:.2} deg at x = {:.1}, z = {:.1} ({} of {} bins counted); {verdict}\n",
+        c.max_mobilised_deg, c.x, c.z, c.counted_bins, c.bins
+    );
+    if let Some(w) = &c.warning {
+        s += &format!("warning: {w}\n");
+    }
+    s
 }
 
 /// The comparison's headline numbers, one line each.

@@ -113,6 +113,20 @@ pub struct Scenario {
     /// stop at the first one (`"forbid"`), or skip the per-layer check (`"unchecked"`).
     #[serde(default)]
     pub tension: TensionMode,
+    /// The granular material (its friction angle), for the Coulomb verdict on the
+    /// coarse-grained stress field (docs/physics.md, "Coulomb verdict").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialSpec>,
+}
+
+/// The granular material `material`: what the Coulomb verdict compares the mobilised friction
+/// angle with. Validated `0 < friction_deg < 90`.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// Internal friction angle φ in degrees (cohesionless Mohr–Coulomb material; for a poured
+    /// pile, its angle of repose).
+    pub friction_deg: f64,
 }
 
 /// How a run treats contact forces that would pull (cohesionless grains cannot).
@@ -536,6 +550,15 @@ impl Scenario {
         }
         if self.samples == 0 {
             return Err(invalid("samples", 0, "must be at least 1"));
+        }
+        if let Some(m) = &self.material {
+            if !(m.friction_deg.is_finite() && m.friction_deg > 0.0 && m.friction_deg < 90.0) {
+                return Err(invalid(
+                    "material.friction_deg",
+                    m.friction_deg,
+                    "must be a friction angle in degrees, 0 < friction_deg < 90",
+                ));
+            }
         }
         match &self.lattice {
             LatticeSpec::Slab { width, .. } => {

@@ -23,6 +23,7 @@ use std::fmt::Write as _;
 /// | [`SIGMA_XX`](Self::SIGMA_XX) `= 3` | σxx | force / length |
 /// | [`SIGMA_XZ`](Self::SIGMA_XZ) `= 4` | σxz | force / length |
 /// | [`FILL`](Self::FILL) `= 5` | fraction of the bin covered by grain cells | 1 |
+/// | [`MOBILISED_DEG`](Self::MOBILISED_DEG) `= 6` | mobilised friction angle φ_mob of the bin's stress ([`coulomb`](super::coulomb)) | degrees |
 ///
 /// The z bins hold different numbers of x bins (a wedge widens with depth), so the table is not
 /// reshaped to z × x. result.json keeps its layout: one list per column, named as in
@@ -41,13 +42,24 @@ pub struct StressField {
     pub bin_width: f64,
     /// Only these layers were observed (the comparison's internal sample), if not all.
     pub sampled_layers: Option<Vec<usize>>,
+    /// The bins are a wedge's default (no `output.field` was given; see
+    /// [`FieldAccumulator`](super::FieldAccumulator)'s module docs).
+    pub default_bins: bool,
     /// Bins × columns (see the type's docs); always `COLUMNS.len()` columns.
     bins: Array2<f64>,
 }
 
 impl StressField {
     /// Column names, in the order of axis 1 of [`StressField::bins`].
-    pub const COLUMNS: [&'static str; 6] = ["x", "z", "sigma_zz", "sigma_xx", "sigma_xz", "fill"];
+    pub const COLUMNS: [&'static str; 7] = [
+        "x",
+        "z",
+        "sigma_zz",
+        "sigma_xx",
+        "sigma_xz",
+        "fill",
+        "mobilised_deg",
+    ];
     /// Column of the bin centre x.
     pub const X: usize = 0;
     /// Column of the bin centre depth z.
@@ -60,6 +72,8 @@ impl StressField {
     pub const SIGMA_XZ: usize = 4;
     /// Column of the covered fraction.
     pub const FILL: usize = 5;
+    /// Column of the mobilised friction angle in degrees.
+    pub const MOBILISED_DEG: usize = 6;
 
     /// An empty field (no bins yet).
     pub(super) fn empty(
@@ -77,6 +91,7 @@ impl StressField {
             sigma,
             bin_width,
             sampled_layers,
+            default_bins: false,
             bins: Array2::zeros((0, Self::COLUMNS.len())),
         }
     }
@@ -133,6 +148,26 @@ impl StressField {
         self.column(Self::FILL)
     }
 
+    /// Mobilised friction angle per bin, degrees ([`super::coulomb::mobilised_deg`]).
+    pub fn mobilised_deg(&self) -> ArrayView1<'_, f64> {
+        self.column(Self::MOBILISED_DEG)
+    }
+
+    /// Depth interval `[top, bottom)` of bin `i` (its layers' bonds: `bin_layers` layers, fewer
+    /// in the last row).
+    pub fn z_range(&self, i: usize) -> (f64, f64) {
+        let l = self.bin_layers as f64;
+        let z = self.bins[[i, Self::Z]];
+        let top = (z / l).floor() * l;
+        (top, 2.0 * z - top)
+    }
+
+    /// Area of bin `i` (bin width × its layers).
+    pub fn bin_area(&self, i: usize) -> f64 {
+        let (a, b) = self.z_range(i);
+        self.bin_width * (b - a)
+    }
+
     /// Number of bins.
     pub fn len(&self) -> usize {
         self.bins.nrows()
@@ -141,6 +176,18 @@ impl StressField {
     /// True if no bin was recorded.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Where the bins come from: `"output.field"` (requested), `"default"` (a wedge's default
+    /// bins) or `"sampled"` (the internal sample).
+    pub fn source(&self) -> &'static str {
+        if self.is_sampled() {
+            "sampled"
+        } else if self.default_bins {
+            "default"
+        } else {
+            "output.field"
+        }
     }
 
     /// Whether this is the internal sample rather than a requested field.
@@ -155,7 +202,8 @@ impl StressField {
         (x - h, x + h)
     }
 
-    /// CSV: a comment header, then `x,z,sigma_zz,sigma_xx,sigma_xz,fill`, one row per bin.
+    /// CSV: a comment header, then `x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg`, one row
+    /// per bin (`NaN` where the angle is undefined).
     pub fn csv(&self) -> String {
         let mut s = format!(
             "# forcelattice coarse-grained stress field: sigma_ab = (1/A) sum f_a l_b over the contacts in each bin; bins of {} layers x {} columns (width {}), kernel {:?}\n",
@@ -178,7 +226,9 @@ impl StressField {
 /// result.json's layout: the settings, then one list per column.
 impl Serialize for StressField {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let optional = usize::from(self.sigma.is_some()) + usize::from(self.is_sampled());
+        let optional = usize::from(self.sigma.is_some())
+            + usize::from(self.is_sampled())
+            + usize::from(self.default_bins);
         let mut m = s.serialize_struct("StressField", 4 + optional + Self::COLUMNS.len())?;
         m.serialize_field("bin_layers", &self.bin_layers)?;
         m.serialize_field("bin_columns", &self.bin_columns)?;
@@ -191,6 +241,11 @@ impl Serialize for StressField {
         match &self.sampled_layers {
             Some(v) => m.serialize_field("sampled_layers", v)?,
             None => m.skip_field("sampled_layers")?,
+        }
+        if self.default_bins {
+            m.serialize_field("default_bins", &true)?;
+        } else {
+            m.skip_field("default_bins")?;
         }
         for (c, name) in Self::COLUMNS.iter().enumerate() {
             m.serialize_field(name, &List(&self.column(c)))?;
