@@ -8,6 +8,7 @@
 //! | `response.svg` | point-load response | depth × x heat map of σzz with the predicted characteristic rays |
 //! | `response_sigma_zz.csv` | point-load response | the heat map's data |
 //! | `force_histogram.svg` | `output.force_histogram` | P(v) with the theory curve where one exists |
+//! | `coulomb.svg` | wedges (every wedge has a field) | the mobilised friction angle per bin, its break at `material.friction_deg`, the outer sectors ([`coulomb`]) |
 //!
 //! A *point-load response* is a scenario with weightless grains (`grain_weight = 0`), no
 //! overload and exactly one point load. Its heat map needs σzz at many depths: the run records up
@@ -37,6 +38,8 @@ use svgplot::{
     heatmap, histogram_plot, line_plot, Axis, ColorScale, Heatmap, Histogram, LinePlot, PlotError,
     Ray, Series, PALETTE,
 };
+
+mod coulomb;
 
 /// Most depths recorded for the response heat map.
 pub const HEATMAP_LAYERS: usize = 200;
@@ -373,6 +376,9 @@ pub fn write_pictures(
     }
     if let Some(h) = ens.histogram {
         files.push(force_histogram_plot(dir, sc, h)?);
+    }
+    if let Some(f) = out.field.as_ref().filter(|f| !f.is_sampled()) {
+        files.extend(coulomb::coulomb_plot(dir, sc, f)?);
     }
     Ok(files)
 }

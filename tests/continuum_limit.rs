@@ -1040,9 +1040,10 @@ fn every_run_reports_theory_and_comparison() {
         assert!(r["field"].get(key).is_some(), "field.{key}");
     }
     let csv = std::fs::read_to_string(out.join("field.csv")).unwrap();
+    // the original columns in their order, then the mobilised friction angle (issue 14)
     assert!(csv
         .lines()
-        .any(|l| l == "x,z,sigma_zz,sigma_xx,sigma_xz,fill"));
+        .any(|l| l == "x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg"));
     // without output.field: no field section, but the fit from the internal sample
     let out2 = tempdir("continuum-run2");
     let st = std::process::Command::new(bin())
@@ -1073,10 +1074,13 @@ fn every_run_reports_theory_and_comparison() {
         2
     );
     assert!(r["theory"]["three_neighbour"]["c0"].as_f64().unwrap() > 0.0);
-    // the theory command prints the predictions without running
+    // the theory command prints the predictions without running (of the 45°/15° poured wedge,
+    // the bundled poured_wedge.json before it became the FPA pile at repose)
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/poured_wedge_45_15.json");
     let st = std::process::Command::new(bin())
         .arg("theory")
-        .arg(scen.join("poured_wedge.json"))
+        .arg(&fixture)
         .output()
         .unwrap();
     assert!(

@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 /// A coarse-grained stress field: one row per bin, the rows of z bins from the top, each from
 /// low to high x.
 ///
-/// The bins form a table [`StressField::bins`] of shape `(len, 6)`: axis 0 the bin, axis 1 the
+/// The bins form a table [`StressField::bins`] of shape `(len, 7)`: axis 0 the bin, axis 1 the
 /// column, in the order of [`StressField::COLUMNS`] (the columns of `field.csv`):
 ///
 /// | index | column | unit |
@@ -106,7 +106,7 @@ impl StressField {
         self.bins = Array2::from_shape_vec((n, c), flat).unwrap_or_else(|_| Array2::zeros((0, c)));
     }
 
-    /// The table of bins: shape `(len, 6)`, axis 0 the bin, axis 1 the column (see the type's
+    /// The table of bins: shape `(len, 7)`, axis 0 the bin, axis 1 the column (see the type's
     /// docs), row-major.
     pub fn bins(&self) -> &Array2<f64> {
         &self.bins
@@ -277,14 +277,15 @@ mod tests {
         sigma_xx: Vec<f64>,
         sigma_xz: Vec<f64>,
         fill: Vec<f64>,
+        mobilised_deg: Vec<f64>,
     }
 
     /// Three bins: bin `i` has column `c` equal to `10 i + c + 0.5` (fill: 1 − 0.25 i).
-    fn bins() -> Vec<[f64; 6]> {
+    fn bins() -> Vec<[f64; 7]> {
         (0..3)
             .map(|i| {
                 let v = |c: usize| 10.0 * i as f64 + c as f64 + 0.5;
-                [v(0), v(1), v(2), v(3), v(4), 1.0 - 0.25 * i as f64]
+                [v(0), v(1), v(2), v(3), v(4), 1.0 - 0.25 * i as f64, v(6)]
             })
             .collect()
     }
@@ -310,11 +311,13 @@ mod tests {
             sigma_xx: col(3),
             sigma_xz: col(4),
             fill: col(5),
+            mobilised_deg: col(6),
         }
     }
 
     /// result.json keeps its layout: the same JSON, byte for byte, with and without the
-    /// optional settings.
+    /// optional settings (the columns of the old layout in their order, the mobilised angle
+    /// appended at the end).
     #[test]
     fn json_is_the_old_layout() {
         for (sigma, sampled) in [(None, None), (Some(0.7), Some(vec![3, 9]))] {
@@ -346,6 +349,7 @@ mod tests {
             assert_eq!(f.sigma_xx()[i], b[3]);
             assert_eq!(f.sigma_xz()[i], b[4]);
             assert_eq!(f.fill()[i], b[5]);
+            assert_eq!(f.mobilised_deg()[i], b[6]);
         }
         let consts = [
             StressField::X,
@@ -354,13 +358,14 @@ mod tests {
             StressField::SIGMA_XX,
             StressField::SIGMA_XZ,
             StressField::FILL,
+            StressField::MOBILISED_DEG,
         ];
-        assert_eq!(consts, [0, 1, 2, 3, 4, 5]);
+        assert_eq!(consts, [0, 1, 2, 3, 4, 5, 6]);
         let csv = f.csv();
         let lines: Vec<&str> = csv.lines().skip(1).collect();
-        assert_eq!(lines[0], "x,z,sigma_zz,sigma_xx,sigma_xz,fill");
-        assert_eq!(lines[1], "0.5,1.5,2.5,3.5,4.5,1");
-        assert_eq!(lines[3], "20.5,21.5,22.5,23.5,24.5,0.5");
+        assert_eq!(lines[0], "x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg");
+        assert_eq!(lines[1], "0.5,1.5,2.5,3.5,4.5,1,6.5");
+        assert_eq!(lines[3], "20.5,21.5,22.5,23.5,24.5,0.5,26.5");
         assert_eq!(f.x_range(1), (10.5 - 1.05, 10.5 + 1.05));
     }
 }

@@ -90,6 +90,7 @@
 #![deny(missing_docs)]
 
 mod axis;
+mod binmap;
 mod chart;
 mod clip;
 mod colorbar;
@@ -115,6 +116,7 @@ mod write;
 mod testutil;
 
 pub use axis::Axis;
+pub use binmap::{bin_map, BinMap, Cell, Polyline};
 pub use colormap::ColorScale;
 pub use error::PlotError;
 pub use heatmap::{heatmap, Heatmap};
