@@ -45,7 +45,10 @@ fn wedge(rule: Value, chi: f64, construction: &str, layers: usize) -> Valid {
 fn verdict_and_field(sc: &Valid) -> (CoulombVerdict, StressField) {
     let out = propagate(sc).unwrap();
     let doc = ResultDoc::new(sc, &out, 0.0, 1);
-    (doc.coulomb.expect("a wedge has a verdict"), doc.field.expect("a wedge has a field"))
+    (
+        doc.coulomb.expect("a wedge has a verdict"),
+        doc.field.expect("a wedge has a field"),
+    )
 }
 
 /// Mobilised angles of the full bins lying wholly in the outer sector of one side: between the
@@ -137,10 +140,16 @@ fn fpa_at_repose_mobilises_at_most_phi_and_phi_in_its_outer_sector() {
 #[test]
 fn outer_sector_formula_is_the_continuum_solution() {
     let cases = [
-        (OslModel::new(1.0, -2.0 * (25.0 * DEG).tan()), 1.0 / (25.0 * DEG).tan()),
+        (
+            OslModel::new(1.0, -2.0 * (25.0 * DEG).tan()),
+            1.0 / (25.0 * DEG).tan(),
+        ),
         (OslModel::new((30.0 * DEG).tan().powi(2), 0.0), 3f64.sqrt()),
         (
-            OslModel::new((45.0 * DEG).tan() * (15.0 * DEG).tan(), (15.0 * DEG).tan() - 1.0),
+            OslModel::new(
+                (45.0 * DEG).tan() * (15.0 * DEG).tan(),
+                (15.0 * DEG).tan() - 1.0,
+            ),
             3f64.sqrt(),
         ),
         (OslModel::new(0.5, 0.3), 2.0),
@@ -153,7 +162,10 @@ fn outer_sector_formula_is_the_continuum_solution() {
                 let x = lp + u * (chi - lp);
                 let s = wedge_stress(&m, c, chi, 1.0, x, 1.0).unwrap();
                 let got = mobilised_deg(s.sxx, s.szz, s.sxz);
-                assert!((got - want).abs() < 1e-9, "{m:?} {c:?} u={u}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "{m:?} {c:?} u={u}: {got} vs {want}"
+                );
             }
         }
     }
@@ -165,7 +177,10 @@ fn outer_sector_formula_is_the_continuum_solution() {
     );
     assert!((poured - 45.0).abs() < 1e-9, "{poured}");
     let sieved = outer_sector_mobilised_deg(1.0 / 3.0, 0.0, 3f64.sqrt());
-    assert!((sieved - (1.0 / 3f64.sqrt()).asin() / DEG).abs() < 1e-9, "{sieved}");
+    assert!(
+        (sieved - (1.0 / 3f64.sqrt()).asin() / DEG).abs() < 1e-9,
+        "{sieved}"
+    );
 }
 
 /// The lattice's outer sectors mobilise the angle of the formula, for asymmetric and symmetric
@@ -174,10 +189,26 @@ fn outer_sector_formula_is_the_continuum_solution() {
 fn lattice_outer_sector_follows_the_formula() {
     let t = |d: f64| (d * DEG).tan();
     let cases = [
-        (json!({"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}), 3f64.sqrt(), "poured"),
-        (json!({"kind": "asymmetric", "theta_left_deg": 40, "theta_right_deg": 25}), 2.0, "poured"),
-        (json!({"kind": "asymmetric", "theta_left_deg": 35, "theta_right_deg": 20}), 2.0, "sieved"),
-        (json!({"kind": "symmetric", "theta_deg": 30}), 3f64.sqrt(), "sieved"),
+        (
+            json!({"kind": "asymmetric", "theta_left_deg": 45, "theta_right_deg": 15}),
+            3f64.sqrt(),
+            "poured",
+        ),
+        (
+            json!({"kind": "asymmetric", "theta_left_deg": 40, "theta_right_deg": 25}),
+            2.0,
+            "poured",
+        ),
+        (
+            json!({"kind": "asymmetric", "theta_left_deg": 35, "theta_right_deg": 20}),
+            2.0,
+            "sieved",
+        ),
+        (
+            json!({"kind": "symmetric", "theta_deg": 30}),
+            3f64.sqrt(),
+            "sieved",
+        ),
         (json!({"kind": "symmetric", "theta_deg": 20}), 2.0, "sieved"),
     ];
     for (rule, chi, construction) in cases {
@@ -206,8 +237,14 @@ fn lattice_outer_sector_follows_the_formula() {
         let left_edge = if construction == "poured" { -lp } else { lm };
         let mr = median(outer_sector(&field, lp, 1.0));
         let ml = median(outer_sector(&field, left_edge, -1.0));
-        assert!((mr - right).abs() < 0.2, "{rule} right: lattice {mr}, formula {right}");
-        assert!((ml - left).abs() < 0.2, "{rule} left: lattice {ml}, formula {left}");
+        assert!(
+            (mr - right).abs() < 0.2,
+            "{rule} right: lattice {mr}, formula {right}"
+        );
+        assert!(
+            (ml - left).abs() < 0.2,
+            "{rule} left: lattice {ml}, formula {left}"
+        );
         // the outer sector is where the pile mobilises most for these rules
         let most = right.max(left);
         assert!(
@@ -232,7 +269,11 @@ fn a_pile_that_cannot_stand_is_a_warning() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let stdout = String::from_utf8_lossy(&st.stdout);
     assert!(
         stdout.contains("NOT admissible for friction 30 deg")
@@ -269,7 +310,14 @@ fn a_pile_that_cannot_stand_is_a_warning() {
     let st = Command::new(bin())
         .arg("run")
         .arg(&fixture)
-        .args(["--no-plots", "--set", "lattice.layers=100", "--set", "output.profiles=[]", "--out"])
+        .args([
+            "--no-plots",
+            "--set",
+            "lattice.layers=100",
+            "--set",
+            "output.profiles=[]",
+            "--out",
+        ])
         .arg(&out2)
         .output()
         .unwrap();
@@ -296,7 +344,11 @@ fn the_column_is_the_mobilised_angle_of_the_bins_stress() {
         partial += usize::from(f.fill()[i] < 0.5);
     }
     assert!(partial > 0, "the surface cuts some bins");
-    assert_eq!(v.counted_bins + partial, v.bins, "only the partial bins are left out");
+    assert_eq!(
+        v.counted_bins + partial,
+        v.bins,
+        "only the partial bins are left out"
+    );
 }
 
 /// Slabs get a verdict only with `output.field`; the material is validated.
@@ -351,7 +403,11 @@ fn every_bundled_scenario_can_stand_or_says_why_not() {
                 checked += 1;
             }
             None => {
-                assert!(!wedge, "{}: a wedge must declare its material", path.display());
+                assert!(
+                    !wedge,
+                    "{}: a wedge must declare its material",
+                    path.display()
+                );
                 assert!(
                     sc.description.contains("Coulomb verdict: not applicable"),
                     "{}",

@@ -363,7 +363,10 @@ mod tests {
         assert_eq!(consts, [0, 1, 2, 3, 4, 5, 6]);
         let csv = f.csv();
         let lines: Vec<&str> = csv.lines().skip(1).collect();
-        assert_eq!(lines[0], "x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg");
+        assert_eq!(
+            lines[0],
+            "x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg"
+        );
         assert_eq!(lines[1], "0.5,1.5,2.5,3.5,4.5,1,6.5");
         assert_eq!(lines[3], "20.5,21.5,22.5,23.5,24.5,0.5,26.5");
         assert_eq!(f.x_range(1), (10.5 - 1.05, 10.5 + 1.05));

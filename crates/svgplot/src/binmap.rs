@@ -86,7 +86,11 @@ const WARM: [Rgb; 3] = [
 const GREY: Rgb = Rgb(0xcc, 0xcc, 0xcc);
 
 fn ramp(anchors: &[Rgb; 3], t: f64) -> Rgb {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     if t <= 0.5 {
         Rgb::lerp(anchors[0], anchors[1], 2.0 * t)
     } else {
@@ -146,7 +150,10 @@ impl BinMap<'_> {
             }
         }
         for l in &self.lines {
-            if l.points.iter().any(|(x, z)| !(x.is_finite() && z.is_finite())) {
+            if l.points
+                .iter()
+                .any(|(x, z)| !(x.is_finite() && z.is_finite()))
+            {
                 return Err(PlotError::NonFinite {
                     what: format!("bin map line `{}`", l.name),
                 });
@@ -159,7 +166,11 @@ impl BinMap<'_> {
         let drawn: Vec<&Cell> = self.cells.iter().filter(|c| c.value.is_finite()).collect();
         let xmin = drawn.iter().map(|c| c.x0).fold(f64::INFINITY, f64::min);
         let xmax = drawn.iter().map(|c| c.x1).fold(f64::NEG_INFINITY, f64::max);
-        let zmin = drawn.iter().map(|c| c.z0).fold(f64::INFINITY, f64::min).min(0.0);
+        let zmin = drawn
+            .iter()
+            .map(|c| c.z0)
+            .fold(f64::INFINITY, f64::min)
+            .min(0.0);
         let zmax = drawn.iter().map(|c| c.z1).fold(f64::NEG_INFINITY, f64::max);
         let (w, h) = (self.width as f64, self.height as f64);
         // Layout: [z labels | map | colour bar | legend]; x and depth are scaled separately to
@@ -358,10 +369,7 @@ impl BinMap<'_> {
                     ""
                 };
                 (
-                    format!(
-                        r#"stroke="{}" stroke-width="1.8"{dash}"#,
-                        l.color.hex()
-                    ),
+                    format!(r#"stroke="{}" stroke-width="1.8"{dash}"#, l.color.hex()),
                     l.name.clone(),
                 )
             })
@@ -467,7 +475,10 @@ mod tests {
         let cells_g = cells_g.split("</g>").next().unwrap();
         assert_eq!(cells_g.matches("<rect").count(), 2);
         let above = svg.split("binmap-above").nth(1).unwrap();
-        assert_eq!(above.split("</g>").next().unwrap().matches("<rect").count(), 1);
+        assert_eq!(
+            above.split("</g>").next().unwrap().matches("<rect").count(),
+            1
+        );
         assert!(svg.contains("binmap-threshold"));
     }
 
