@@ -177,7 +177,7 @@ impl BinMap<'_> {
         // fill the map (the caller says in the axis label if depth is stretched).
         let (left, top, bottom_pad) = (70.0, 40.0, 90.0);
         let legend_w = if self.lines.is_empty() { 0.0 } else { 250.0 };
-        let right_block = 95.0 + legend_w;
+        let right_block = 120.0 + legend_w;
         let (aw, ah) = (w - left - right_block, h - top - bottom_pad);
         let (dx, dz) = (xmax - xmin, zmax - zmin);
         let (sx, sz) = (aw / dx, ah / dz);
@@ -295,7 +295,7 @@ impl BinMap<'_> {
         );
         self.colorbar(&mut s, left + pw + 25.0, top, ph);
         if !self.lines.is_empty() {
-            self.legend(&mut s, left + pw + 110.0, top);
+            self.legend(&mut s, left + pw + 135.0, top);
         }
         s += "</svg>\n";
         s
@@ -341,9 +341,9 @@ impl BinMap<'_> {
                 s,
                 r##"<line class="binmap-threshold" x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="#000000" stroke-width="2.5"/><text x="{}" y="{}" font-size="11" font-weight="bold">{}</text>"##,
                 x - 4.0,
-                x + bw + 4.0,
-                x + bw + 6.0,
-                y - 5.0,
+                x + bw + 26.0,
+                x + bw + 29.0,
+                y + 4.0,
                 esc(&self.threshold_label)
             );
         }
