@@ -1,5 +1,12 @@
-//! Files on disk: the one atomic writer (temporary file + rename), the output-directory claim
-//! and the names of the files a run writes.
+//! Files on disk: the names of the files a run writes, the one atomic file writer (temporary file
+//! + rename) and, in [`claim`], the exclusive claim on an output directory and the staged,
+//! all-or-nothing replacement of its contents. Every file operation goes through this module and
+//! first calls [`fault::op`], the test suite's fault-injection hook.
+
+pub mod claim;
+pub mod fault;
+
+pub use claim::{Intent, OutputClaim, Staging};
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -49,50 +56,145 @@ pub enum WriteError {
     /// The same as [`WriteError::Exists`], for `merge` (whose `--out` is always given).
     #[error("output directory {0} already holds a result.json; pass --overwrite to replace it")]
     ExistsMerge(PathBuf),
+    /// The same as [`WriteError::Exists`], for `sweep`.
+    #[error("output directory {0} already holds a sweep.json; pass --overwrite to replace it or choose another --out")]
+    ExistsSweep(PathBuf),
+    /// The output directory holds the checkpoint of an unfinished ensemble run.
+    #[error("output directory {0} holds the checkpoint.json of an unfinished ensemble run: continue it with `forcelattice run --resume {0}`, or pass --overwrite to discard it")]
+    Unfinished(PathBuf),
+    /// Another process holds the output directory's lock.
+    #[error("output directory {dir} is in use by another forcelattice process (pid {pid}, lock file {lock}); wait for it to finish or choose another --out. If no such process is running, remove {lock}")]
+    Busy {
+        /// The output directory.
+        dir: PathBuf,
+        /// The lock file.
+        lock: PathBuf,
+        /// The process recorded in the lock file.
+        pid: u32,
+    },
+    /// The output directory holds something forcelattice did not write.
+    #[error("output directory {dir} holds {entry}, which forcelattice did not write: results replace the directory as a whole, so choose a new or empty --out")]
+    Foreign {
+        /// The output directory.
+        dir: PathBuf,
+        /// The entry that is not a result file.
+        entry: String,
+    },
+    /// The path cannot be an output directory.
+    #[error("{0} cannot be an output directory: it must name a directory below an existing or creatable parent")]
+    BadDir(PathBuf),
 }
 
-/// May results be written into `dir`? Not when it already holds a result.json and `overwrite`
-/// is off ([`WriteError::Exists`]).
-pub fn claim_output_dir(dir: &Path, overwrite: bool) -> Result<(), WriteError> {
-    if dir.join(RESULT).exists() && !overwrite {
-        return Err(WriteError::Exists(dir.to_path_buf()));
+/// The [`WriteError::Io`] of `path`.
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
+    move |source| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
     }
-    Ok(())
 }
 
 /// Create `dir` and its parents.
 pub fn create_dir(dir: &Path) -> Result<(), WriteError> {
-    std::fs::create_dir_all(dir).map_err(|e| WriteError::Io {
-        path: dir.to_path_buf(),
-        source: e,
-    })
+    fault::op();
+    std::fs::create_dir_all(dir).map_err(io_err(dir))
+}
+
+/// Write `bytes` to a new file `path` (created or truncated) and sync it: for files inside a
+/// staging directory, which no reader sees until it is committed.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    fault::op();
+    let mut f = std::fs::File::create(path).map_err(io_err(path))?;
+    fault::op();
+    f.write_all(bytes).map_err(io_err(path))?;
+    fault::op();
+    f.sync_all().map_err(io_err(path))
 }
 
 /// Write `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
+/// The temporary is removed when anything fails.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let tmp = write_temp(path, bytes)?;
-    commit(&tmp, path)
+    commit(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// The hidden temporary beside `path`: `.NAME.tmp.PID`.
+pub fn temp_name(path: &Path) -> PathBuf {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    dir.join(format!(".{name}.tmp.{}", std::process::id()))
 }
 
 /// Write `bytes` to a temporary file beside `path` (synced to disk); [`commit`] renames it.
+/// On failure (a full disk, say) the temporary is removed again.
 pub fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf, WriteError> {
-    let io = |e| WriteError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(bytes).map_err(io)?;
-    f.sync_all().map_err(io)?;
-    Ok(tmp)
+    let tmp = temp_name(path);
+    match write_file(&tmp, bytes) {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(match e {
+                WriteError::Io { source, .. } => WriteError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                },
+                e => e,
+            })
+        }
+    }
 }
 
 /// Move a temporary file written by [`write_temp`] into place (atomic on one file system).
 pub fn commit(tmp: &Path, path: &Path) -> Result<(), WriteError> {
-    std::fs::rename(tmp, path).map_err(|e| WriteError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })
+    rename(tmp, path)
+}
+
+/// Rename `from` to `to` (atomic on one file system; replaces a file `to`).
+pub fn rename(from: &Path, to: &Path) -> Result<(), WriteError> {
+    fault::op();
+    std::fs::rename(from, to).map_err(io_err(to))
+}
+
+/// Remove the file `path`; a file already gone is not an error.
+pub fn remove_file(path: &Path) -> Result<(), WriteError> {
+    fault::op();
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_err(path)(e)),
+        _ => Ok(()),
+    }
+}
+
+/// Remove the directory `dir` and everything in it, one counted operation per entry; a
+/// directory already gone is not an error.
+pub fn remove_tree(dir: &Path) -> Result<(), WriteError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io_err(dir)(e)),
+    };
+    for e in entries {
+        let e = e.map_err(io_err(dir))?;
+        let p = e.path();
+        if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
+            remove_tree(&p)?;
+        } else {
+            remove_file(&p)?;
+        }
+    }
+    fault::op();
+    match std::fs::remove_dir(dir) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_err(dir)(e)),
+        _ => Ok(()),
+    }
+}
+
+/// Flush the directory entry of `dir` to disk (after renames in it); best effort where the
+/// platform cannot open a directory.
+pub fn sync_dir(dir: &Path) -> Result<(), WriteError> {
+    fault::op();
+    if let Ok(f) = std::fs::File::open(dir) {
+        let _ = f.sync_all();
+    }
+    Ok(())
 }

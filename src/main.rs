@@ -77,20 +77,30 @@ struct Run {
     /// Continue the interrupted ensemble run whose checkpoint is in DIR (give no scenario, --set or --shard with it). Example: --resume out/long_ensemble
     #[arg(long, value_name = "DIR")]
     resume: Option<PathBuf>,
-    /// Seconds between checkpoints (DIR/checkpoint.json) of an ensemble run. Example: --checkpoint-every 300
-    #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
-    checkpoint_every: f64,
+    /// Seconds between checkpoints (DIR/checkpoint.json) of an ensemble run, from 0 to 1e9. Example: --checkpoint-every 300
+    #[arg(long, default_value = "30", value_name = "SECONDS", value_parser = parse_seconds)]
+    checkpoint_every: Duration,
     /// Run even if the estimated time, memory or output size is above the limits. Example: --force
     #[arg(long)]
     force: bool,
 }
 
+/// `--checkpoint-every`: a finite number of seconds in `0..=1e9` (clap reports anything else).
+fn parse_seconds(s: &str) -> Result<Duration, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if !(0.0..=1e9).contains(&v) {
+        return Err(format!("{s} seconds is not in 0 ..= 1e9"));
+    }
+    Duration::try_from_secs_f64(v).map_err(|e| e.to_string())
+}
+
 fn run(a: Run) -> Result<String> {
-    let every = Duration::try_from_secs_f64(a.checkpoint_every).map_err(|_| {
-        anyhow::anyhow!("--checkpoint-every must be a number of seconds from 0 to 1e19")
-    })?;
+    let every = a.checkpoint_every;
     if let Some(dir) = a.resume {
-        if a.scenario.is_some() || !a.set.is_empty() || a.shard.is_some() {
+        if a.scenario.is_some() || !a.set.is_empty() || a.shard.is_some() || a.out.is_some() {
             return Err(AppError::ResumeConflict(dir).into());
         }
         let opts = ResumeOptions {

@@ -6,7 +6,9 @@ use crate::arrays;
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
 use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
-use crate::io::{commit, create_dir, write_temp, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT};
+use crate::io::{
+    write_file, Intent, OutputClaim, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT,
+};
 use crate::scenario::Valid;
 use crate::theory::{self, Theory};
 use ndarray::Array1;
@@ -175,6 +177,10 @@ pub struct EnsembleFacts {
     pub walls_stderr: Option<[f64; 4]>,
     /// How the statistics were reduced.
     pub reduction: &'static str,
+    /// Set only for a `merge --partial` whose shards miss some realisations: the realisation
+    /// ranges the means are over (the result is partial).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub partial_ranges: Option<Vec<[u64; 2]>>,
 }
 
 /// The pooled distribution P(v) of v = load / mean load over one layer and the ensemble.
@@ -292,6 +298,7 @@ impl ResultDoc {
             max_conservation_residual: e.max_residual,
             walls_stderr: e.walls_stderr,
             reduction: "exact 128-bit fixed-point sums: identical for any thread count, shard split or resume",
+            partial_ranges: None,
         });
         if let (Some(measured), Some(centre)) = (&e.rays, crate::ensemble::response_centre(sc)) {
             if let Ok(exact) = crate::mean_response::exact_mean(sc) {
@@ -497,28 +504,34 @@ pub fn profile_csv(p: &Profile) -> String {
     s
 }
 
-/// Write result.json and a CSV per profile into `dir` (created if needed); returns the files
-/// written.
+/// Write result.json and the CSV tables into `dir` as one transaction: `dir` is claimed (a
+/// second writer fails, an existing result.json is kept without `overwrite`), the files are
+/// staged beside it and replace its contents in one step (see [`crate::io::claim`]).
 pub fn write_result(
     dir: &Path,
     doc: &ResultDoc,
     overwrite: bool,
 ) -> Result<Vec<PathBuf>, ReportError> {
-    create_dir(dir)?;
-    crate::io::claim_output_dir(dir, overwrite)?;
-    let result = dir.join(RESULT);
-    // Every file is written to a temporary first and all are renamed at the end, result.json last:
-    // an interrupted run leaves the old files or the new ones (never a truncated file), and the
-    // window in which they are mixed is a few renames long. Temporaries of a killed run stay behind
-    // as hidden `.NAME.tmp.PID` files.
-    let mut written = Vec::new();
-    let mut staged = vec![(
-        write_temp(&dir.join(BASE_CSV), profile_csv(&doc.base).as_bytes())?,
-        dir.join(BASE_CSV),
-    )];
+    let claim = OutputClaim::acquire(dir, Intent::Run { overwrite })?;
+    let stage = claim.stage()?;
+    let names = write_result_files(stage.path(), doc)?;
+    stage.commit()?;
+    Ok(names
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| dir.join(n))
+        .collect())
+}
+
+/// Write result.json and the CSV tables into the (staging) directory `dir`, result.json last,
+/// and return their paths there. Plain writes: nobody reads a staging directory.
+pub fn write_result_files(dir: &Path, doc: &ResultDoc) -> Result<Vec<PathBuf>, ReportError> {
+    let mut written = vec![dir.join(BASE_CSV)];
+    write_file(&dir.join(BASE_CSV), profile_csv(&doc.base).as_bytes())?;
     for p in &doc.profiles {
         let path = dir.join(crate::io::profile_csv_name(p.layer));
-        staged.push((write_temp(&path, profile_csv(p).as_bytes())?, path));
+        write_file(&path, profile_csv(p).as_bytes())?;
+        written.push(path);
     }
     if let Some(h) = &doc.force_histogram {
         // Plain header row; the totals repeat on every row so the file stands alone.
@@ -528,34 +541,33 @@ pub fn write_result(
             let t = h
                 .theory
                 .as_ref()
-                .map(|t| t[j].to_string())
+                .and_then(|t| t.get(j))
+                .map(|t| t.to_string())
                 .unwrap_or_default();
+            let (lo, hi) = (h.edges.get(j), h.edges.get(j + 1));
             s += &format!(
                 "{},{},{},{},{},{},{},{},{}\n",
                 h.layer,
-                h.edges[j],
-                h.edges[j + 1],
+                lo.copied().unwrap_or(f64::NAN),
+                hi.copied().unwrap_or(f64::NAN),
                 h.counts[j],
-                h.density[j],
+                h.density.get(j).copied().unwrap_or(f64::NAN),
                 t,
                 h.total,
                 h.overflow,
                 h.negative
             );
         }
-        write_atomic(&dir.join(FORCE_HISTOGRAM_CSV), s.as_bytes())?;
+        write_file(&dir.join(FORCE_HISTOGRAM_CSV), s.as_bytes())?;
         written.push(dir.join(FORCE_HISTOGRAM_CSV));
     }
     if let Some(f) = &doc.field {
-        write_atomic(&dir.join(FIELD_CSV), f.csv().as_bytes())?;
+        write_file(&dir.join(FIELD_CSV), f.csv().as_bytes())?;
         written.push(dir.join(FIELD_CSV));
     }
     let json = serde_json::to_vec_pretty(doc)?;
-    staged.push((write_temp(&result, &json)?, result));
-    for (tmp, path) in &staged {
-        commit(tmp, path)?;
-    }
-    written.extend(staged.into_iter().map(|(_, path)| path));
+    write_file(&dir.join(RESULT), &json)?;
+    written.push(dir.join(RESULT));
     Ok(written)
 }
 

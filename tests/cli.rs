@@ -392,17 +392,20 @@ fn the_library_run_writes_what_the_command_line_writes() {
 
 #[test]
 fn a_checkpoint_interval_that_is_not_a_duration_is_refused_not_a_panic() {
-    for every in ["inf", "NaN", "1e300"] {
+    // a usage error, reported by clap (exit status 2) before anything runs
+    for every in ["inf", "NaN", "1e300", "-1", "-inf", "1e10", "abc", ""] {
         let out = tempdir("checkpoint_every");
         let st = Command::new(bin())
             .arg("run")
             .arg(scenario_path("noisy_angle.json"))
-            .args(["--no-plots", "--checkpoint-every", every, "--out"])
+            .arg("--no-plots")
+            .arg(format!("--checkpoint-every={every}"))
+            .arg("--out")
             .arg(&out)
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&st.stderr);
-        assert_eq!(st.status.code(), Some(1), "{every}: {err}");
+        assert_eq!(st.status.code(), Some(2), "{every}: {err}");
         assert!(err.contains("--checkpoint-every"), "{every}: {err}");
         assert!(!err.contains("panicked"), "{every}: {err}");
         assert!(

@@ -96,6 +96,7 @@ fn every_file_entry_point_refuses_an_invalid_scenario_with_a_typed_error() {
             overrides: Vec::new(),
             out: Some(dir.join(format!("sweep{k}"))),
             threads: 1,
+            overwrite: false,
         };
         match app::sweep(&sweep, &mut |_| {}) {
             Err(app::SweepError::Scenario(e)) => assert_eq!(invalid_key(&e), key, "sweep"),
@@ -167,6 +168,7 @@ fn merge_and_resume_refuse_an_edited_recorded_scenario_with_a_typed_error() {
             out: dir.join(format!("merged{k}")),
             overwrite: false,
             no_plots: true,
+            partial: false,
         };
         assert_eq!(app_key(app::merge(&merge)), key, "merge");
         // the same file as the checkpoint of an unfinished run

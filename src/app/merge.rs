@@ -1,10 +1,15 @@
 //! `merge`: combine the partial results of shards (DIR/partial.json each) into one result.
+//!
+//! Every shard's file is read, its scenario validated and its hashes verified
+//! ([`crate::ensemble::Partial::verify`]); the shards must come from one scenario, not overlap,
+//! hold at least one realisation each and, unless `--partial`, cover `0..samples` exactly.
+//! `--out` may not be one of the shards. The merged result is written as one transaction.
 
-use super::run::{finish, write};
+use super::run::{finish, write_claimed};
 use super::{load_scenario, require_noisy, AppError, RunOutput, ScenarioSource};
 use crate::ensemble;
-use crate::io::{WriteError, PARTIAL, RESULT};
-use std::path::PathBuf;
+use crate::io::{Intent, OutputClaim, PARTIAL};
+use std::path::{Path, PathBuf};
 
 /// What `forcelattice merge DIR... --out DIR` does (its flags, as clap parses them).
 #[derive(Clone, Debug, clap::Args)]
@@ -12,7 +17,7 @@ pub struct MergeOptions {
     /// Shard output directories, each holding a partial.json. Example: out/s0 out/s1
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Output directory of the merged result. Example: --out out/all
+    /// Output directory of the merged result (not one of the shards). Example: --out out/all
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Replace an existing result.json in the output directory.
@@ -21,26 +26,116 @@ pub struct MergeOptions {
     /// Do not write SVG plots (result.json and the CSV tables are still written).
     #[arg(long)]
     pub no_plots: bool,
+    /// Merge shards that do not cover every realisation (missing shards); the result is marked
+    /// partial in result.json (`ensemble.partial_ranges`) and in the summary.
+    #[arg(long)]
+    pub partial: bool,
+}
+
+/// `a..b, c..d` of a list of ranges.
+fn ranges_text(r: &[(u64, u64)]) -> String {
+    if r.is_empty() {
+        return "none".into();
+    }
+    let v: Vec<String> = r.iter().map(|(a, b)| format!("{a}..{b}")).collect();
+    v.join(", ")
+}
+
+/// The ranges of `0..samples` that `covered` (sorted, disjoint) leaves out.
+fn missing(covered: &[(u64, u64)], samples: u64) -> Vec<(u64, u64)> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    for &(a, b) in covered {
+        if a > at {
+            out.push((at, a));
+        }
+        at = at.max(b);
+    }
+    if at < samples {
+        out.push((at, samples));
+    }
+    out
+}
+
+/// The same directory? (Both resolved; a directory that does not exist is no shard.)
+fn same_dir(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 /// Read every shard's partial.json, check they fit together and their scenario, and write the
 /// merged result (means, standard errors, pictures) into `opts.out`.
 pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
-    let parts = opts
-        .dirs
-        .iter()
-        .map(|d| ensemble::read_partial(&d.join(PARTIAL)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let merged = ensemble::merge(&parts)?;
+    if let Some(d) = opts.dirs.iter().find(|d| same_dir(d, &opts.out)) {
+        return Err(AppError::MergeIntoInput(d.clone()));
+    }
+    let mut parts = Vec::new();
+    for d in &opts.dirs {
+        let path = d.join(PARTIAL);
+        let part = ensemble::read_partial(&path)?;
+        let origin = path.display().to_string();
+        let sc = load_scenario(ScenarioSource::Recorded {
+            value: &part.scenario,
+            origin: &origin,
+        })?;
+        require_noisy(&sc, &origin)?;
+        part.verify(&origin)?;
+        parts.push(part);
+    }
+    let merged = ensemble::merge_ranges(&parts)?;
     let origin = "merged partial results";
     let sc = load_scenario(ScenarioSource::Recorded {
         value: &merged.scenario,
         origin,
     })?;
     require_noisy(&sc, origin)?;
-    if opts.out.join(RESULT).exists() && !opts.overwrite {
-        return Err(WriteError::ExistsMerge(opts.out.clone()).into());
+    let covered = merged.covered();
+    let gaps = missing(&covered, sc.samples);
+    if !gaps.is_empty() && !opts.partial {
+        return Err(AppError::Incomplete {
+            covered: ranges_text(&covered),
+            missing: ranges_text(&gaps),
+            samples: sc.samples,
+        });
     }
-    let c = finish(&sc, merged, 0.0, 0)?;
-    write(&sc, &opts.out, c, opts.overwrite, !opts.no_plots)
+    let claim = OutputClaim::acquire(
+        &opts.out,
+        Intent::Merge {
+            overwrite: opts.overwrite,
+        },
+    )?;
+    let mut c = finish(&sc, merged, 0.0, 0)?;
+    let note = if gaps.is_empty() {
+        String::new()
+    } else {
+        if let Some(e) = c.doc.ensemble.as_mut() {
+            e.partial_ranges = Some(covered.iter().map(|&(a, b)| [a, b]).collect());
+        }
+        format!(
+            "PARTIAL: {} of {} realisations (covered {}, missing {})\n",
+            c.doc.samples,
+            sc.samples,
+            ranges_text(&covered),
+            ranges_text(&gaps)
+        )
+    };
+    let mut out = write_claimed(&sc, &claim, c, !opts.no_plots)?;
+    out.message = format!("{note}{}", out.message);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_ranges_are_found_first_middle_and_last() {
+        assert_eq!(missing(&[(0, 10)], 10), vec![]);
+        assert_eq!(missing(&[(2, 10)], 10), vec![(0, 2)]);
+        assert_eq!(missing(&[(0, 3), (5, 10)], 10), vec![(3, 5)]);
+        assert_eq!(missing(&[(0, 8)], 10), vec![(8, 10)]);
+        assert_eq!(ranges_text(&[(0, 3), (5, 10)]), "0..3, 5..10");
+    }
 }

@@ -17,7 +17,7 @@ pub use crate::ensemble::Progress;
 pub use inspect::{rules, theory, validate, ValidateOutput};
 pub use merge::{merge, MergeOptions};
 pub use progress::TerminalBar;
-pub use run::{compute, finish, resume, run, write, ComputeOptions, Computed};
+pub use run::{compute, finish, resume, run, write, write_claimed, ComputeOptions, Computed};
 pub use run::{ResumeOptions, RunOptions, RunOutput};
 pub use sweep::{sweep, SweepError, SweepOptions, SweepOutput};
 
@@ -102,8 +102,39 @@ pub enum AppError {
     #[error("{} not found: nothing to resume (a finished run removes its checkpoint)", .0.display())]
     NoCheckpoint(PathBuf),
     /// `--resume` given together with a scenario, `--set` or `--shard`.
-    #[error("--resume continues the run recorded in {}/{}: give no scenario, --set or --shard with it", .0.display(), crate::io::CHECKPOINT)]
+    #[error("--resume continues the run recorded in {}/{} and writes its results there: give no scenario, --set, --shard or --out with it", .0.display(), crate::io::CHECKPOINT)]
     ResumeConflict(PathBuf),
+    /// `--shard K/N` names no realisation (K past the samples).
+    #[error("--shard {k}/{n}: shard {k} of {n} holds no realisations of the scenario's {samples} samples; use at most {samples} shards")]
+    EmptyShard {
+        /// K.
+        k: u64,
+        /// N.
+        n: u64,
+        /// The scenario's samples.
+        samples: u64,
+    },
+    /// A failure after a finished ensemble's sums were saved: they are not lost.
+    #[error("{source}\nthe ensemble's sums are saved in {}/{}: `forcelattice run --resume {}` finishes from them (with --no-plots if the pictures fail)", dir.display(), crate::io::CHECKPOINT, dir.display())]
+    SumsSaved {
+        /// The output directory holding checkpoint.json.
+        dir: PathBuf,
+        /// What failed.
+        source: Box<AppError>,
+    },
+    /// `merge --out` names one of the shards being merged.
+    #[error("merge --out {}: that is one of the shard directories being merged; choose another --out", .0.display())]
+    MergeIntoInput(PathBuf),
+    /// A merge whose shards do not cover every realisation, without `--partial`.
+    #[error("cannot merge: the shards cover realisations {covered} of 0..{samples}, missing {missing}; merge the missing shards too, or pass --partial to merge these (the result is marked partial)")]
+    Incomplete {
+        /// The ranges covered.
+        covered: String,
+        /// The ranges missing.
+        missing: String,
+        /// The scenario's samples.
+        samples: u64,
+    },
     /// `run` without a scenario file or `--resume`.
     #[error("run needs a scenario file (or --resume DIR)")]
     NoScenario,
@@ -182,15 +213,35 @@ pub fn parse_shard(spec: &str) -> Result<(u64, u64), AppError> {
     Ok((k, n))
 }
 
-/// The default output directory of a scenario: `out/<name>`, the file's stem when unnamed.
+/// A scenario name made safe to name one directory: letters, digits, `-`, `_` and `.` are
+/// kept, every other character (a path separator, a control character, a space) becomes `_`,
+/// leading dots are dropped (no `..`, no hidden directory) and the result is cut to 100
+/// characters; `None` when nothing is left.
+pub fn sanitise_name(name: &str) -> Option<String> {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let s: String = s.trim_start_matches('.').chars().take(100).collect();
+    (!s.is_empty() && s.chars().any(|c| c != '_')).then_some(s)
+}
+
+/// The default output directory of a scenario: `out/<name>`, the file's stem when unnamed,
+/// both passed through [`sanitise_name`] so the directory always lies directly under `out/`.
 pub fn default_dir(sc: &Scenario, path: Option<&Path>) -> PathBuf {
-    let name = if sc.name.is_empty() {
+    let stem = || {
         path.and_then(|p| p.file_stem())
             .and_then(|s| s.to_str())
-            .unwrap_or("run")
-            .to_string()
-    } else {
-        sc.name.clone()
+            .and_then(sanitise_name)
     };
+    let name = sanitise_name(&sc.name)
+        .or_else(stem)
+        .unwrap_or_else(|| "run".to_string());
     PathBuf::from("out").join(name)
 }

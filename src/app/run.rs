@@ -4,10 +4,10 @@
 use super::{default_dir, load_scenario, AppError, ScenarioSource};
 use crate::engine::{check_point_loads, propagate, Outcome};
 use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
-use crate::io::{claim_output_dir, write_atomic, CHECKPOINT, PARTIAL, RESULT};
+use crate::io::{write_file, Intent, OutputClaim, CHECKPOINT, RESULT};
 use crate::limits::check_cost;
 use crate::pictures::{self, ResponseField};
-use crate::report::{write_result, ResultDoc};
+use crate::report::{write_result_files, ResultDoc};
 use crate::scenario::Valid;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -97,7 +97,13 @@ pub fn compute(
         let t0 = Instant::now();
         let partial = ensemble::run_with_progress(sc, &opts.ensemble, resume, progress)?;
         let seconds = t0.elapsed().as_secs_f64();
-        return finish(sc, partial, seconds, opts.ensemble.threads);
+        // The finished sums are saved before anything that follows them (theory, pictures) can
+        // fail: `run --resume DIR` finishes from them.
+        let Some((dir, _)) = &opts.ensemble.checkpoint else {
+            return finish(sc, partial, seconds, opts.ensemble.threads);
+        };
+        ensemble::write_checkpoint(dir, &partial)?;
+        return finish(sc, partial, seconds, opts.ensemble.threads).map_err(|e| saved(dir, e));
     }
     // With pictures, a point-load response also records the heat map's layers (pictures only:
     // take_field removes them again before result.json is assembled).
@@ -141,8 +147,18 @@ pub fn finish(
     })
 }
 
-/// Write a computed run into `dir`: partial.json (ensembles), the CSV tables, result.json and
-/// (with `plots`) the pictures; an ensemble's checkpoint is removed.
+/// A failure after an ensemble's sums were saved in `dir/checkpoint.json`: say how to finish.
+fn saved(dir: &Path, e: AppError) -> AppError {
+    match e {
+        e @ AppError::SumsSaved { .. } => e,
+        e => AppError::SumsSaved {
+            dir: dir.to_path_buf(),
+            source: Box::new(e),
+        },
+    }
+}
+
+/// Write a computed run into `dir`, claiming it first (see [`write_claimed`]).
 pub fn write(
     sc: &Valid,
     dir: &Path,
@@ -150,17 +166,30 @@ pub fn write(
     overwrite: bool,
     plots: bool,
 ) -> Result<RunOutput, AppError> {
-    let mut files = Vec::new();
+    let claim = OutputClaim::acquire(dir, Intent::Run { overwrite })?;
+    write_claimed(sc, &claim, c, plots)
+}
+
+/// Write a computed run into the claimed directory as one transaction: partial.json
+/// (ensembles), the CSV tables, result.json and (with `plots`) the pictures go into a staging
+/// directory beside it, which then replaces the directory's contents (the old set, a
+/// checkpoint) in one step. On any error (a full disk, a picture that cannot be drawn) the
+/// staging directory is removed and the directory is left as it was.
+pub fn write_claimed(
+    sc: &Valid,
+    claim: &OutputClaim,
+    c: Computed,
+    plots: bool,
+) -> Result<RunOutput, AppError> {
+    let dir = claim.dir();
+    let stage = claim.stage()?;
+    let mut names = Vec::new();
     if let Some(partial) = &c.partial {
-        std::fs::create_dir_all(dir).map_err(|source| AppError::CreateDir {
-            dir: dir.to_path_buf(),
-            source,
-        })?;
-        let path = dir.join(PARTIAL);
-        write_atomic(&path, &serde_json::to_vec(partial)?)?;
-        files.push(path);
+        let path = stage.path().join(ensemble::PARTIAL);
+        write_file(&path, &partial.to_json()?)?;
+        names.push(path);
     }
-    files.extend(write_result(dir, &c.doc, overwrite).map_err(|source| {
+    names.extend(write_result_files(stage.path(), &c.doc).map_err(|source| {
         AppError::WriteResults {
             dir: dir.to_path_buf(),
             source,
@@ -175,17 +204,19 @@ pub fn write(
             samples,
             histogram: c.doc.force_histogram.as_ref(),
         };
-        let drawn = pictures::write_pictures(dir, sc, &c.outcome, field.as_ref(), info).map_err(
-            |source| AppError::Plot {
+        let drawn = pictures::write_pictures(stage.path(), sc, &c.outcome, field.as_ref(), info)
+            .map_err(|source| AppError::Plot {
                 dir: dir.to_path_buf(),
                 source,
-            },
-        )?;
-        files.extend(drawn);
+            })?;
+        names.extend(drawn);
     }
-    if c.partial.is_some() {
-        let _ = std::fs::remove_file(dir.join(CHECKPOINT));
-    }
+    stage.commit()?;
+    let files = names
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| dir.join(n))
+        .collect();
     let message = format!("{}wrote {}\n", c.doc.summary(), dir.join(RESULT).display());
     Ok(RunOutput {
         doc: c.doc,
@@ -209,10 +240,25 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
         .out
         .clone()
         .unwrap_or_else(|| default_dir(&sc, Some(&opts.scenario)));
-    claim_output_dir(&dir, opts.overwrite)?;
     if opts.shard.is_some() && !sc.rule.is_noisy() {
         return Err(AppError::ShardDeterministic);
     }
+    if let Some((k, n)) = opts.shard {
+        let (lo, hi) = ensemble::shard_range(sc.samples, k, n);
+        if lo == hi {
+            return Err(AppError::EmptyShard {
+                k,
+                n,
+                samples: sc.samples,
+            });
+        }
+    }
+    let claim = OutputClaim::acquire(
+        &dir,
+        Intent::Run {
+            overwrite: opts.overwrite,
+        },
+    )?;
     let copts = ComputeOptions {
         ensemble: EnsembleOptions {
             threads: opts.threads,
@@ -223,7 +269,8 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
         repeats: 1,
     };
     let c = compute(&sc, &copts, None, progress)?;
-    write(&sc, &dir, c, opts.overwrite, opts.plots)
+    let noisy = c.partial.is_some();
+    write_claimed(&sc, &claim, c, opts.plots).map_err(|e| if noisy { saved(&dir, e) } else { e })
 }
 
 /// `forcelattice run --resume DIR`: continue the ensemble recorded in `DIR/checkpoint.json`.
@@ -232,12 +279,19 @@ pub fn resume(opts: &ResumeOptions, progress: &dyn Progress) -> Result<RunOutput
     if !cp.exists() {
         return Err(AppError::NoCheckpoint(cp));
     }
+    let claim = OutputClaim::acquire(&opts.dir, Intent::Resume)?;
+    if !cp.exists() {
+        // finished by the run that held the lock just before
+        return Err(AppError::NoCheckpoint(cp));
+    }
     let partial = ensemble::read_partial(&cp)?;
+    let origin = cp.display().to_string();
     let sc = load_scenario(ScenarioSource::Recorded {
         value: &partial.scenario,
-        origin: &cp.display().to_string(),
+        origin: &origin,
     })?;
-    super::require_noisy(&sc, &cp.display().to_string())?;
+    super::require_noisy(&sc, &origin)?;
+    partial.verify(&origin)?;
     let copts = ComputeOptions {
         ensemble: EnsembleOptions {
             threads: opts.threads,
@@ -248,5 +302,5 @@ pub fn resume(opts: &ResumeOptions, progress: &dyn Progress) -> Result<RunOutput
         repeats: 1,
     };
     let c = compute(&sc, &copts, Some(partial), progress)?;
-    write(&sc, &opts.dir, c, true, opts.plots)
+    write_claimed(&sc, &claim, c, opts.plots).map_err(|e| saved(&opts.dir, e))
 }

@@ -25,7 +25,7 @@ use super::run::{compute, ComputeOptions};
 use super::{default_dir, load_scenario, AppError, ScenarioSource};
 use crate::engine::Profile;
 use crate::ensemble::EnsembleOptions;
-use crate::io::{create_dir, write_atomic, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
+use crate::io::{write_file, Intent, OutputClaim, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
 use crate::report::ResultDoc;
 use crate::scenario::{ScenarioError, Valid};
 use serde::Serialize;
@@ -365,6 +365,9 @@ pub struct SweepOptions {
     /// Worker threads for ensembles (default: all cores). Example: --threads 2
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Replace an existing sweep.json (and its CSV and SVG files) in the output directory.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// A finished sweep and what it wrote.
@@ -395,6 +398,13 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
         let name = d.file_name().and_then(|n| n.to_str()).unwrap_or("run");
         d.with_file_name(format!("{name}_sweep"))
     });
+    // claimed before the grid runs: a taken or occupied directory fails at once
+    let claim = OutputClaim::acquire(
+        &dir,
+        Intent::Sweep {
+            overwrite: opts.overwrite,
+        },
+    )?;
     let doc = run_grid(&opts.scenario, &opts.overrides, &axes, opts.threads, log)?;
     let mut message = String::new();
     for r in &doc.rows {
@@ -409,7 +419,13 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
                 .unwrap_or_else(|| "(reference)".into())
         );
     }
-    let files = write(&dir, &doc)?;
+    let stage = claim.stage()?;
+    let files: Vec<PathBuf> = write(stage.path(), &doc)?
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| dir.join(n))
+        .collect();
+    stage.commit()?;
     for f in &files {
         message += &format!("wrote {}\n", f.display());
     }
@@ -420,11 +436,11 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
     })
 }
 
-/// Write `sweep.json`, `sweep.csv` and `sweep.svg` into `dir`.
+/// Write `sweep.json`, `sweep.csv` and `sweep.svg` into the (staging) directory `dir`; `sweep`
+/// then moves them into place as one transaction.
 pub fn write(dir: &Path, doc: &SweepDoc) -> Result<Vec<PathBuf>, SweepError> {
-    create_dir(dir)?;
     let json = dir.join(SWEEP_JSON);
-    write_atomic(
+    write_file(
         &json,
         &serde_json::to_vec_pretty(doc).map_err(WriteError::from)?,
     )?;
@@ -452,7 +468,7 @@ pub fn write(dir: &Path, doc: &SweepDoc) -> Result<Vec<PathBuf>, SweepError> {
         ));
     }
     let csvp = dir.join(SWEEP_CSV);
-    write_atomic(&csvp, csv.as_bytes())?;
+    write_file(&csvp, csv.as_bytes())?;
     let mut out = vec![json, csvp];
     let pts: Vec<(f64, f64)> = doc
         .rows

@@ -1,11 +1,19 @@
 //! Partial results on disk: the mergeable sums of a realisation range (partial.json), the
 //! checkpoint of an unfinished run (checkpoint.json), shard ranges and merging.
+//!
+//! **Verified.** Every file carries `scenario_sha256`, the SHA-256 of its normalised scenario
+//! (compact JSON, keys sorted), and `sums_sha256`, the SHA-256 of that hash followed by the
+//! compact JSON of `[start, end, done, ranges, sums]`. [`Partial::to_json`] fills both; resume
+//! and merge call [`Partial::verify`] and refuse a file whose scenario or sums were edited.
+//! Both hashes are taken over the values as they read back from the file (serialised, parsed,
+//! serialised again), so a float that JSON cannot carry to the last bit cannot fail a genuine file.
 
 use super::sums::EnsembleSums;
 use super::EnsembleError;
 use crate::io::write_atomic;
 pub use crate::io::{CHECKPOINT, PARTIAL};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use std::path::Path;
 
 /// A partial result: the sums over realisations `start..done` of the range `start..end`.
@@ -23,9 +31,88 @@ pub struct Partial {
     pub done: u64,
     /// The sums.
     pub sums: EnsembleSums,
+    /// The realisation ranges covered, when not all of `start..end` (a `merge --partial` of
+    /// shards with gaps); absent for a contiguous range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranges: Option<Vec<(u64, u64)>>,
+    /// SHA-256 of the normalised scenario (hex); filled by [`Partial::to_json`].
+    #[serde(default)]
+    pub scenario_sha256: String,
+    /// SHA-256 of the scenario hash and the range and sums (hex); filled by [`Partial::to_json`].
+    #[serde(default)]
+    pub sums_sha256: String,
+}
+
+/// SHA-256 (hex) of `parts`, concatenated.
+fn sha256_hex(parts: &[&[u8]]) -> String {
+    let mut h = Sha256::new();
+    for p in parts {
+        h.update(p);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The compact JSON of `v` as a file would carry it back: serialised, parsed, serialised.
+fn reread<T: Serialize>(v: &T) -> Result<Vec<u8>, serde_json::Error> {
+    let back: serde_json::Value = serde_json::from_slice(&serde_json::to_vec(v)?)?;
+    serde_json::to_vec(&back)
 }
 
 impl Partial {
+    /// The realisation ranges whose sums this holds.
+    pub fn covered(&self) -> Vec<(u64, u64)> {
+        self.ranges.clone().unwrap_or(vec![(self.start, self.done)])
+    }
+
+    /// The two hashes of this partial result, from bytes of its scenario and of its range+sums.
+    fn hashes(scenario: &[u8], sums: &[u8]) -> (String, String) {
+        let sh = sha256_hex(&[scenario]);
+        let uh = sha256_hex(&[sh.as_bytes(), sums]);
+        (sh, uh)
+    }
+
+    fn body(&self) -> (u64, u64, u64, &Option<Vec<(u64, u64)>>, &EnsembleSums) {
+        (self.start, self.end, self.done, &self.ranges, &self.sums)
+    }
+
+    /// The JSON of partial.json or checkpoint.json, with both hashes filled.
+    pub fn to_json(&self) -> Result<Vec<u8>, serde_json::Error> {
+        let (sh, uh) = Partial::hashes(&reread(&self.scenario)?, &reread(&self.body())?);
+        let sealed = Partial {
+            scenario_sha256: sh,
+            sums_sha256: uh,
+            ..self.clone()
+        };
+        serde_json::to_vec(&sealed)
+    }
+
+    /// Do the recorded hashes match this (read) partial result's scenario and sums? Refuses a
+    /// file whose scenario (even to another valid one), range or sums were edited.
+    pub fn verify(&self, origin: &str) -> Result<(), EnsembleError> {
+        let bad = |what: &str| {
+            EnsembleError::Inconsistent(format!(
+                "{origin} does not fit its recorded hashes: {what}; it was edited or damaged, so its sums cannot be trusted (re-run the shard)"
+            ))
+        };
+        if self.scenario_sha256.is_empty() || self.sums_sha256.is_empty() {
+            return Err(bad("it carries no scenario_sha256 / sums_sha256"));
+        }
+        let json = |v: serde_json::Result<Vec<u8>>| v.map_err(|e| bad(&e.to_string()));
+        // through a Value, like `reread`: keys sorted, numbers as they were read
+        let scenario = json(serde_json::to_vec(&self.scenario))?;
+        let body = json(serde_json::to_value(self.body()).and_then(|v| serde_json::to_vec(&v)))?;
+        let (sh, uh) = Partial::hashes(&scenario, &body);
+        if sh != self.scenario_sha256 {
+            return Err(bad("its scenario differs from the one it was computed for"));
+        }
+        if uh != self.sums_sha256 {
+            return Err(bad(
+                "its realisation range or sums differ from those written",
+            ));
+        }
+        Ok(())
+    }
+
     /// Does this partial result (read from a file, perhaps edited) fit a scenario of `samples`
     /// realisations whose empty sums are `empty`? Checked before it is resumed or finished.
     pub(super) fn check_fits(
@@ -44,11 +131,28 @@ impl Partial {
                 self.start, self.end, self.done
             )));
         }
-        if self.sums.count != self.done - self.start {
+        let expected: u64 = self
+            .covered()
+            .iter()
+            .map(|(a, b)| b.saturating_sub(*a))
+            .sum();
+        let ranges_ok = self.covered().windows(2).all(|w| w[0].1 <= w[1].0)
+            && self
+                .covered()
+                .iter()
+                .all(|(a, b)| a <= b && *a >= self.start && *b <= self.done);
+        if !ranges_ok {
             return Err(bad(format!(
-                "{} realisations accumulated, {} expected",
+                "its ranges {:?} are not ordered within {}..{}",
+                self.covered(),
+                self.start,
+                self.done
+            )));
+        }
+        if self.sums.count != expected {
+            return Err(bad(format!(
+                "{} realisations accumulated, {expected} expected",
                 self.sums.count,
-                self.done - self.start
             )));
         }
         self.sums.check_shape(empty).map_err(bad)
@@ -65,12 +169,12 @@ pub fn shard_range(samples: u64, k: u64, n: u64) -> (u64, u64) {
 /// Write `dir/checkpoint.json` atomically.
 pub fn write_checkpoint(dir: &Path, p: &Partial) -> Result<(), EnsembleError> {
     crate::io::create_dir(dir)?;
-    let json = serde_json::to_vec(p).map_err(crate::io::WriteError::from)?;
+    let json = p.to_json().map_err(crate::io::WriteError::from)?;
     write_atomic(&dir.join(CHECKPOINT), &json)?;
     Ok(())
 }
 
-/// Read a partial or checkpoint file.
+/// Read a partial or checkpoint file (its hashes are checked by [`Partial::verify`]).
 pub fn read_partial(path: &Path) -> Result<Partial, EnsembleError> {
     let text = std::fs::read_to_string(path).map_err(|e| EnsembleError::Read {
         path: path.to_path_buf(),
@@ -82,13 +186,27 @@ pub fn read_partial(path: &Path) -> Result<Partial, EnsembleError> {
     })
 }
 
-/// Combine partial results of disjoint realisation ranges of one scenario.
+/// Combine partial results of contiguous, disjoint realisation ranges of one scenario (a gap or
+/// an overlap is refused).
 pub fn merge(parts: &[Partial]) -> Result<Partial, EnsembleError> {
+    let merged = merge_ranges(parts)?;
+    match &merged.ranges {
+        Some(r) => Err(EnsembleError::Merge(format!(
+            "realisation ranges are not contiguous: they cover {r:?}"
+        ))),
+        None => Ok(merged),
+    }
+}
+
+/// Combine partial results of disjoint realisation ranges of one scenario. Overlapping ranges
+/// are refused; gaps between them are recorded in [`Partial::ranges`] (the caller decides whether
+/// a set that does not cover every realisation may be merged: `merge --partial`).
+pub fn merge_ranges(parts: &[Partial]) -> Result<Partial, EnsembleError> {
     let Some(first) = parts.first() else {
         return Err(EnsembleError::Merge("no partial results given".into()));
     };
     let mut sorted: Vec<&Partial> = parts.iter().collect();
-    sorted.sort_by_key(|p| p.start);
+    sorted.sort_by_key(|p| (p.start, p.end));
     for p in &sorted {
         if p.scenario != first.scenario {
             return Err(EnsembleError::Merge(
@@ -102,18 +220,34 @@ pub fn merge(parts: &[Partial]) -> Result<Partial, EnsembleError> {
                 p.start, p.end, p.done
             )));
         }
+        if p.sums.count == 0 {
+            return Err(EnsembleError::Merge(format!(
+                "the shard covering {}..{} holds no realisations",
+                p.start, p.end
+            )));
+        }
     }
     let mut out = sorted[0].clone();
+    let mut ranges = out.covered();
     for p in &sorted[1..] {
-        if p.start != out.end {
+        if p.start < out.end {
             return Err(EnsembleError::Merge(format!(
-                "realisation ranges are not contiguous and disjoint: {}..{} then {}..{}",
+                "realisation ranges overlap: {}..{} and {}..{} (the same shard given twice?)",
                 out.start, out.end, p.start, p.end
             )));
         }
         out.sums.merge(&p.sums)?;
+        for r in p.covered() {
+            match ranges.last_mut() {
+                Some(last) if last.1 == r.0 => last.1 = r.1,
+                _ => ranges.push(r),
+            }
+        }
         out.end = p.end;
         out.done = p.end;
     }
+    out.ranges = (ranges.len() > 1).then_some(ranges);
+    out.scenario_sha256.clear();
+    out.sums_sha256.clear();
     Ok(out)
 }

@@ -24,7 +24,7 @@ mod recorder;
 pub mod sums;
 
 pub use checkpoint::{
-    merge, read_partial, shard_range, write_checkpoint, Partial, CHECKPOINT, PARTIAL,
+    merge, merge_ranges, read_partial, shard_range, write_checkpoint, Partial, CHECKPOINT, PARTIAL,
 };
 pub use exact::{Exact, MomentScales, Scales};
 pub use outcome::{finish, mean_force, EnsembleOutcome};
@@ -224,6 +224,9 @@ pub fn run_with_progress(
             end,
             done: start,
             sums: empty,
+            ranges: None,
+            scenario_sha256: String::new(),
+            sums_sha256: String::new(),
         },
     };
     let threads = if opts.threads == 0 {

@@ -37,6 +37,12 @@ pub fn finish(sc: &Valid, p: &Partial) -> Result<EnsembleOutcome, EnsembleError>
     } = super::setup(sc)?;
     p.check_fits(&empty, sc.samples)?;
     let n = p.sums.count;
+    if n == 0 {
+        return Err(EnsembleError::Inconsistent(format!(
+            "the partial result covering {}..{} holds no realisations: there is nothing to average",
+            p.start, p.end
+        )));
+    }
     let sc_ = p.sums.scales;
     let fill = |prof: &mut Profile, s: &ProfileSums| {
         let m = prof.x.len();
