@@ -1,6 +1,6 @@
-//! Files on disk: the names of the files a run writes, the one atomic file writer (temporary file
-//! + rename) and, in [`claim`], the exclusive claim on an output directory and the staged,
-//! all-or-nothing replacement of its contents. Every file operation goes through this module and
+//! Files on disk: the names of the files a run writes, the one atomic file writer (a temporary
+//! file, then a rename) and, in [`claim`], the exclusive claim on an output directory and the
+//! staged, all-or-nothing replacement of its contents. Every file operation goes through this module and
 //! first calls [`fault::op`], the test suite's fault-injection hook.
 
 pub mod claim;

@@ -305,7 +305,9 @@ fn an_empty_shard_is_refused_instead_of_writing_nan() {
     };
     let empty = ensemble::run(&sc, &opts, None).unwrap();
     assert_eq!(empty.sums.count, 0);
-    let e = ensemble::merge(&[empty.clone()]).unwrap_err().to_string();
+    let e = ensemble::merge(std::slice::from_ref(&empty))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no realisations"), "{e}");
     let e = ensemble::finish(&sc, &empty).unwrap_err().to_string();
     assert!(e.contains("no realisations"), "{e}");

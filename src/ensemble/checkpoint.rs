@@ -43,6 +43,9 @@ pub struct Partial {
     pub sums_sha256: String,
 }
 
+/// What `sums_sha256` covers: start, end, done, ranges and sums.
+type Body<'a> = (u64, u64, u64, &'a Option<Vec<(u64, u64)>>, &'a EnsembleSums);
+
 /// SHA-256 (hex) of `parts`, concatenated.
 fn sha256_hex(parts: &[&[u8]]) -> String {
     let mut h = Sha256::new();
@@ -71,7 +74,7 @@ impl Partial {
         (sh, uh)
     }
 
-    fn body(&self) -> (u64, u64, u64, &Option<Vec<(u64, u64)>>, &EnsembleSums) {
+    fn body(&self) -> Body<'_> {
         (self.start, self.end, self.done, &self.ranges, &self.sums)
     }
 
