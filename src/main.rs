@@ -56,7 +56,7 @@ enum Command {
 struct Run {
     /// Scenario file (JSON); not needed with --resume. Example: scenarios/sieved_wedge.json
     scenario: Option<PathBuf>,
-    /// Output directory (default: out/<scenario name>). Example: --out out/deep
+    /// Output directory (default: out/<scenario name>, or out/<scenario name>-<hash of the --set overrides>). Example: --out out/deep
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Override a scenario value by dotted path, JSON syntax: --set rule.k=0.3 (repeatable).

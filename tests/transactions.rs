@@ -444,3 +444,40 @@ fn scenario_names_cannot_steer_the_default_directory_out_of_out() {
         "nothing escaped the work directories"
     );
 }
+
+#[test]
+fn the_readme_workflow_is_not_blocked_by_the_default_directory() {
+    // README: a first run, then the same scenario with an override, both into the default
+    // directory: the override gets a directory of its own (name + hash of the overrides)
+    let dir = tempdir("tx-readme");
+    let sc = scenario_path("poured_wedge.json");
+    let sc = sc.to_str().unwrap();
+    let first = ok(&forcelattice(&["run", sc], &dir));
+    assert!(
+        first.ends_with("wrote out/poured_wedge/result.json\n"),
+        "{first}"
+    );
+    let second = ok(&forcelattice(
+        &["run", sc, "--set", "lattice.layers=2000"],
+        &dir,
+    ));
+    let line = second.lines().last().unwrap();
+    let sub = line
+        .strip_prefix("wrote out/poured_wedge-")
+        .and_then(|r| r.strip_suffix("/result.json"))
+        .unwrap_or_else(|| panic!("{second}"));
+    assert_eq!(sub.len(), 8);
+    assert!(sub.chars().all(|c| c.is_ascii_hexdigit()));
+    // other overrides, another directory; the same overrides, the same one (kept without
+    // --overwrite)
+    let third = ok(&forcelattice(
+        &["run", sc, "--set", "lattice.layers=1000", "--no-plots"],
+        &dir,
+    ));
+    assert!(!third.contains(sub), "{third}");
+    refused(
+        &forcelattice(&["run", sc, "--set", "lattice.layers=2000"], &dir),
+        &["--overwrite"],
+    );
+    assert_eq!(names(&dir.join("out")).len(), 3);
+}

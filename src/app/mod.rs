@@ -232,6 +232,29 @@ pub fn sanitise_name(name: &str) -> Option<String> {
     (!s.is_empty() && s.chars().any(|c| c != '_')).then_some(s)
 }
 
+/// The default output directory of a scenario run with `--set` overrides: [`default_dir`]
+/// without overrides, else `out/<name>-<hash>` with the first 8 hex digits of the SHA-256 of the
+/// overrides (in order), so a run with other overrides never collides with the plain run and
+/// the same overrides find their directory again.
+pub fn default_dir_for(sc: &Scenario, path: Option<&Path>, overrides: &[String]) -> PathBuf {
+    let dir = default_dir(sc, path);
+    if overrides.is_empty() {
+        return dir;
+    }
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for o in overrides {
+        h.update(o.as_bytes());
+        h.update([0u8]);
+    }
+    let hash: String = h.finalize()[..4]
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or("run");
+    dir.with_file_name(format!("{name}-{hash}"))
+}
+
 /// The default output directory of a scenario: `out/<name>`, the file's stem when unnamed,
 /// both passed through [`sanitise_name`] so the directory always lies directly under `out/`.
 pub fn default_dir(sc: &Scenario, path: Option<&Path>) -> PathBuf {

@@ -1,7 +1,7 @@
 //! `run` and `resume`: a scenario through the lattice (one propagation, or an ensemble of noisy
 //! realisations), then result.json, the CSV tables and the pictures into an output directory.
 
-use super::{default_dir, load_scenario, AppError, ScenarioSource};
+use super::{default_dir_for, load_scenario, AppError, ScenarioSource};
 use crate::engine::{check_point_loads, propagate, Outcome};
 use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
 use crate::io::{write_file, Intent, OutputClaim, CHECKPOINT, RESULT};
@@ -19,7 +19,8 @@ pub struct RunOptions {
     pub scenario: PathBuf,
     /// `--set PATH=VALUE` overrides, applied in order.
     pub overrides: Vec<String>,
-    /// Output directory (default: `out/<scenario name>`).
+    /// Output directory (default: `out/<scenario name>`, `out/<scenario name>-<hash>` with
+    /// overrides: [`super::default_dir_for`]).
     pub out: Option<PathBuf>,
     /// Replace an existing result.json.
     pub overwrite: bool,
@@ -239,7 +240,7 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
     let dir = opts
         .out
         .clone()
-        .unwrap_or_else(|| default_dir(&sc, Some(&opts.scenario)));
+        .unwrap_or_else(|| default_dir_for(&sc, Some(&opts.scenario), &opts.overrides));
     if opts.shard.is_some() && !sc.rule.is_noisy() {
         return Err(AppError::ShardDeterministic);
     }

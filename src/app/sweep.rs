@@ -22,7 +22,7 @@
 //! piles of different heights are compared on one grid.
 
 use super::run::{compute, ComputeOptions};
-use super::{default_dir, load_scenario, AppError, ScenarioSource};
+use super::{default_dir_for, load_scenario, AppError, ScenarioSource};
 use crate::engine::Profile;
 use crate::ensemble::EnsembleOptions;
 use crate::io::{write_file, Intent, OutputClaim, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
@@ -394,7 +394,7 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
         overrides: &opts.overrides,
     })?;
     let dir = opts.out.clone().unwrap_or_else(|| {
-        let d = default_dir(&sc, Some(&opts.scenario));
+        let d = default_dir_for(&sc, Some(&opts.scenario), &opts.overrides);
         let name = d.file_name().and_then(|n| n.to_str()).unwrap_or("run");
         d.with_file_name(format!("{name}_sweep"))
     });
