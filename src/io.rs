@@ -80,6 +80,14 @@ pub enum WriteError {
         /// The entry that is not a result file.
         entry: String,
     },
+    /// A lock file that names no process (damaged, or written by hand).
+    #[error("output directory {dir} has a lock file {lock} that names no process; if no forcelattice run is writing into {dir}, remove {lock}")]
+    BadLock {
+        /// The output directory.
+        dir: PathBuf,
+        /// The lock file.
+        lock: PathBuf,
+    },
     /// The path cannot be an output directory.
     #[error("{0} cannot be an output directory: it must name a directory below an existing or creatable parent")]
     BadDir(PathBuf),

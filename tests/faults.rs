@@ -72,6 +72,10 @@ fn norm(s: Set) -> Set {
 fn run_cmd(args: &[String], fault: Option<u64>, cwd: &Path) -> Output {
     let mut c = Command::new(bin());
     c.args(args).current_dir(cwd);
+    if cwd.to_string_lossy().contains("fallback") {
+        // the two-rename commit instead of the atomic exchange (src/io/fault.rs)
+        c.env("FORCELATTICE_FAULT_NO_EXCHANGE", "1");
+    }
     if let Some(n) = fault {
         c.env("FORCELATTICE_FAULT_AFTER", n.to_string());
     }
@@ -151,6 +155,24 @@ fn sweep_faults(
             "{tag} N={n}: failed instead of crashing: {}",
             String::from_utf8_lossy(&o.stderr)
         );
+        // only in the fallback's window between two renames is NAME missing: then the complete
+        // old set is .NAME.old.PID, where the next claim finds and restores it
+        let aside = || {
+            std::fs::read_dir(&work)
+                .unwrap()
+                .map(|e| e.unwrap())
+                .find(|e| {
+                    e.file_name()
+                        .to_string_lossy()
+                        .starts_with(&format!(".{out}.old."))
+                })
+                .and_then(|e| norm(snapshot(&e.path())))
+        };
+        let now = if now.is_none() && old.is_some() {
+            aside()
+        } else {
+            now
+        };
         assert!(
             now == old || now == new,
             "{tag} N={n}: the directory holds a mixed set: {:?}",
@@ -259,6 +281,17 @@ fn a_crash_at_any_file_operation_of_a_run_leaves_the_old_or_the_new_set() {
     sweep_faults("fault-overwrite", &prep_a, &b_cmd, "out", &a, &b, &|_| {
         b_cmd.clone()
     });
+    // the same where the file system cannot exchange two directories: a crash between the two
+    // renames leaves NAME missing and .NAME.old.PID complete; the next claim restores it
+    sweep_faults(
+        "fault-fallback-overwrite",
+        &prep_a,
+        &b_cmd,
+        "out",
+        &a,
+        &b,
+        &|_| b_cmd.clone(),
+    );
 }
 
 #[test]

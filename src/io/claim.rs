@@ -209,7 +209,10 @@ impl OutputClaim {
                 // being removed or (without hard links) being written just now: look again
                 std::thread::sleep(std::time::Duration::from_millis(20));
                 if self.lock.exists() && lock_pid(&self.lock).is_none() {
-                    return Err(self.busy(0));
+                    return Err(WriteError::BadLock {
+                        dir: self.dir.clone(),
+                        lock: self.lock.clone(),
+                    });
                 }
                 continue;
             };
@@ -369,6 +372,9 @@ fn exchange(a: &Path, b: &Path) -> Result<bool, WriteError> {
     use rustix::fs::{renameat_with, RenameFlags, CWD};
     use rustix::io::Errno;
     fault::op();
+    if fault::no_exchange() {
+        return Ok(false);
+    }
     match renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE) {
         Ok(()) => Ok(true),
         Err(Errno::INVAL | Errno::NOSYS | Errno::NOTSUP) => Ok(false),

@@ -14,6 +14,15 @@ use std::sync::OnceLock;
 
 /// The environment variable that arms the hook.
 pub const FAULT_AFTER: &str = "FORCELATTICE_FAULT_AFTER";
+/// The environment variable (any value) that makes a commit take the two-rename fallback
+/// instead of the atomic exchange, so the tests cover the fallback's window and its recovery.
+pub const NO_EXCHANGE: &str = "FORCELATTICE_FAULT_NO_EXCHANGE";
+
+/// Is the atomic directory exchange switched off for a test?
+pub fn no_exchange() -> bool {
+    static OFF: OnceLock<bool> = OnceLock::new();
+    *OFF.get_or_init(|| std::env::var_os(NO_EXCHANGE).is_some())
+}
 
 static COUNT: AtomicU64 = AtomicU64::new(0);
 
@@ -32,9 +41,4 @@ pub fn op() {
     if limit() == Some(n) {
         std::process::abort();
     }
-}
-
-/// File operations counted so far in this process.
-pub fn count() -> u64 {
-    COUNT.load(Ordering::SeqCst)
 }
