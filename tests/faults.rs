@@ -504,10 +504,11 @@ fn a_full_disk_is_a_clean_error_that_leaves_the_old_results_and_no_temporaries()
     ]));
     let o = run_cmd(&noisy, None, &mnt);
     let err = String::from_utf8_lossy(&o.stderr);
-    if o.status.success() {
-        println!("the ensemble fitted; the sums-saved path was not reached");
-        return;
-    }
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the ensemble's results must not fit: {err}"
+    );
     assert!(err.contains("sums are saved"), "{err}");
     assert!(mnt.join("ens/checkpoint.json").exists());
     assert!(litter(&mnt).is_empty(), "{:?}", litter(&mnt));
