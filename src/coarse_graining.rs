@@ -84,13 +84,82 @@ pub const MAX_BINS: usize = 10_000_000;
 #[derive(Debug, Error)]
 pub enum FieldError {
     /// The requested field would be too large to hold and write.
-    #[error("output.field would have about {bins} bins (limit {limit}); use larger bin_layers / bin_columns")]
+    #[error("output.field would have about {bins} bins (limit {limit}); use larger bin_layers / bin_columns (or, for the Gaussian kernel, a smaller sigma_columns: it spreads each grain over 10 sigma_columns / bin_columns bins)")]
     TooLarge {
         /// Estimated number of bins.
         bins: usize,
         /// The limit, [`MAX_BINS`].
         limit: usize,
     },
+}
+
+/// What a requested field costs, from the scenario alone (closed form, in `f64` so that no
+/// request overflows): the check before the run ([`FieldSize::check`], by `run` and `validate`
+/// alike) and the cost estimate ([`crate::limits::estimate`]) both use it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldSize {
+    /// Bins of the whole field (rows of z bins × bins per row, the Gaussian kernel's reach on
+    /// both sides included: it books weights up to 5σ beyond the outermost grains).
+    pub bins: f64,
+    /// Bins of one row (the accumulator holds one row of sums while it fills it).
+    pub row_bins: f64,
+    /// Gaussian kernel: weights per grain (`2·reach + 1`); 1 for the box kernel.
+    pub taps: f64,
+    /// Entries of the Gaussian weight table (`bin_columns × taps`); 0 for the box kernel.
+    pub table: f64,
+}
+
+impl FieldSize {
+    /// The size of `f` on a lattice of `layers` layers whose top and bottom rows hold
+    /// `top` and `bottom` sites.
+    pub fn of(f: &crate::scenario::FieldSpec, layers: usize, top: usize, bottom: usize) -> Self {
+        let rows = layers.div_ceil(f.bin_layers.max(1)) as f64;
+        let c = f.bin_columns.max(1);
+        // rows grow linearly with depth in a wedge, so their mean width is the mean of the top
+        // and bottom rows'
+        let mean = ((top + bottom) / 2 / c) as f64;
+        let (taps, table) = match f.kernel {
+            FieldKernel::Box => (1.0, 0.0),
+            FieldKernel::Gaussian => {
+                let sigma = f.sigma_columns.unwrap_or(c as f64);
+                // the same reach as the accumulator's (in bins of bin_columns spacings)
+                let reach = (5.0 * sigma / c as f64).ceil() + 1.0;
+                let taps = 2.0 * reach + 1.0;
+                (taps, taps * c as f64)
+            }
+        };
+        let row_bins = (top.max(bottom) / c) as f64 + 6.0 + (taps - 1.0);
+        FieldSize {
+            bins: rows * (mean + 6.0 + (taps - 1.0)),
+            row_bins,
+            taps,
+            table,
+        }
+    }
+
+    /// Refuse a field of more than [`MAX_BINS`] bins (or a Gaussian weight table as large).
+    pub fn check(&self) -> Result<(), FieldError> {
+        let worst = self.bins.max(self.table);
+        if worst.is_nan() || worst > MAX_BINS as f64 {
+            return Err(FieldError::TooLarge {
+                bins: worst as usize,
+                limit: MAX_BINS,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// [`FieldSize::check`] of a scenario's requested field (nothing to check without one).
+pub fn check_field(sc: &crate::scenario::Valid) -> Result<(), FieldError> {
+    let Some(f) = &sc.output.field else {
+        return Ok(());
+    };
+    let d = Domain::new(sc);
+    let sites = |n: usize| {
+        d.parts.iter().map(|p| p.row(n).len()).sum::<usize>() * if d.aliased { 2 } else { 1 }
+    };
+    FieldSize::of(f, d.layers, sites(0), sites(d.layers)).check()
 }
 
 /// The state of one layer handed to the observer by the engine.
@@ -212,17 +281,8 @@ impl FieldAccumulator {
         let widest = |_: &Domain| sites(0).max(sites(d.layers));
         Ok(match &sc.output.field {
             Some(f) => {
-                let rows = d.layers.div_ceil(f.bin_layers);
-                // rows grow linearly with depth in a wedge, so their mean width is the mean of
-                // the top and bottom rows'
-                let mean = (sites(0) + sites(d.layers)) / 2;
-                let bins = rows.saturating_mul(mean / f.bin_columns + 6);
-                if bins > MAX_BINS {
-                    return Err(FieldError::TooLarge {
-                        bins,
-                        limit: MAX_BINS,
-                    });
-                }
+                let size = FieldSize::of(f, d.layers, sites(0), sites(d.layers));
+                size.check()?;
                 let sigma = match f.kernel {
                     FieldKernel::Box => None,
                     FieldKernel::Gaussian => {

@@ -17,6 +17,7 @@
 
 pub use crate::rules::conditioning::CONDITION_MAX;
 use crate::rules::{RuleError, RuleSpec};
+use crate::coarse_graining::FieldSize;
 use crate::scenario::{LatticeSpec, Symmetry, Valid};
 use serde::Serialize;
 use thiserror::Error;
@@ -53,6 +54,44 @@ pub enum LimitsError {
         /// Estimated output size, human readable.
         output: String,
     },
+    /// The estimate exceeds the memory this machine has free (checked even with `--force`).
+    #[error("run refused even with --force: estimated peak memory ≈ {needed} exceeds the memory available on this machine ≈ {available} (MemAvailable + SwapFree in /proc/meminfo); reduce lattice.layers or lattice.width, or the outputs it records")]
+    BeyondMemory {
+        /// Estimated peak memory, human readable.
+        needed: String,
+        /// Available memory, human readable.
+        available: String,
+    },
+    /// A command that only computes the continuum predictions would need too much memory.
+    #[error("{command} refused: it would hold ≈ {needed} (limit {limit}) for the {sites:.3e} base sites; reduce lattice.width or lattice.layers")]
+    TheoryTooLarge {
+        /// The command.
+        command: &'static str,
+        /// Estimated memory, human readable.
+        needed: String,
+        /// The limit, human readable.
+        limit: String,
+        /// Sites of the base.
+        sites: f64,
+    },
+    /// An input file is larger than its cap (or not a regular file that ends).
+    #[error("cannot read {path}: {reason} (input files are read up to {cap})")]
+    InputTooLarge {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+        /// The cap, human readable.
+        cap: String,
+    },
+    /// An input file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
 }
 
 /// What a run will cost, estimated from the scenario alone.
@@ -84,8 +123,49 @@ pub fn check_conditioning(rule: &RuleSpec) -> Result<f64, RuleError> {
     rule.check_conditioning()
 }
 
-/// Estimate a valid scenario's cost in closed form.
+/// Fixed memory of the process before any scenario-sized buffer: the binary, the thread stacks,
+/// the allocator's arenas (measured: 6-7 MiB peak RSS for a 10 × 10 slab).
+pub const PROCESS_BYTES: f64 = 16.0 * (1u64 << 20) as f64;
+/// Bytes held per recorded profile site of a propagation: five `f64` in the outcome, again in
+/// the result document, the continuum comparison's columns.
+pub const PROFILE_SITE_BYTES: f64 = 200.0;
+/// Bytes per recorded profile site of an ensemble, per set of sums: four exact `i128`
+/// accumulators (a set per worker thread, one for the total and one for a checkpoint).
+pub const ENSEMBLE_SITE_BYTES: f64 = 4.0 * 16.0;
+/// Bytes per recorded site of an ensemble while its sums are turned into text (each exact sum
+/// becomes a `String` before partial.json or checkpoint.json is written).
+pub const ENSEMBLE_TEXT_SITE_BYTES: f64 = 300.0;
+/// Bytes written per recorded site: result.json (pretty JSON, ~ 140 bytes), the CSV (~ 100), and
+/// for an ensemble partial.json's decimal sums (~ 200); the text is built in memory first.
+pub const OUTPUT_SITE_BYTES: f64 = 240.0;
+/// Extra bytes written per recorded site of an ensemble (partial.json, checkpoint.json).
+pub const OUTPUT_ENSEMBLE_SITE_BYTES: f64 = 240.0;
+/// Bytes per field bin: six `f64` held, and ~ 150 bytes of JSON and ~ 120 of CSV written.
+pub const FIELD_BIN_BYTES: f64 = 48.0;
+/// Bytes written per field bin.
+pub const OUTPUT_FIELD_BIN_BYTES: f64 = 300.0;
+/// Grain updates a Gaussian field kernel costs per weight it books (per grain and tap).
+pub const FIELD_TAP_UPDATES: f64 = 0.5;
+/// Bytes per site of a point-load response's heat-map layers: the recorded profile (five `f64`)
+/// and the σzz grid drawn from it (measured: ~ 60 bytes per site for a 20000 × 400 slab).
+pub const HEATMAP_SITE_BYTES: f64 = 120.0;
+
+/// Rows of a point-load response's heat map ([`crate::pictures::HEATMAP_LAYERS`]; not imported,
+/// so that this module stays below the engine and the pictures).
+pub const HEATMAP_ROWS: f64 = 200.0;
+
+/// Estimate a valid scenario's cost in closed form: an upper bound of the peak memory of
+/// `run` (with pictures, with every output option it asks for), of `theory` and of `validate`,
+/// and of the run time at [`ASSUMED_UPDATES_PER_SECOND`].
+///
+/// An ensemble is estimated with every core as a worker thread (the default `--threads 0`).
 pub fn estimate(sc: &Valid) -> CostEstimate {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    estimate_with_threads(sc, threads)
+}
+
+/// [`estimate`] for an ensemble run with `threads` workers.
+pub fn estimate_with_threads(sc: &Valid, threads: usize) -> CostEstimate {
     let layers = sc.lattice.layers() as f64;
     let s = sc.shape().spacing;
     let half = sc.lattice.symmetry() == Symmetry::Half;
@@ -103,25 +183,59 @@ pub fn estimate(sc: &Valid) -> CostEstimate {
         }
     };
     let share = if half { 0.5 } else { 1.0 };
-    let runs = if sc.rule.is_noisy() {
-        sc.samples as f64
+    let noisy = sc.rule.is_noisy();
+    let runs = if noisy { sc.samples as f64 } else { 1.0 };
+    let workers = if noisy {
+        (threads.max(1) as f64).min(runs)
     } else {
         1.0
     };
     let grain_updates = grains * share * runs;
     // every layer also costs a fixed overhead of about LAYER_OVERHEAD grain updates
-    let work = grain_updates + LAYER_OVERHEAD * layers * runs;
+    let mut work = grain_updates + LAYER_OVERHEAD * layers * runs;
     let widest_row = row(layers);
-    // Engine: two buffers of two f64 arrays per part, plus the diagnostics scratch (four per grain).
-    let engine = widest_row * share * 8.0 * (4.0 + 4.0);
-    // Each profile (and the base) holds five f64 per site, held twice (outcome and document), and is
-    // written as pretty JSON (~ 140 bytes per site) and CSV (~ 100 bytes per site).
+    // Engine, per worker: two buffers of two f64 arrays per part, the diagnostics scratch (four
+    // per grain) and Trollope's row forces (one per grain).
+    let engine = widest_row * share * 8.0 * (4.0 + 4.0 + 1.0) * workers;
+    // Recorded profiles: the base, `output.profiles`, and the heat map's layers of a point-load
+    // response (pictures). Ensembles hold exact sums per worker, for the total and a checkpoint.
     let mut sites = row(layers);
     for &p in &sc.output.profiles {
         sites += row(p as f64);
     }
-    let output_bytes = sites * 240.0;
-    let memory_bytes = engine + sites * 80.0 + output_bytes;
+    let heat = if sc.is_point_response() {
+        HEATMAP_ROWS.min(layers) * widest_row
+    } else {
+        0.0
+    };
+    let mut output_bytes = sites * OUTPUT_SITE_BYTES;
+    let mut memory = engine + sites * PROFILE_SITE_BYTES + heat * HEATMAP_SITE_BYTES;
+    if noisy {
+        memory += sites * (ENSEMBLE_SITE_BYTES * (workers + 2.0) + ENSEMBLE_TEXT_SITE_BYTES);
+        output_bytes += sites * OUTPUT_ENSEMBLE_SITE_BYTES;
+    }
+    // Trollope's row forces: x and r per grain of each requested layer, held and written.
+    let row_sites: f64 = sc.output.row_forces.iter().map(|&n| row(n as f64)).sum();
+    memory += row_sites * 16.0 * (workers + 2.0);
+    output_bytes += row_sites * OUTPUT_SITE_BYTES;
+    // Force histogram: counts per worker and in the total; a line of text per bin.
+    if let Some(h) = &sc.output.force_histogram {
+        memory += h.bins as f64 * 8.0 * (workers + 2.0);
+        output_bytes += h.bins as f64 * 60.0;
+    }
+    // Coarse-grained field: its bins, one row of sums per worker, the Gaussian weight table,
+    // and the Gaussian kernel's taps per grain.
+    if let Some(f) = &sc.output.field {
+        let fs = FieldSize::of(f, sc.lattice.layers(), sat(row(0.0)), sat(widest_row));
+        memory += fs.bins * FIELD_BIN_BYTES * (workers + 1.0)
+            + (fs.row_bins * 32.0 + fs.table * 8.0) * workers;
+        output_bytes += fs.bins * OUTPUT_FIELD_BIN_BYTES;
+        if fs.taps > 1.0 {
+            work += grains * share * runs * fs.taps * FIELD_TAP_UPDATES;
+        }
+    }
+    // the text of every output is built in memory before it is written
+    let memory_bytes = PROCESS_BYTES + memory + output_bytes;
     CostEstimate {
         grains,
         grain_updates,
@@ -129,6 +243,17 @@ pub fn estimate(sc: &Valid) -> CostEstimate {
         memory_bytes,
         output_bytes,
         seconds: work / ASSUMED_UPDATES_PER_SECOND,
+    }
+}
+
+/// `x` as a count (saturating; NaN as 0).
+fn sat(x: f64) -> usize {
+    if x >= usize::MAX as f64 {
+        usize::MAX
+    } else if x > 0.0 {
+        x as usize
+    } else {
+        0
     }
 }
 
@@ -180,5 +305,103 @@ pub fn check_cost(sc: &Valid) -> Result<CostEstimate, LimitsError> {
         rate: ASSUMED_UPDATES_PER_SECOND,
         memory: bytes(e.memory_bytes),
         output: bytes(e.output_bytes),
+    })
+}
+
+/// Memory this machine can give a process now: `MemAvailable + SwapFree` from /proc/meminfo, in
+/// bytes. `None` where /proc/meminfo does not exist or does not say (then nothing is checked).
+pub fn available_memory() -> Option<f64> {
+    let text = read_capped(std::path::Path::new("/proc/meminfo"), 1 << 20).ok()?;
+    let field = |name: &str| -> Option<f64> {
+        let line = text.lines().find(|l| l.starts_with(name))?;
+        let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kb * 1024.0)
+    };
+    Some(field("MemAvailable:")? + field("SwapFree:").unwrap_or(0.0))
+}
+
+/// Refuse a run whose estimated peak memory exceeds what the machine has available
+/// ([`available_memory`]): the check a forced run still gets, so that `--force` never ends in an
+/// allocation abort. `FORCELATTICE_MEMORY_AVAILABLE` (bytes) replaces the measured value (for
+/// tests and for batch systems whose limit /proc does not show).
+pub fn check_available(e: &CostEstimate) -> Result<(), LimitsError> {
+    let available = std::env::var("FORCELATTICE_MEMORY_AVAILABLE")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .or_else(available_memory);
+    match available {
+        Some(a) if exceeds(e.memory_bytes, a) => Err(LimitsError::BeyondMemory {
+            needed: bytes(e.memory_bytes),
+            available: bytes(a),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Bytes `theory` holds for a scenario: the base sites' positions and every predicted profile
+/// (about ten `f64` per site), and the pretty JSON printed (about 300 bytes per site).
+pub fn theory_memory(sc: &Valid) -> (f64, f64) {
+    let sites = estimate(sc).widest_row;
+    (PROCESS_BYTES + sites * (10.0 * 8.0 + 300.0), sites)
+}
+
+/// Refuse `theory` on a base too wide to hold ([`theory_memory`] above [`MAX_MEMORY_BYTES`], or
+/// above the memory available).
+pub fn check_theory(sc: &Valid) -> Result<(), LimitsError> {
+    let (m, sites) = theory_memory(sc);
+    let limit = available_memory().map_or(MAX_MEMORY_BYTES, |a| a.min(MAX_MEMORY_BYTES));
+    if exceeds(m, limit) {
+        return Err(LimitsError::TheoryTooLarge {
+            command: "theory",
+            needed: bytes(m),
+            limit: bytes(limit),
+            sites,
+        });
+    }
+    Ok(())
+}
+
+/// Largest scenario file read (a scenario is a few hundred bytes; a hand-made one with a long
+/// list of profiles a few kilobytes).
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+/// Largest checkpoint.json or partial.json read (exact sums of every recorded site: ~ 500 bytes
+/// per site, so this allows about 2·10⁶ recorded sites).
+pub const MAX_PARTIAL_BYTES: u64 = 1 << 30;
+
+/// Read a text file of at most `cap` bytes, refusing anything larger, and anything that is not
+/// a regular file ending within the cap (`/dev/zero`, a FIFO that never closes is still read
+/// only up to the cap): a clean error naming the cap, never an unbounded read.
+pub fn read_capped(path: &std::path::Path, cap: u64) -> Result<String, LimitsError> {
+    use std::io::Read;
+    let name = || path.display().to_string();
+    let too_large = |reason: String| LimitsError::InputTooLarge {
+        path: name(),
+        reason,
+        cap: bytes(cap as f64),
+    };
+    let read_err = |source| LimitsError::Read {
+        path: name(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    let meta = file.metadata().map_err(read_err)?;
+    if meta.is_dir() {
+        return Err(read_err(std::io::Error::other("it is a directory")));
+    }
+    if meta.is_file() && meta.len() > cap {
+        return Err(too_large(format!("the file has {} bytes", meta.len())));
+    }
+    let mut buf = Vec::new();
+    file.take(cap.saturating_add(1))
+        .read_to_end(&mut buf)
+        .map_err(read_err)?;
+    if buf.len() as u64 > cap {
+        return Err(too_large("it holds more than the cap".to_string()));
+    }
+    String::from_utf8(buf).map_err(|e| {
+        read_err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("not UTF-8 text ({e})"),
+        ))
     })
 }

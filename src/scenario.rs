@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
 
+pub mod strict;
 mod valid;
 pub use valid::Valid;
 
@@ -44,6 +45,14 @@ pub enum ScenarioError {
         origin: String,
         /// What serde said, with line and column.
         message: String,
+    },
+    /// The file is too large, not a file, or not readable (the message names the cap).
+    #[error("{reason}")]
+    Read {
+        /// The path given.
+        path: String,
+        /// What went wrong (from [`crate::limits::read_capped`]).
+        reason: String,
     },
     /// A `--set` override is malformed or names a path that does not exist.
     #[error("bad override `{spec}`: {reason}")]
@@ -355,7 +364,7 @@ pub struct FieldSpec {
 impl Scenario {
     /// Parse a scenario from JSON text.
     pub fn from_json_str(text: &str) -> Result<Self, ScenarioError> {
-        let value: Value = serde_json::from_str(text).map_err(|e| ScenarioError::Parse {
+        let value: Value = strict::parse(text).map_err(|e| ScenarioError::Parse {
             origin: "text".into(),
             message: e.to_string(),
         })?;
@@ -364,6 +373,10 @@ impl Scenario {
 
     /// Build a scenario from a JSON value.
     pub fn from_value(value: Value, origin: &str) -> Result<Self, ScenarioError> {
+        strict::require_object(&value).map_err(|message| ScenarioError::Parse {
+            origin: origin.into(),
+            message,
+        })?;
         serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
@@ -380,13 +393,24 @@ impl Scenario {
 
     /// Read a scenario file and apply `--set path=value` overrides.
     pub fn load(path: &std::path::Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-            path: path.display().to_string(),
-            source: e,
-        })?;
-        let mut value: Value = serde_json::from_str(&text).map_err(|e| ScenarioError::Parse {
+        let text = crate::limits::read_capped(path, crate::limits::MAX_SCENARIO_BYTES)
+            .map_err(|e| match e {
+                crate::limits::LimitsError::Read { source, .. } => ScenarioError::Io {
+                    path: path.display().to_string(),
+                    source,
+                },
+                other => ScenarioError::Read {
+                    path: path.display().to_string(),
+                    reason: other.to_string(),
+                },
+            })?;
+        let mut value: Value = strict::parse(&text).map_err(|e| ScenarioError::Parse {
             origin: path.display().to_string(),
             message: e.to_string(),
+        })?;
+        strict::require_object(&value).map_err(|message| ScenarioError::Parse {
+            origin: path.display().to_string(),
+            message,
         })?;
         for o in overrides {
             apply_override(&mut value, o)?;
@@ -663,8 +687,14 @@ pub fn apply_override(root: &mut Value, spec: &str) -> Result<(), ScenarioError>
     if path.is_empty() {
         return Err(err("empty path".into()));
     }
-    let value: Value =
-        serde_json::from_str(raw.trim()).unwrap_or_else(|_| Value::String(raw.trim().to_string()));
+    // Text that is not JSON is a string; JSON with a duplicate key is refused, not truncated.
+    let value: Value = match strict::parse(raw.trim()) {
+        Ok(v) => v,
+        Err(e) if e.to_string().starts_with("duplicate key") => {
+            return Err(err(format!("the value is invalid: {e}")))
+        }
+        Err(_) => Value::String(raw.trim().to_string()),
+    };
     let keys: Vec<&str> = path.split('.').collect();
     let mut node = root;
     for (depth, key) in keys.iter().enumerate() {

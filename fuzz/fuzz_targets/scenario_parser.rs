@@ -1,35 +1,31 @@
-//! Fuzz the scenario parser, the `--set` overrides and the validator: any bytes, no panic.
-//! Scenarios that validate and are tiny are also run, and must conserve their load.
+//! Fuzz the whole pipeline on any bytes: strict parse → `--set` override → validate →
+//! preflight (point loads, field size, cost) → estimate → a tiny run in memory
+//! (`forcelattice::app::probe::probe`). No input may panic, abort or hang. Tiny deterministic
+//! scenarios are also propagated directly and must conserve their load.
 #![no_main]
 
-use forcelattice::limits::estimate;
+use forcelattice::app::probe::{probe, PROBE_MAX_UPDATES};
 use forcelattice::engine::propagate;
-use forcelattice::scenario::{apply_override, Scenario};
+use forcelattice::limits::estimate_with_threads;
+use forcelattice::scenario::{apply_override, strict, Scenario};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
+    let _ = probe(data);
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    // The first line may be an override, the rest a scenario.
     let (first, rest) = text.split_once('\n').unwrap_or(("", text));
-    let mut value: serde_json::Value = match serde_json::from_str(rest) {
-        Ok(v) => v,
-        Err(_) => {
-            let _ = Scenario::from_json_str(text);
-            return;
-        }
+    let Ok(mut value) = strict::parse(rest) else {
+        return;
     };
     if first.contains('=') {
         let _ = apply_override(&mut value, first);
     }
-    let Ok(sc) = Scenario::from_value(value, "fuzz") else {
+    let Ok(sc) = Scenario::from_value(value, "fuzz").and_then(Scenario::validate) else {
         return;
     };
-    let Ok(sc) = sc.validate() else {
-        return;
-    };
-    if estimate(&sc).grain_updates > 20_000.0 {
+    if sc.rule.is_noisy() || estimate_with_threads(&sc, 1).grain_updates > PROBE_MAX_UPDATES {
         return;
     }
     if let Ok(o) = propagate(&sc) {

@@ -1,8 +1,8 @@
 //! `theory`, `validate` and `rules`: look at a scenario (or the rules) without running it.
 
 use super::{load_scenario, AppError, ScenarioSource};
-use crate::engine::check_point_loads;
-use crate::limits::{bytes, check_cost, estimate, CostEstimate, LimitsError};
+use super::preflight;
+use crate::limits::{bytes, check_theory, CostEstimate, LimitsError};
 use crate::scenario::Valid;
 use crate::theory::{self, Theory};
 
@@ -10,6 +10,7 @@ use crate::theory::{self, Theory};
 /// `forcelattice theory` prints as JSON.
 pub fn theory(source: ScenarioSource<'_>) -> Result<Theory, AppError> {
     let sc = load_scenario(source)?;
+    check_theory(&sc)?;
     let xs = theory::lattice_sites(&sc, sc.lattice.layers());
     Ok(theory::predict(&sc, &xs)?)
 }
@@ -27,19 +28,18 @@ pub struct ValidateOutput {
     pub message: String,
 }
 
-/// `forcelattice validate`: parse and validate a scenario, check its point loads and estimate
-/// its cost.
+/// `forcelattice validate`: parse and validate a scenario and make every check `run` makes
+/// before it runs ([`preflight`]: the point loads, the field's size, the cost). A scenario `run`
+/// refuses outright is an error here with the same message; one `run` refuses only without
+/// `--force` is valid, with `run`'s refusal as a note.
 pub fn validate(source: ScenarioSource<'_>) -> Result<ValidateOutput, AppError> {
     let sc = load_scenario(source)?;
     let name = match source {
         ScenarioSource::File { path, .. } => path.display().to_string(),
         ScenarioSource::Recorded { origin, .. } => origin.to_string(),
     };
-    let cost = check_cost(&sc);
-    if cost.is_ok() {
-        check_point_loads(&sc)?;
-    }
-    let e = estimate(&sc);
+    let pf = preflight(&sc)?;
+    let e = pf.estimate;
     let mut message = format!(
         "{}: valid ({} layers, rule {}{}); estimated {:.3e} grains, {:.3e} grain updates (~{:.1} s), peak memory {}, output {}\n",
         name,
@@ -56,7 +56,7 @@ pub fn validate(source: ScenarioSource<'_>) -> Result<ValidateOutput, AppError> 
         bytes(e.memory_bytes),
         bytes(e.output_bytes)
     );
-    let refusal = cost.err();
+    let refusal = pf.refusal;
     if let Some(r) = &refusal {
         message += &format!("note: `run` would refuse it without --force: {r}\n");
     }

@@ -9,6 +9,8 @@
 
 mod inspect;
 mod merge;
+mod preflight;
+pub mod probe;
 mod progress;
 mod run;
 pub mod sweep;
@@ -16,6 +18,7 @@ pub mod sweep;
 pub use crate::ensemble::Progress;
 pub use inspect::{rules, theory, validate, ValidateOutput};
 pub use merge::{merge, MergeOptions};
+pub use preflight::{preflight, Preflight};
 pub use progress::TerminalBar;
 pub use run::{compute, finish, resume, run, write, ComputeOptions, Computed};
 pub use run::{ResumeOptions, RunOptions, RunOutput};

@@ -2,10 +2,9 @@
 //! realisations), then result.json, the CSV tables and the pictures into an output directory.
 
 use super::{default_dir, load_scenario, AppError, ScenarioSource};
-use crate::engine::{check_point_loads, propagate, Outcome};
+use crate::engine::{propagate, Outcome};
 use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
 use crate::io::{claim_output_dir, write_atomic, CHECKPOINT, PARTIAL, RESULT};
-use crate::limits::check_cost;
 use crate::pictures::{self, ResponseField};
 use crate::report::{write_result, ResultDoc};
 use crate::scenario::Valid;
@@ -201,10 +200,7 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
         path: &opts.scenario,
         overrides: &opts.overrides,
     })?;
-    if !opts.force {
-        check_cost(&sc)?;
-    }
-    check_point_loads(&sc)?;
+    super::preflight(&sc)?.admit(opts.force)?;
     let dir = opts
         .out
         .clone()

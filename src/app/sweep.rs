@@ -261,8 +261,8 @@ pub fn run_grid(
         }
         points = next;
     }
-    let mut runs = Vec::new();
-    let mut name = String::new();
+    // Every grid point is loaded and passes run's checks (cost included) before any runs.
+    let mut scenarios = Vec::with_capacity(points.len());
     for p in &points {
         let mut sets = overrides.to_vec();
         sets.extend(p.iter().map(|(k, v)| format!("{k}={v}")));
@@ -270,8 +270,16 @@ pub fn run_grid(
             path,
             overrides: &sets,
         })?;
+        super::preflight(&sc)
+            .map_err(AppError::from)
+            .and_then(|pf| pf.admit(false))?;
+        scenarios.push(sc);
+    }
+    let mut runs = Vec::new();
+    let mut name = String::new();
+    for (p, sc) in points.iter().zip(&scenarios) {
         name = sc.name.clone();
-        let doc = run_one(&sc, threads)?;
+        let doc = run_one(sc, threads)?;
         let what: Vec<String> = p.iter().map(|(k, v)| format!("{k}={v}")).collect();
         log(&format!(
             "{}: {:.4} s, {:.3e} grain updates",

@@ -25,14 +25,16 @@ pub(super) struct Buf {
 }
 
 impl Buf {
-    pub(super) fn new(cap: usize) -> Buf {
-        Buf {
-            fx: vec![0.0; cap],
-            fz: vec![0.0; cap],
+    /// A zeroed buffer of `cap` sites; a failed allocation is an error
+    /// ([`super::PropagationError::OutOfMemory`]), not an abort.
+    pub(super) fn new(cap: usize) -> Result<Buf, super::PropagationError> {
+        Ok(Buf {
+            fx: zeroed(cap)?,
+            fz: zeroed(cap)?,
             dirty: (0, 0),
             stale: (0, 0),
             fx_zero: true,
-        }
+        })
     }
     /// Make the buffer logically zero (its old values become stale).
     pub(super) fn clear(&mut self) {
@@ -94,4 +96,16 @@ impl Buf {
         self.fz[i] += f[1];
         self.mark(i, i + 1);
     }
+}
+
+/// `vec![0.0; n]`, with a failed allocation reported as an error naming its size.
+pub(super) fn zeroed(n: usize) -> Result<Vec<f64>, super::PropagationError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| super::PropagationError::OutOfMemory {
+            what: "the engine's row buffers",
+            bytes: n.saturating_mul(8),
+        })?;
+    v.resize(n, 0.0);
+    Ok(v)
 }

@@ -50,6 +50,15 @@ pub enum PropagationError {
         /// The relative tolerance ([`super::TENSION_RTOL`]).
         rtol: f64,
     },
+    /// A buffer could not be allocated (a run forced past its estimate on a machine without the
+    /// memory).
+    #[error("out of memory: cannot allocate {what} ({bytes} bytes); reduce lattice.width or the lattice's depth")]
+    OutOfMemory {
+        /// Which buffer.
+        what: &'static str,
+        /// Its size.
+        bytes: usize,
+    },
     /// A point load does not fall on the lattice.
     #[error("load.point_loads[{index}]: x = {x} is outside layer {layer}, whose grains span [{min:.6}, {max:.6}]")]
     LoadOutside {

@@ -126,10 +126,12 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             loads,
             profile_layers,
             row_layers,
-            row_r: vec![vec![0.0; row_cap]; np],
+            row_r: (0..np)
+                .map(|_| super::buffers::zeroed(row_cap))
+                .collect::<Result<_, _>>()?,
             recording: false,
-            cur: (0..np).map(|_| Buf::new(cap)).collect(),
-            next: (0..np).map(|_| Buf::new(cap)).collect(),
+            cur: (0..np).map(|_| Buf::new(cap)).collect::<Result<_, _>>()?,
+            next: (0..np).map(|_| Buf::new(cap)).collect::<Result<_, _>>()?,
             walls: vec![[ForceSum::default(); 2]; np],
             total: ForceSum::default(),
             row_balance: RowBalance::default(),
