@@ -117,7 +117,7 @@ impl FieldSize {
         let c = f.bin_columns.max(1);
         // rows grow linearly with depth in a wedge, so their mean width is the mean of the top
         // and bottom rows'
-        let mean = ((top + bottom) / 2 / c) as f64;
+        let mean = (top.saturating_add(bottom) / 2 / c) as f64;
         let (taps, table) = match f.kernel {
             FieldKernel::Box => (1.0, 0.0),
             FieldKernel::Gaussian => {

@@ -131,6 +131,14 @@ fn estimate_bounds_the_measured_peak_memory() {
             format!(r#"{{"lattice": {}, "rule": {sym}, "load": {{"grain_weight": 0, "point_loads": [{{"x": 0, "layer": 0, "fz": 1}}]}}}}"#, lattice(20_000, 400)),
         ),
         (
+            "noisy ensemble, wide, profiles",
+            format!(r#"{{"lattice": {}, "rule": {{"kind": "symmetric", "theta_deg": {{"uniform": [20, 40]}}}}, "samples": 4, "output": {{"profiles": [1, 2, 3]}}}}"#, lattice(100_000, 4)),
+        ),
+        (
+            "gaussian field, periodic slab",
+            r#"{"lattice": {"kind": "slab", "width": 300, "layers": 300}, "rule": {"kind": "symmetric", "theta_deg": 30}, "output": {"field": {"bin_layers": 3, "bin_columns": 1, "kernel": "gaussian", "sigma_columns": 40}}}"#.to_string(),
+        ),
+        (
             "noisy ensemble, histogram",
             format!(r#"{{"lattice": {}, "rule": {{"kind": "symmetric", "theta_deg": {{"uniform": [20, 40]}}}}, "samples": 8, "output": {{"profiles": [100], "force_histogram": {{"layer": 200, "bins": 100000, "max": 4}}}}}}"#, lattice(20_000, 200)),
         ),
@@ -151,7 +159,7 @@ fn estimate_bounds_the_measured_peak_memory() {
         assert!(o.status.success(), "{what}: {text}\n{}", String::from_utf8_lossy(&o.stderr));
         let kb: f64 = text
             .lines()
-            .find_map(|l| l.strip_prefix("PEAK VmHWM:"))
+            .find_map(|l| l.split_once("PEAK VmHWM:").map(|(_, kb)| kb))
             .and_then(|l| l.trim().trim_end_matches("kB").trim().parse().ok())
             .unwrap_or_else(|| panic!("{what}: no peak in {text}"));
         let peak = kb * 1024.0;

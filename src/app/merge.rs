@@ -38,6 +38,8 @@ pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
         origin,
     })?;
     require_noisy(&sc, origin)?;
+    // run's checks; the shards' cost was admitted when they ran, the machine's memory is checked
+    super::preflight(&sc)?.admit(true)?;
     if opts.out.join(RESULT).exists() && !opts.overwrite {
         return Err(WriteError::ExistsMerge(opts.out.clone()).into());
     }

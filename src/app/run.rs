@@ -234,6 +234,8 @@ pub fn resume(opts: &ResumeOptions, progress: &dyn Progress) -> Result<RunOutput
         origin: &cp.display().to_string(),
     })?;
     super::require_noisy(&sc, &cp.display().to_string())?;
+    // run's checks; the cost was admitted when the run started, the machine's memory is checked
+    super::preflight(&sc)?.admit(true)?;
     let copts = ComputeOptions {
         ensemble: EnsembleOptions {
             threads: opts.threads,
