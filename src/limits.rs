@@ -15,9 +15,9 @@
 //!   closed form (no loop over layers). The CLI refuses a run above [`MAX_SECONDS`],
 //!   [`MAX_MEMORY_BYTES`] or [`MAX_OUTPUT_BYTES`] unless given `--force`.
 
+use crate::coarse_graining::FieldSize;
 pub use crate::rules::conditioning::CONDITION_MAX;
 use crate::rules::{RuleError, RuleSpec};
-use crate::coarse_graining::FieldSize;
 use crate::scenario::{LatticeSpec, Symmetry, Valid};
 use serde::Serialize;
 use thiserror::Error;

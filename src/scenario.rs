@@ -393,8 +393,8 @@ impl Scenario {
 
     /// Read a scenario file and apply `--set path=value` overrides.
     pub fn load(path: &std::path::Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = crate::limits::read_capped(path, crate::limits::MAX_SCENARIO_BYTES)
-            .map_err(|e| match e {
+        let text = crate::limits::read_capped(path, crate::limits::MAX_SCENARIO_BYTES).map_err(
+            |e| match e {
                 crate::limits::LimitsError::Read { source, .. } => ScenarioError::Io {
                     path: path.display().to_string(),
                     source,
@@ -403,7 +403,8 @@ impl Scenario {
                     path: path.display().to_string(),
                     reason: other.to_string(),
                 },
-            })?;
+            },
+        )?;
         let mut value: Value = strict::parse(&text).map_err(|e| ScenarioError::Parse {
             origin: path.display().to_string(),
             message: e.to_string(),

@@ -96,7 +96,9 @@ fn estimate_bounds_the_measured_peak_memory() {
         return;
     }
     let dir = tempdir("hostile-memory");
-    let lattice = |w: usize, l: usize| format!(r#"{{"kind": "slab", "width": {w}, "layers": {l}, "sides": "walls"}}"#);
+    let lattice = |w: usize, l: usize| {
+        format!(r#"{{"kind": "slab", "width": {w}, "layers": {l}, "sides": "walls"}}"#)
+    };
     let sym = r#"{"kind": "symmetric", "theta_deg": 30}"#;
     let cases: Vec<(&str, String)> = vec![
         ("tiny slab", format!(r#"{{"lattice": {}, "rule": {sym}}}"#, lattice(10, 10))),
@@ -156,7 +158,11 @@ fn estimate_bounds_the_measured_peak_memory() {
             .output()
             .unwrap();
         let text = String::from_utf8_lossy(&o.stdout);
-        assert!(o.status.success(), "{what}: {text}\n{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{what}: {text}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let kb: f64 = text
             .lines()
             .find_map(|l| l.split_once("PEAK VmHWM:").map(|(_, kb)| kb))
@@ -199,7 +205,11 @@ fn absurd_sizes_are_refused_up_front_by_every_command() {
     // a Gaussian kernel wider than the lattice: the field's bins include its reach
     let wide = r#"output.field={"bin_layers": 1, "bin_columns": 1, "kernel": "gaussian", "sigma_columns": 1e9}"#;
     let v = cli(&["validate", b, "--set", wide]);
-    let m = clean_failure(&v, &["output.field", "sigma_columns"], "validate wide kernel");
+    let m = clean_failure(
+        &v,
+        &["output.field", "sigma_columns"],
+        "validate wide kernel",
+    );
     let r = cli(&["run", b, "--set", wide, "--out", o]);
     assert_eq!(clean_failure(&r, &[], "run wide kernel"), m);
     assert!(!out.exists());
@@ -308,20 +318,36 @@ fn validate_gives_runs_verdict_on_bundled_and_bad_scenarios() {
         &[r#"load.point_loads=[{"x": 1000, "layer": 3, "fz": 1}]"#],
         &[r#"load.point_loads=[{"x": -11, "layer": 0, "fz": 1}]"#],
         // the field's size limit
-        &[r#"output.field={"bin_layers": 1, "bin_columns": 1}"#, "lattice.width=100000", "lattice.layers=200"],
-        &[r#"output.field={"bin_layers": 1, "bin_columns": 1, "kernel": "gaussian", "sigma_columns": 1e7}"#],
+        &[
+            r#"output.field={"bin_layers": 1, "bin_columns": 1}"#,
+            "lattice.width=100000",
+            "lattice.layers=200",
+        ],
+        &[
+            r#"output.field={"bin_layers": 1, "bin_columns": 1, "kernel": "gaussian", "sigma_columns": 1e7}"#,
+        ],
         // the cost limits: time, memory, output
         &["lattice.width=2", "lattice.layers=100000000000"],
         &["lattice.width=1000000", "lattice.layers=1000000"],
-        &["lattice.width=100000000", "lattice.layers=2", "output.profiles=[1]"],
+        &[
+            "lattice.width=100000000",
+            "lattice.layers=2",
+            "output.profiles=[1]",
+        ],
         // a bad value: both say the same
         &["lattice.layers=0"],
         &["rule.theta_deg=95"],
         // both the cost and a hard refusal: the hard one wins in both
-        &["lattice.width=2", "lattice.layers=100000000000", r#"load.point_loads=[{"x": 50, "layer": 0, "fz": 1}]"#],
+        &[
+            "lattice.width=2",
+            "lattice.layers=100000000000",
+            r#"load.point_loads=[{"x": 50, "layer": 0, "fz": 1}]"#,
+        ],
         // valid edge cases
         &["lattice.width=2", "lattice.layers=1"],
-        &[r#"output.field={"bin_layers": 30, "bin_columns": 1000, "kernel": "gaussian", "sigma_columns": 0.01}"#],
+        &[
+            r#"output.field={"bin_layers": 30, "bin_columns": 1000, "kernel": "gaussian", "sigma_columns": 0.01}"#,
+        ],
     ];
     for s in sets {
         cases.push((base.clone(), s.iter().map(|x| x.to_string()).collect()));
@@ -330,10 +356,18 @@ fn validate_gives_runs_verdict_on_bundled_and_bad_scenarios() {
     for (k, (file, sets)) in cases.iter().enumerate() {
         let v = validate_verdict(file, sets);
         let r = run_verdict(file, sets, &dir.join(format!("out{k}")));
-        assert_eq!(v, r, "{} {sets:?}: validate and run disagree", file.display());
+        assert_eq!(
+            v,
+            r,
+            "{} {sets:?}: validate and run disagree",
+            file.display()
+        );
         refused += usize::from(v.is_err());
     }
-    assert!(refused >= 9, "only {refused} refusals: the bad cases no longer fail");
+    assert!(
+        refused >= 9,
+        "only {refused} refusals: the bad cases no longer fail"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -383,7 +417,10 @@ fn scenario_files_are_read_with_a_size_cap() {
     assert!(read_capped(&dir, 100).is_err());
     let bin = dir.join("bin.json");
     std::fs::write(&bin, [0xff, 0xfe, 0x00]).unwrap();
-    assert!(read_capped(&bin, 100).unwrap_err().to_string().contains("UTF-8"));
+    assert!(read_capped(&bin, 100)
+        .unwrap_err()
+        .to_string()
+        .contains("UTF-8"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -417,12 +454,20 @@ fn duplicate_keys_and_non_objects_are_refused_naming_the_key() {
         ("number.json", "42", &["JSON object", "a number"]),
         ("string.json", "\"scenario\"", &["JSON object", "a string"]),
         ("null.json", "null", &["JSON object", "null"]),
-        ("deep.json", &format!("{}{}", "[".repeat(100_000), "]".repeat(100_000)), &["recursion"]),
+        (
+            "deep.json",
+            &format!("{}{}", "[".repeat(100_000), "]".repeat(100_000)),
+            &["recursion"],
+        ),
     ];
     for (name, text, needles) in files {
         let f = write(&dir, name, text);
         for cmd in ["validate", "run", "theory"] {
-            clean_failure(&cli(&[cmd, f.to_str().unwrap()]), needles, &format!("{cmd} {name}"));
+            clean_failure(
+                &cli(&[cmd, f.to_str().unwrap()]),
+                needles,
+                &format!("{cmd} {name}"),
+            );
         }
     }
     // duplicates inside a --set value
@@ -433,7 +478,11 @@ fn duplicate_keys_and_non_objects_are_refused_naming_the_key() {
         "--set",
         r#"output.field={"bin_layers": 2, "bin_layers": 3, "bin_columns": 2}"#,
     ]);
-    clean_failure(&o, &["duplicate key `bin_layers`", "output.field"], "--set duplicate");
+    clean_failure(
+        &o,
+        &["duplicate key `bin_layers`", "output.field"],
+        "--set duplicate",
+    );
     // a --set value that replaces the whole scenario is still an object check
     let o = cli(&["validate", base.to_str().unwrap(), "--set", "lattice=[1]"]);
     clean_failure(&o, &["lattice"], "--set lattice=[1]");
@@ -445,7 +494,9 @@ fn duplicate_keys_and_non_objects_are_refused_naming_the_key() {
 /// Hostile inputs for [`probe`] (the fuzz target's pipeline). Each must come back as a value.
 fn corpus() -> Vec<String> {
     let slab = |extra: &str| {
-        format!(r#"{{"lattice": {{"kind": "slab", "width": 8, "layers": 6, "sides": "walls"}}, "rule": {{"kind": "symmetric", "theta_deg": 30}}{extra}}}"#)
+        format!(
+            r#"{{"lattice": {{"kind": "slab", "width": 8, "layers": 6, "sides": "walls"}}, "rule": {{"kind": "symmetric", "theta_deg": 30}}{extra}}}"#
+        )
     };
     let mut c: Vec<String> = vec![
         String::new(),
@@ -508,7 +559,10 @@ fn hostile_corpus_through_the_fuzz_pipeline_ends_in_a_result_or_a_clean_error() 
             Probe::TooLarge => large += 1,
         }
     }
-    eprintln!("{} inputs: {ran} ran, {refused} refused, {large} too large for a probe", corpus.len());
+    eprintln!(
+        "{} inputs: {ran} ran, {refused} refused, {large} too large for a probe",
+        corpus.len()
+    );
     assert!(ran >= 5 && refused >= 15, "{ran} ran, {refused} refused");
     // the estimate's heat-map rows are the pictures' (the constant is not imported there)
     assert_eq!(

@@ -1,7 +1,7 @@
 //! `theory`, `validate` and `rules`: look at a scenario (or the rules) without running it.
 
-use super::{load_scenario, AppError, ScenarioSource};
 use super::preflight;
+use super::{load_scenario, AppError, ScenarioSource};
 use crate::limits::{bytes, check_theory, CostEstimate, LimitsError};
 use crate::scenario::Valid;
 use crate::theory::{self, Theory};
