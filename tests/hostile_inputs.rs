@@ -199,6 +199,15 @@ fn absurd_sizes_are_refused_up_front_by_every_command() {
         clean_failure(&r, &["run refused"], param);
         assert!(!out.exists(), "{param}: the sweep wrote something");
     }
+    // a grid too large to hold: refused before it is built
+    let values: Vec<String> = (2..402).map(|v| v.to_string()).collect();
+    let (pl, pw) = (
+        format!("lattice.layers={}", values.join(",")),
+        format!("lattice.width={}", values.join(",")),
+    );
+    let r = cli(&["sweep", b, "--param", &pl, "--param", &pw, "--out", o]);
+    clean_failure(&r, &["100000 points", "400 values"], "160000-point grid");
+    assert!(!out.exists());
     // theory on a huge slab: its own allocations are estimated
     let r = cli(&["theory", b, "--set", "lattice.width=1000000000000"]);
     clean_failure(&r, &["theory refused", "lattice.width"], "theory 1e12");

@@ -225,6 +225,9 @@ fn continuum_l1(doc: &ResultDoc) -> Option<f64> {
     Some(base.sigma_zz.l1_rel).filter(|v| v.is_finite())
 }
 
+/// Largest number of grid points a sweep runs (each is loaded and checked before the first runs).
+pub const MAX_GRID_POINTS: usize = 100_000;
+
 /// One timed run of the grid: a deterministic run as the best of [`DETERMINISTIC_REPEATS`], an
 /// ensemble once.
 fn run_one(sc: &Valid, threads: usize) -> Result<ResultDoc, AppError> {
@@ -248,6 +251,21 @@ pub fn run_grid(
     threads: usize,
     log: &mut dyn FnMut(&str),
 ) -> Result<SweepDoc, SweepError> {
+    // a grid too large to hold is refused before it is built (the axes come from the command
+    // line: two axes of 10⁵ values would be 10¹⁰ points)
+    let size = axes
+        .iter()
+        .fold(1usize, |n, a| n.saturating_mul(a.values.len()));
+    if size > MAX_GRID_POINTS {
+        return Err(SweepError::Param {
+            spec: axes
+                .iter()
+                .map(|a| format!("{} ({} values)", a.path, a.values.len()))
+                .collect::<Vec<_>>()
+                .join(" × "),
+            why: "the grid has more than 100000 points (MAX_GRID_POINTS); sweep fewer values",
+        });
+    }
     // the cartesian product, first axis slowest
     let mut points: Vec<Vec<(String, String)>> = vec![Vec::new()];
     for a in axes {
