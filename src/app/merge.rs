@@ -91,6 +91,8 @@ pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
         origin,
     })?;
     require_noisy(&sc, origin)?;
+    // run's checks; the shards' cost was admitted when they ran, the machine's memory is checked
+    super::preflight(&sc)?.admit(true)?;
     let covered = merged.covered();
     let gaps = missing(&covered, sc.samples);
     if !gaps.is_empty() && !opts.partial {

@@ -2,10 +2,9 @@
 //! realisations), then result.json, the CSV tables and the pictures into an output directory.
 
 use super::{default_dir_for, load_scenario, AppError, ScenarioSource};
-use crate::engine::{check_point_loads, propagate, Outcome};
+use crate::engine::{propagate, Outcome};
 use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
 use crate::io::{write_file, Intent, OutputClaim, CHECKPOINT, RESULT};
-use crate::limits::check_cost;
 use crate::pictures::{self, ResponseField};
 use crate::report::{write_result_files, ResultDoc};
 use crate::scenario::Valid;
@@ -233,10 +232,7 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
         path: &opts.scenario,
         overrides: &opts.overrides,
     })?;
-    if !opts.force {
-        check_cost(&sc)?;
-    }
-    check_point_loads(&sc)?;
+    super::preflight(&sc)?.admit(opts.force)?;
     let dir = opts
         .out
         .clone()
@@ -293,6 +289,8 @@ pub fn resume(opts: &ResumeOptions, progress: &dyn Progress) -> Result<RunOutput
     })?;
     super::require_noisy(&sc, &origin)?;
     partial.verify(&origin)?;
+    // run's checks; the cost was admitted when the run started, the machine's memory is checked
+    super::preflight(&sc)?.admit(true)?;
     let copts = ComputeOptions {
         ensemble: EnsembleOptions {
             threads: opts.threads,
