@@ -105,7 +105,8 @@ fn overwrite_replaces_the_whole_set_and_leaves_no_stale_file() {
     ok(&forcelattice(&again, &dir));
     assert_eq!(
         names(&dir.join("out")),
-        ["base.csv", "profile_000005.csv", "result.json"]
+        // a wedge always writes its coarse-grained field (the Coulomb verdict's input)
+        ["base.csv", "field.csv", "profile_000005.csv", "result.json"]
     );
     // nothing beside it either: no lock, no staging directory
     assert_eq!(names(&dir), ["out"]);

@@ -179,14 +179,15 @@ pub fn write_checkpoint(dir: &Path, p: &Partial) -> Result<(), EnsembleError> {
 
 /// Read a partial or checkpoint file (its hashes are checked by [`Partial::verify`]).
 pub fn read_partial(path: &Path) -> Result<Partial, EnsembleError> {
-    let text = std::fs::read_to_string(path).map_err(|e| EnsembleError::Read {
+    let read_err = |reason: String| EnsembleError::Read {
         path: path.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    serde_json::from_str(&text).map_err(|e| EnsembleError::Read {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })
+        reason,
+    };
+    // Capped like a scenario file, and parsed strictly (a repeated key is refused, naming it).
+    let text = crate::limits::read_capped(path, crate::limits::MAX_PARTIAL_BYTES)
+        .map_err(|e| read_err(e.to_string()))?;
+    let value = crate::scenario::strict::parse(&text).map_err(|e| read_err(e.to_string()))?;
+    serde_json::from_value(value).map_err(|e| read_err(e.to_string()))
 }
 
 /// Combine partial results of contiguous, disjoint realisation ranges of one scenario (a gap or
