@@ -64,4 +64,14 @@ pub enum PropagationError {
         /// Rightmost grain.
         max: f64,
     },
+    /// A point load on a periodic slab so far out that its position no longer names a grain.
+    #[error("load.point_loads[{index}]: x = {x:e} is too far from the periodic slab to name one grain (the ring wraps x modulo its period, but the spacing {spacing} is below the rounding of x); give x within the slab")]
+    LoadUnresolvable {
+        /// Index in the scenario's list.
+        index: usize,
+        /// Requested position.
+        x: f64,
+        /// Grain spacing.
+        spacing: f64,
+    },
 }

@@ -78,6 +78,10 @@ pub(super) fn place_load(
 ) -> Result<(), PropagationError> {
     let spacing = d.parts[0].shape.spacing;
     let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
+    if periodic && !(x.abs() * f64::EPSILON <= 0.01 * spacing) {
+        // beyond ~1e13 spacings the position no longer names one grain of the ring
+        return Err(PropagationError::LoadUnresolvable { index, x, spacing });
+    }
     let (cands, (min, max)) = candidates(d, layer, x, periodic);
     if cands.is_empty() || (!periodic && (x < min - 0.5 * spacing || x > max + 0.5 * spacing)) {
         return Err(PropagationError::LoadOutside {
@@ -131,8 +135,10 @@ fn candidates(d: &Domain, layer: usize, x: f64, periodic: bool) -> (Vec<Candidat
                 max = max.max(xi);
                 let mut dist = (xi - x).abs();
                 if periodic {
+                    // around the ring: x is taken modulo the period (fmod is exact in f64)
                     let l = row.len() as f64 * spacing;
-                    dist = dist.min(l - dist);
+                    let r = (xi - x).rem_euclid(l);
+                    dist = r.min(l - r);
                 }
                 cands.push(Candidate {
                     dist,

@@ -118,14 +118,22 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             } else {
                 // Kernel::ROW: r at a grain = sum of the pushes of the grains from the outer end to it.
                 let mut pushes = vec![0.0; len];
-                for (i, v) in pushes.iter_mut().enumerate() {
-                    let half = row.centre && i == 0;
-                    let w = if half { 0.5 * self.weight } else { self.weight };
-                    *v = k.row_push(i, [0.0, w]);
+                // Weightless grains push nothing (row_push is linear in the own load). Skipping
+                // them matters: a noisy kernel holds coefficients only for the grains of the
+                // window drawn this layer, which for weightless grains (a point response) ends at
+                // the lit part of the row, not at its end.
+                if self.weight != 0.0 {
+                    for (i, v) in pushes.iter_mut().enumerate() {
+                        let half = row.centre && i == 0;
+                        let w = if half { 0.5 * self.weight } else { self.weight };
+                        *v = k.row_push(i, [0.0, w]);
+                    }
                 }
                 for l in loads.iter().filter(|l| l.part == p && !l.contacts) {
                     let li = (l.site - row.lo) as usize;
-                    pushes[li] += k.row_push(li, l.force);
+                    if let Some(v) = pushes.get_mut(li) {
+                        *v += k.row_push(li, l.force);
+                    }
                 }
                 let mut acc = 0.0;
                 for i in (0..len).rev() {

@@ -61,6 +61,37 @@ pub enum NoiseError {
         /// The minimum accepted ([`MIN_ACCEPTANCE`](super::MIN_ACCEPTANCE)).
         min: f64,
     },
+    /// A law whose draws fall almost all outside the valid range (or are not finite), so the
+    /// sampler could not draw from it: judged by a probe when the sampler is built.
+    #[error(
+        "parameter `{name}`: {law} gives a valid value in {range} for only {accepted} of {probed} \
+         test draws (draws rounding onto an open end of the range, or not finite); the sampler \
+         would spend nearly every draw redrawing. Use shape parameters nearer 1, a support \
+         away from the open ends of {range}, or a fixed value"
+    )]
+    RejectedDraws {
+        /// Parameter name.
+        name: String,
+        /// The law given, as JSON.
+        law: String,
+        /// The admissible values.
+        range: ValidRange,
+        /// Probe draws accepted.
+        accepted: u32,
+        /// Probe draws made.
+        probed: u32,
+    },
+    /// The exact expectation of a coefficient under a law could not be computed.
+    #[error(
+        "the exact mean over the law {law} could not be computed: {reason}; use a law with a \
+         narrower support or a fixed value"
+    )]
+    Expectation {
+        /// The law, as JSON.
+        law: String,
+        /// Why (from the quadrature).
+        reason: String,
+    },
     /// q-model fractions that are not a valid law for the neighbour count.
     #[error("q-model fractions: {reason}")]
     Fractions {

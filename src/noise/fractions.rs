@@ -8,6 +8,7 @@ use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
 
+use super::bounded::{probe_acceptance, MAX_DRAWS, PROBE_DRAWS, PROBE_MIN_ACCEPTED};
 use super::{NoiseError, Param, Sampler, ValidRange};
 use crate::rng::Draws;
 
@@ -106,7 +107,10 @@ impl QParam {
                 }
                 FKind::Explicit(q.clone())
             }
-            QParam::UniformSimplex => FKind::UniformSimplex,
+            QParam::UniformSimplex => {
+                probe_normalisable("uniform_simplex", n, |r| Exp1.sample(r))?;
+                FKind::UniformSimplex
+            }
             QParam::Singular => {
                 let n32 =
                     u32::try_from(n).map_err(|_| err(format!("{n} neighbours is too many")))?;
@@ -120,10 +124,12 @@ impl QParam {
                         "dirichlet concentration must be a finite number > 0, got {a}"
                     )));
                 }
-                FKind::Dirichlet(
-                    Gamma::new(*a, 1.0).map_err(|e| err(format!("dirichlet({a}): {e}")))?,
-                    *a,
-                )
+                let gamma =
+                    Gamma::new(*a, 1.0).map_err(|e| err(format!("dirichlet({a}): {e}")))?;
+                probe_normalisable(&format!("dirichlet concentration {a:e}"), n, |r| {
+                    gamma.sample(r)
+                })?;
+                FKind::Dirichlet(gamma, *a)
             }
         };
         Ok(FractionSampler { n, kind })
@@ -232,10 +238,12 @@ pub struct FractionSampler {
 }
 
 /// Normalises `chunk` to sum 1, filling it from `draw` until the sum is
-/// positive and finite (a redraw is needed only on total underflow).
+/// positive and finite (a redraw is needed only on total underflow), at most [`MAX_DRAWS`] times:
+/// a law that passed [`probe_normalisable`] reaches that bound with a probability below 10⁻⁴⁵⁵;
+/// should it happen, the grain gets equal fractions (the law's mean).
 #[inline(always)]
 fn normalised(chunk: &mut [f64], mut draw: impl FnMut() -> f64) {
-    loop {
+    for _ in 0..MAX_DRAWS {
         let mut sum = 0.0;
         for v in chunk.iter_mut() {
             *v = draw();
@@ -249,6 +257,36 @@ fn normalised(chunk: &mut [f64], mut draw: impl FnMut() -> f64) {
             return;
         }
     }
+    let equal = 1.0 / chunk.len() as f64;
+    chunk.fill(equal);
+}
+
+/// Refuses a simplex law whose `n` draws per grain mostly sum to zero or overflow (a Dirichlet
+/// concentration so small that every gamma draw underflows to 0, or so large that their sum
+/// overflows), by normalising [`PROBE_DRAWS`] grains drawn from a fixed generator.
+fn probe_normalisable(
+    law: &str,
+    n: usize,
+    mut draw: impl FnMut(&mut crate::rng::LatticeRng) -> f64,
+) -> Result<(), NoiseError> {
+    let mut chunk = vec![0.0; n];
+    let accepted = probe_acceptance(
+        |r| {
+            chunk.iter_mut().for_each(|v| *v = draw(r));
+            chunk.iter().sum()
+        },
+        |sum| sum > 0.0 && sum.is_finite(),
+    );
+    if accepted >= PROBE_MIN_ACCEPTED {
+        return Ok(());
+    }
+    Err(NoiseError::Fractions {
+        reason: format!(
+            "{law}: only {accepted} of {PROBE_DRAWS} test grains drew fractions with a positive, \
+             finite sum (the per-neighbour draws underflow to 0 or overflow); use a concentration \
+             between about 1e-2 and 1e300, \"uniform_simplex\" or \"singular\""
+        ),
+    })
 }
 
 impl FractionSampler {

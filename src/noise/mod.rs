@@ -33,12 +33,14 @@
 //!   then be a boundary artefact rather than the requested normal. `mean()`,
 //!   `variance()` and `expect()` describe the truncated law.
 
+mod bounded;
 mod error;
 mod fractions;
 mod param;
 mod range;
 mod sampler;
 
+pub use bounded::{MAX_DRAWS, PROBE_DRAWS, PROBE_MIN_ACCEPTED};
 pub use error::NoiseError;
 pub use fractions::{FractionSampler, QParam, Q_RANGE, SUM_TOLERANCE};
 pub use param::Param;

@@ -2,8 +2,10 @@
 //! truncation rule, drawing a layer of grains at once, and the exact mean, variance and
 //! expectations of the law it samples. [`UniformF64`] is the uniform law written out over raw bits.
 
+use rand::Rng as _;
 use rand_distr::{Beta, Distribution, Normal};
 
+use super::bounded::{draw_accepted, probe_acceptance, PROBE_DRAWS, PROBE_MIN_ACCEPTED};
 use super::{NoiseError, Param, ValidRange};
 use crate::numerics::quadrature::{adaptive_legendre, gauss_jacobi_beta};
 use crate::numerics::special::{normal_mass, std_normal_pdf};
@@ -37,11 +39,13 @@ impl Param {
             Param::Normal { mean, std } => self.normal_kind(name, range, mean, std)?,
             Param::Beta { a, b, lo, hi } => self.beta_kind(name, range, (a, b), lo, hi)?,
         };
-        Ok(Sampler {
+        let sampler = Sampler {
             param: *self,
             range,
             kind,
-        })
+        };
+        sampler.probe(name)?;
+        Ok(sampler)
     }
 
     /// The uniform law on `[lo, hi]` (`lo < hi`), refused unless the range admits its support.
@@ -196,6 +200,15 @@ impl Accept {
     pub(super) fn ok(&self, x: f64) -> bool {
         x >= self.lo && x <= self.hi
     }
+    /// The admissible value nearest `x` (the lower bound for NaN): the last resort of a bounded
+    /// rejection loop (see `bounded.rs`).
+    pub(super) fn nearest(&self, x: f64) -> f64 {
+        if x.is_nan() {
+            self.lo.max(-f64::MAX)
+        } else {
+            x.clamp(self.lo.max(-f64::MAX), self.hi.min(f64::MAX))
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -267,18 +280,42 @@ pub struct Sampler {
     kind: Kind,
 }
 
-/// Draws from `draw` until `accept` holds (a no-op loop when not needed).
-#[inline(always)]
-fn draw_accepted(accept: Accept, mut draw: impl FnMut() -> f64) -> f64 {
-    loop {
-        let x = draw();
-        if accept.ok(x) {
-            return x;
-        }
-    }
-}
 
 impl Sampler {
+    /// Refuses a law whose draws the rejection loop would mostly throw away, or that gives
+    /// non-finite draws, judged on [`PROBE_DRAWS`] raw draws from a fixed generator (cheap, and
+    /// the same verdict on every run). A normal law's mass was checked exactly before; this also
+    /// catches what rounding does to a law (a beta with a tiny shape puts nearly all draws exactly
+    /// on an open end of the range) and a sampler that gives NaN.
+    fn probe(&self, name: &str) -> Result<(), NoiseError> {
+        fn count(accept: Accept, draw: impl FnMut(&mut crate::rng::LatticeRng) -> f64) -> u32 {
+            probe_acceptance(draw, |x| x.is_finite() && (!accept.needed || accept.ok(x)))
+        }
+        let accepted = match self.kind {
+            Kind::Fixed(_) => return Ok(()),
+            Kind::Uniform { accept, dist, .. } => count(accept, |r| dist.from_bits(r.next_u64())),
+            Kind::Normal { accept, dist, .. } => count(accept, |r| dist.sample(r)),
+            Kind::Beta {
+                accept,
+                dist,
+                lo,
+                hi,
+                width,
+                ..
+            } => count(accept, |r| (lo + width * dist.sample(r)).clamp(lo, hi)),
+        };
+        if accepted >= PROBE_MIN_ACCEPTED {
+            return Ok(());
+        }
+        Err(NoiseError::RejectedDraws {
+            name: name.to_string(),
+            law: self.param.to_string(),
+            range: self.range,
+            accepted,
+            probed: PROBE_DRAWS,
+        })
+    }
+
     /// A sampler that always gives `v` (and never touches a generator); `v` must be finite.
     ///
     /// Used with constants only (the rules' `Sampler::fixed(0.0)`), never with a value read from
@@ -475,31 +512,62 @@ impl Sampler {
     /// * beta: 96-point Gauss–Jacobi for the weight `y^(a−1) (1−y)^(b−1)`, so
     ///   endpoint singularities of the density are integrated exactly and only
     ///   `g` needs to be smooth.
+    ///
+    /// NaN where [`Sampler::try_expect`] gives an error.
     pub fn expect(&self, g: impl Fn(f64) -> f64) -> f64 {
-        match self.kind {
+        self.try_expect(g).unwrap_or(f64::NAN)
+    }
+
+    /// [`Sampler::expect`], or an error naming the law when the quadrature fails: `g` is not finite
+    /// somewhere on the support, or varies too fast for the bounded adaptive quadrature
+    /// ([`crate::numerics::quadrature::MAX_PANELS`]). Always returns quickly.
+    pub fn try_expect(&self, g: impl Fn(f64) -> f64) -> Result<f64, NoiseError> {
+        let fail = |reason: String| NoiseError::Expectation {
+            law: self.param.to_string(),
+            reason,
+        };
+        let value = match self.kind {
             Kind::Fixed(x) => g(x),
             Kind::Uniform { .. } => {
                 let (lo, hi) = self.support();
-                adaptive_legendre(&|x| g(x), lo, hi, 4) / (hi - lo)
+                adaptive_legendre(&|x| g(x), lo, hi, 4).map_err(|e| fail(e.to_string()))?
+                    / (hi - lo)
             }
             Kind::Normal { mean, std, .. } => {
                 let lo = self.range.lo().max(mean - 40.0 * std);
                 let hi = self.range.hi().min(mean + 40.0 * std);
-                let panels = (((hi - lo) / std).ceil() as usize).clamp(4, 100);
-                let density = |x: f64| {
-                    let z = (x - mean) / std;
-                    (-0.5 * z * z).exp()
+                let quad = |f: &dyn Fn(f64) -> f64, a: f64, b: f64, panels: usize| {
+                    adaptive_legendre(f, a, b, panels).map_err(|e| fail(e.to_string()))
                 };
-                let num = adaptive_legendre(&|x| g(x) * density(x), lo, hi, panels);
-                let den = adaptive_legendre(&density, lo, hi, panels);
-                num / den
+                if lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() {
+                    let panels = (((hi - lo) / std).ceil() as usize).clamp(4, 100);
+                    let density = |x: f64| {
+                        let z = (x - mean) / std;
+                        (-0.5 * z * z).exp()
+                    };
+                    quad(&|x| g(x) * density(x), lo, hi, panels)?
+                        / quad(&density, lo, hi, panels)?
+                } else {
+                    // a std so large that mean ± 40 std overflows: in z = (x − mean)/std
+                    let (al, be) = self.std_bounds(mean, std);
+                    let (z0, z1) = (al.max(-40.0), be.min(40.0));
+                    let panels = ((z1 - z0).ceil() as usize).clamp(4, 100);
+                    let density = |z: f64| (-0.5 * z * z).exp();
+                    quad(&|z| g(mean + std * z) * density(z), z0, z1, panels)?
+                        / quad(&density, z0, z1, panels)?
+                }
             }
             Kind::Beta {
                 a, b, lo, width, ..
             } => match gauss_jacobi_beta(a, b, BETA_NODES) {
                 Some(rule) => rule.iter().map(|&(y, w)| w * g(lo + width * y)).sum(),
-                None => f64::NAN, // refused when the sampler was built
+                None => return Err(fail("no Gauss–Jacobi rule for these shapes".into())),
             },
+        };
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(fail(format!("the expectation is {value}")))
         }
     }
 

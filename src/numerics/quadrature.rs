@@ -38,43 +38,117 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 /// Nodes per panel of [`adaptive_legendre`].
 const PANEL_NODES: usize = 16;
 
-/// One panel `[a, b]` of `rule`: (∫_a^b f, ∫_a^b |f|).
-fn legendre_panel(f: &dyn Fn(f64) -> f64, rule: &[(f64, f64)], a: f64, b: f64) -> (f64, f64) {
-    let c = 0.5 * (a + b);
-    let h = 0.5 * (b - a);
-    let (mut s, mut s_abs) = (0.0, 0.0);
-    for &(x, w) in rule {
-        let v = f(c + h * x);
-        s += w * v;
-        s_abs += w * v.abs();
+/// Most panels [`adaptive_legendre`] evaluates in one call (each costs 16 evaluations of `f`),
+/// whatever the integrand: about 5e5 evaluations, a few milliseconds for the rules' coefficient
+/// functions.
+pub const MAX_PANELS: usize = 1 << 15;
+
+/// Deepest bisection of one starting panel in [`adaptive_legendre`].
+pub const MAX_DEPTH: u32 = 40;
+
+/// Why [`adaptive_legendre`] gave no value.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum QuadratureError {
+    /// The integrand was NaN or infinite at a node.
+    #[error("the integrand is not finite at x = {x:e}")]
+    NotFinite {
+        /// The node.
+        x: f64,
+    },
+    /// The interval is not finite and ordered.
+    #[error("the interval [{a:e}, {b:e}] is not finite and ordered")]
+    BadInterval {
+        /// Lower end.
+        a: f64,
+        /// Upper end.
+        b: f64,
+    },
+    /// The panels did not agree to the tolerance within the budget.
+    #[error(
+        "the adaptive quadrature did not converge within {panels} panels (bisection depth \
+         {depth}); the integrand varies on a scale far below the interval's width"
+    )]
+    NotConverged {
+        /// Panels evaluated.
+        panels: usize,
+        /// Deepest bisection reached.
+        depth: u32,
+    },
+}
+
+/// The state of one call of [`adaptive_legendre`]: the rule and the panels left.
+struct Adaptive<'a> {
+    f: &'a dyn Fn(f64) -> f64,
+    rule: Vec<(f64, f64)>,
+    tol: f64,
+    left: usize,
+}
+
+impl Adaptive<'_> {
+    /// One panel: (∫_a^b f, ∫_a^b |f|), charged to the budget; an error for a non-finite value.
+    fn panel(&mut self, a: f64, b: f64) -> Result<(f64, f64), QuadratureError> {
+        if self.left == 0 {
+            return Err(QuadratureError::NotConverged {
+                panels: MAX_PANELS,
+                depth: MAX_DEPTH,
+            });
+        }
+        self.left -= 1;
+        let c = 0.5 * (a + b);
+        let h = 0.5 * (b - a);
+        let (mut s, mut s_abs) = (0.0, 0.0);
+        for &(x, w) in &self.rule {
+            let xi = c + h * x;
+            let v = (self.f)(xi);
+            if !v.is_finite() {
+                return Err(QuadratureError::NotFinite { x: xi });
+            }
+            s += w * v;
+            s_abs += w * v.abs();
+        }
+        Ok((h * s, h * s_abs))
     }
-    (h * s, h * s_abs)
+
+    /// ∫_a^b f given its one-panel value `whole`, bisected until the halves agree with it.
+    fn refine(&mut self, a: f64, b: f64, whole: f64, depth: u32) -> Result<f64, QuadratureError> {
+        let m = 0.5 * (a + b);
+        let (l, _) = self.panel(a, m)?;
+        let (r, _) = self.panel(m, b)?;
+        if (l + r - whole).abs() <= self.tol {
+            return Ok(l + r);
+        }
+        if depth == 0 {
+            return Err(QuadratureError::NotConverged {
+                panels: MAX_PANELS - self.left,
+                depth: MAX_DEPTH,
+            });
+        }
+        Ok(self.refine(a, m, l, depth - 1)? + self.refine(m, b, r, depth - 1)?)
+    }
 }
 
 /// ∫_a^b f by adaptive 16-point Gauss–Legendre, starting from `panels` equal
 /// panels, each bisected until its two halves agree with it to 1e-14 of the
-/// crude ∫|f| (at most 40 levels). Needs `a < b` (for `a > b` the tolerance is negative and
-/// every panel is bisected 40 levels deep); 0 if `f` vanishes at every first-level node.
-pub fn adaptive_legendre(f: &dyn Fn(f64) -> f64, a: f64, b: f64, panels: usize) -> f64 {
-    fn refine(
-        f: &dyn Fn(f64) -> f64,
-        rule: &[(f64, f64)],
-        a: f64,
-        b: f64,
-        whole: f64,
-        tol: f64,
-        depth: u32,
-    ) -> f64 {
-        let m = 0.5 * (a + b);
-        let (l, _) = legendre_panel(f, rule, a, m);
-        let (r, _) = legendre_panel(f, rule, m, b);
-        if depth == 0 || (l + r - whole).abs() <= tol {
-            l + r
-        } else {
-            refine(f, rule, a, m, l, tol, depth - 1) + refine(f, rule, m, b, r, tol, depth - 1)
-        }
+/// crude ∫|f|. Bounded: at most [`MAX_DEPTH`] levels and [`MAX_PANELS`] panels in all; a panel
+/// that has not converged by then, a non-finite value of `f`, or an interval that is not finite
+/// with `a < b` is an error (never a silently inaccurate value). 0 if `f` vanishes at every
+/// first-level node.
+pub fn adaptive_legendre(
+    f: &dyn Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    panels: usize,
+) -> Result<f64, QuadratureError> {
+    if !(a.is_finite() && b.is_finite() && a < b && (b - a).is_finite()) {
+        return Err(QuadratureError::BadInterval { a, b });
     }
-    let rule = gauss_legendre(PANEL_NODES);
+    let panels = panels.clamp(1, MAX_PANELS / 4);
+    let mut q = Adaptive {
+        f,
+        rule: gauss_legendre(PANEL_NODES),
+        tol: 0.0,
+        left: MAX_PANELS,
+    };
     let h = (b - a) / panels as f64;
     let edges: Vec<(f64, f64)> = (0..panels)
         .map(|i| {
@@ -83,20 +157,24 @@ pub fn adaptive_legendre(f: &dyn Fn(f64) -> f64, a: f64, b: f64, panels: usize) 
             (lo, hi)
         })
         .collect();
-    let crude: Vec<(f64, f64)> = edges
+    let crude = edges
         .iter()
-        .map(|&(lo, hi)| legendre_panel(f, &rule, lo, hi))
-        .collect();
+        .map(|&(lo, hi)| q.panel(lo, hi))
+        .collect::<Result<Vec<(f64, f64)>, _>>()?;
     let scale: f64 = crude.iter().map(|&(_, abs)| abs).sum();
     if scale == 0.0 {
-        return 0.0;
+        return Ok(0.0);
     }
-    let tol = 1e-14 * scale;
-    edges
-        .iter()
-        .zip(&crude)
-        .map(|(&(lo, hi), &(whole, _))| refine(f, &rule, lo, hi, whole, tol, 40))
-        .sum()
+    q.tol = 1e-14 * scale;
+    let mut sum = 0.0;
+    for (&(lo, hi), &(whole, _)) in edges.iter().zip(&crude) {
+        sum += q.refine(lo, hi, whole, MAX_DEPTH)?;
+    }
+    if sum.is_finite() {
+        Ok(sum)
+    } else {
+        Err(QuadratureError::NotFinite { x: b })
+    }
 }
 
 /// Gauss–Jacobi rule for the Beta(a, b) law on \[0, 1\]: nodes `y_i` and
@@ -200,22 +278,53 @@ mod tests {
     #[test]
     fn adaptive_legendre_integrates_known_integrals() {
         let pi = std::f64::consts::PI;
-        assert_rel(adaptive_legendre(&f64::sin, 0.0, pi, 4), 2.0, 1e-14);
+        assert_rel(adaptive_legendre(&f64::sin, 0.0, pi, 4).unwrap(), 2.0, 1e-14);
         let e = std::f64::consts::E;
         assert_rel(
-            adaptive_legendre(&f64::exp, -1.0, 2.0, 1),
+            adaptive_legendre(&f64::exp, -1.0, 2.0, 1).unwrap(),
             e * e - 1.0 / e,
             1e-14,
         );
         // An infinite derivative at 0 is resolved by bisection.
-        assert_rel(adaptive_legendre(&f64::sqrt, 0.0, 1.0, 1), 2.0 / 3.0, 1e-12);
+        assert_rel(
+            adaptive_legendre(&f64::sqrt, 0.0, 1.0, 1).unwrap(),
+            2.0 / 3.0,
+            1e-12,
+        );
         // A polynomial of degree 31 is exact on a single panel.
         assert_rel(
-            adaptive_legendre(&|x: f64| x.powi(31), 0.0, 2.0, 1),
+            adaptive_legendre(&|x: f64| x.powi(31), 0.0, 2.0, 1).unwrap(),
             2f64.powi(32) / 32.0,
             1e-14,
         );
-        assert_eq!(adaptive_legendre(&|_| 0.0, 0.0, 1.0, 3), 0.0);
+        assert_eq!(adaptive_legendre(&|_| 0.0, 0.0, 1.0, 3), Ok(0.0));
+    }
+
+    #[test]
+    fn adaptive_legendre_is_bounded_and_refuses_what_it_cannot_integrate() {
+        // NaN anywhere: an error at once, not 2^40 bisections.
+        assert!(matches!(
+            adaptive_legendre(&|x| if x > 0.3 { f64::NAN } else { x }, 0.0, 1.0, 4),
+            Err(QuadratureError::NotFinite { .. })
+        ));
+        // A jump never agrees to 1e-14 at its panel: the depth bound ends it with an error.
+        let step = |x: f64| if x > 1.0 / 3.0 { 1.0 } else { 0.0 };
+        assert!(matches!(
+            adaptive_legendre(&step, 0.0, 1.0, 1),
+            Err(QuadratureError::NotConverged { .. })
+        ));
+        // A noisy integrand would bisect everywhere: the panel budget ends it.
+        let noisy = |x: f64| (x * 1e9).sin();
+        assert!(matches!(
+            adaptive_legendre(&noisy, 0.0, 1e3, 1),
+            Err(QuadratureError::NotConverged { .. })
+        ));
+        for (a, b) in [(1.0, 0.0), (0.0, f64::INFINITY), (f64::NAN, 1.0), (-f64::MAX, f64::MAX)] {
+            assert!(matches!(
+                adaptive_legendre(&f64::sin, a, b, 4),
+                Err(QuadratureError::BadInterval { .. })
+            ));
+        }
     }
 
     #[test]

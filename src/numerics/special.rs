@@ -29,7 +29,8 @@ pub fn erfc(x: f64) -> f64 {
         let mut term = x;
         let mut sum = x;
         let mut k = 0.0;
-        while term > 1e-17 * sum {
+        // bounded: at most 200 terms (x < 1.5 needs fewer than 60)
+        while term > 1e-17 * sum && k < 200.0 {
             k += 1.0;
             term *= x2 / (2.0 * k + 1.0);
             sum += term;

@@ -125,7 +125,7 @@ pub fn expect2(
     a: &crate::noise::Sampler,
     b: &crate::noise::Sampler,
     f: &dyn Fn(f64, f64) -> LinearCoefs,
-) -> LinearCoefs {
+) -> Result<LinearCoefs, super::RuleError> {
     let n = LinearCoefs::default().to_vec().len();
     let mut out = vec![0.0; n];
     // Entries that vanish for the nominal values vanish for all values (they are structural zeros).
@@ -134,7 +134,16 @@ pub fn expect2(
         if probe[e] == 0.0 && f(a.support().0, b.support().1).to_vec()[e] == 0.0 {
             continue;
         }
-        *o = a.expect(|x| b.expect(|y| f(x, y).to_vec()[e]));
+        // the inner quadrature's failure shows as NaN, which the outer one refuses
+        *o = a
+            .try_expect(|x| b.expect(|y| f(x, y).to_vec()[e]))
+            .map_err(|err| {
+                super::rule::invalid(
+                    "rule",
+                    format!("{} and {}", a.param(), b.param()),
+                    format!("{err} (the ensemble-mean coefficients)"),
+                )
+            })?;
     }
-    LinearCoefs::from_slice(&out)
+    Ok(LinearCoefs::from_slice(&out))
 }

@@ -181,7 +181,7 @@ impl Rule for ThreeNeighbourSpec {
         let a = sampler("alpha", &self.alpha, ALPHA_RANGE)?;
         let c = expect2(&t, &a, &|x, y| {
             LinearCoefs::of(&ThreeNeighbour::new(x.to_radians(), y))
-        });
+        })?;
         Ok(MeanResponse {
             coefs: [c, c],
             bonds: 3,

@@ -337,7 +337,7 @@ impl Rule for TrollopeSpec {
         let ks = sampler("k", &self.k, K_RANGE)?;
         let c = expect2(&ks, &Sampler::fixed(0.0), &|k, _| {
             LinearCoefs::of(&Trollope::new(t, k))
-        });
+        })?;
         Ok(MeanResponse {
             coefs: [c, c],
             bonds: 2,

@@ -51,23 +51,23 @@ fn with_two<V: KernelVisitor>(p: &TwoPlan, v: V) -> V::Output {
     ])
 }
 
-fn mean_two(l: &Sampler, r: &Sampler, sieved: bool) -> MeanResponse {
+fn mean_two(l: &Sampler, r: &Sampler, sieved: bool) -> Result<MeanResponse, RuleError> {
     let c = expect2(l, r, &|a, b| {
         LinearCoefs::of(&TwoNeighbour::new(a.to_radians(), b.to_radians()))
-    });
+    })?;
     let m = if sieved {
         expect2(l, r, &|a, b| {
             LinearCoefs::of(&TwoNeighbour::new(b.to_radians(), a.to_radians()))
-        })
+        })?
     } else {
         c
     };
-    MeanResponse {
+    Ok(MeanResponse {
         coefs: [c, m],
         bonds: 2,
         row: false,
         scalar: false,
-    }
+    })
 }
 
 impl SymmetricSpec {
@@ -153,7 +153,7 @@ impl Rule for SymmetricSpec {
         let c = expect2(&s, &Sampler::fixed(0.0), &|t, _| {
             let t = t.to_radians();
             LinearCoefs::of(&TwoNeighbour::new(t, t))
-        });
+        })?;
         Ok(MeanResponse {
             coefs: [c, c],
             bonds: 2,
@@ -270,7 +270,7 @@ impl Rule for AsymmetricSpec {
     fn mean_response(&self, sieved: bool) -> Result<MeanResponse, RuleError> {
         let l = sampler("theta_left_deg", &self.theta_left_deg, ANGLE_RANGE)?;
         let r = sampler("theta_right_deg", &self.theta_right_deg, ANGLE_RANGE)?;
-        Ok(mean_two(&l, &r, sieved))
+        mean_two(&l, &r, sieved)
     }
 
     fn catalogue() -> RuleInfo {
