@@ -61,6 +61,7 @@ pub mod coarse_graining;
 pub mod comparison;
 pub mod continuum;
 pub mod engine;
+pub mod finite;
 pub mod ensemble;
 pub mod io;
 pub mod lattice;

@@ -439,7 +439,12 @@ fn curve(s: &Scaling, p: &Profile) -> Curve {
     let f = s.factor(p);
     let x = s.x(p);
     let y: Vec<f64> = p.sigma_zz.iter().map(|v| v * f).collect();
-    let band = p.sigma_zz_stderr.as_ref().map(|e| {
+    // no band without standard errors (one realisation) or with a non-finite one
+    let band = p
+        .sigma_zz_stderr
+        .as_ref()
+        .filter(|e| e.iter().all(|v| v.is_finite()))
+        .map(|e| {
         let lo = y.iter().zip(e).map(|(v, e)| v - e * f).collect();
         let hi = y.iter().zip(e).map(|(v, e)| v + e * f).collect();
         (lo, hi)
@@ -505,6 +510,16 @@ fn band_name(samples: u64) -> String {
     format!("lattice mean ± 1 s.e. ({samples} samples)")
 }
 
+/// The legend of a lattice curve without a band: one realisation of an ensemble has no standard
+/// error, and says so.
+fn plain_name(samples: u64) -> &'static str {
+    if samples == 1 {
+        "lattice: 1 realisation (no standard error)"
+    } else {
+        "lattice"
+    }
+}
+
 /// Plot the base profile (σzz / ρg) with the continuum prediction overlaid, as `dir/base.svg`.
 ///
 /// Kept for callers of the first version; [`write_pictures`] draws the same figure with ensemble
@@ -541,7 +556,7 @@ fn base_plot_with(
     let mut plot = LinePlot::new(title, xa, ya);
     plot = match &band {
         Some((lo, hi)) => plot.with_series(Series::band(band_name(samples), &x, &y, lo, hi)),
-        None => plot.with_series(Series::line("lattice", &x, &y)),
+        None => plot.with_series(Series::line(plain_name(samples), &x, &y)),
     };
     if let Some((n, t)) = &theory {
         plot = plot.with_series(Series::line(n.clone(), &x, t).dashed());
@@ -597,7 +612,9 @@ fn profiles_plot(
             Some((lo, hi)) => plot.with_series(
                 Series::band(format!("{name}: mean ± 1 s.e."), x, y, lo, hi).with_color(c),
             ),
-            None => plot.with_series(Series::line(format!("{name}: lattice"), x, y).with_color(c)),
+            None => plot.with_series(
+                Series::line(format!("{name}: {}", plain_name(samples)), x, y).with_color(c),
+            ),
         };
         if let Some((n, t)) = th {
             if !one_theory {

@@ -175,6 +175,10 @@ pub struct EnsembleFacts {
     pub walls_stderr: Option<[f64; 4]>,
     /// How the statistics were reduced.
     pub reduction: &'static str,
+    /// Why standard errors are missing, when they are (one realisation has none: the
+    /// `*_stderr` fields, `walls_stderr` and the measured mean rays are then left out, never NaN).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub standard_errors: Option<&'static str>,
 }
 
 /// The pooled distribution P(v) of v = load / mean load over one layer and the ensemble.
@@ -292,6 +296,10 @@ impl ResultDoc {
             max_conservation_residual: e.max_residual,
             walls_stderr: e.walls_stderr,
             reduction: "exact 128-bit fixed-point sums: identical for any thread count, shard split or resume",
+            standard_errors: (e.samples < 2).then_some(
+                "none: one realisation has no standard error (run samples >= 2); sigma_zz_stderr, \
+                 sigma_xz_stderr, walls_stderr and the measured mean rays are left out",
+            ),
         });
         if let (Some(measured), Some(centre)) = (&e.rays, crate::ensemble::response_centre(sc)) {
             if let Ok(exact) = crate::mean_response::exact_mean(sc) {

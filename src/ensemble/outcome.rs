@@ -50,6 +50,12 @@ pub fn finish(sc: &Valid, p: &Partial) -> Result<EnsembleOutcome, EnsembleError>
         }
         prof.sigma_zz_mean = Some(prof.sigma_zz.clone());
         prof.sigma_xz_mean = Some(prof.sigma_xz.clone());
+        if n < 2 {
+            // one realisation has no standard error: none is given (never a NaN)
+            prof.sigma_zz_stderr = None;
+            prof.sigma_xz_stderr = None;
+            return;
+        }
         prof.sigma_zz_stderr = Some(
             (0..m)
                 .map(|j| sc_.stderr(s.fz.0[j], s.fz2.0[j], n) / prof.cell_width[j])
@@ -71,7 +77,7 @@ pub fn finish(sc: &Valid, p: &Partial) -> Result<EnsembleOutcome, EnsembleError>
     }
     // Drop the profile recorded only for the histogram.
     o.profiles.retain(|q| sc.output.profiles.contains(&q.layer));
-    let walls_stderr = o.walls.as_mut().map(|w| {
+    let walls_stderr = o.walls.as_mut().and_then(|w| {
         let m: Vec<f64> = (0..4).map(|j| sc_.mean(p.sums.walls.0[j], n)).collect();
         w.left.fx = m[0];
         w.left.fz = m[1];
@@ -80,11 +86,12 @@ pub fn finish(sc: &Valid, p: &Partial) -> Result<EnsembleOutcome, EnsembleError>
         let e: Vec<f64> = (0..4)
             .map(|j| sc_.stderr(p.sums.walls.0[j], p.sums.walls2.0[j], n))
             .collect();
-        [e[0], e[1], e[2], e[3]]
+        (n >= 2).then_some([e[0], e[1], e[2], e[3]])
     });
     o.grain_updates = p.sums.grain_updates;
     let load_layer = sc.load.point_loads.first().map(|l| l.layer).unwrap_or(0);
-    let rays = p.sums.moment_scales.map(|ms| {
+    // the measured mean rays need standard errors: none with one realisation
+    let rays = p.sums.moment_scales.filter(|_| n >= 2).map(|ms| {
         let nlobes = if ms.single { 1 } else { 2 };
         p.sums
             .profiles
