@@ -175,10 +175,10 @@ pub struct EnsembleFacts {
     pub walls_stderr: Option<[f64; 4]>,
     /// How the statistics were reduced.
     pub reduction: &'static str,
-    /// Why standard errors are missing, when they are (one realisation has none: the
-    /// `*_stderr` fields, `walls_stderr` and the measured mean rays are then left out, never NaN).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub standard_errors: Option<&'static str>,
+    /// What is left out of the document and why, never written as NaN (one realisation has no
+    /// standard errors; mean-ray statistics with an empty lobe have no centroid).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// The pooled distribution P(v) of v = load / mean load over one layer and the ensemble.
@@ -296,10 +296,14 @@ impl ResultDoc {
             max_conservation_residual: e.max_residual,
             walls_stderr: e.walls_stderr,
             reduction: "exact 128-bit fixed-point sums: identical for any thread count, shard split or resume",
-            standard_errors: (e.samples < 2).then_some(
-                "none: one realisation has no standard error (run samples >= 2); sigma_zz_stderr, \
-                 sigma_xz_stderr, walls_stderr and the measured mean rays are left out",
-            ),
+            notes: if e.samples < 2 {
+                vec!["standard errors: none, one realisation has no standard error (run samples \
+                      >= 2); sigma_zz_stderr, sigma_xz_stderr, walls_stderr and the measured mean \
+                      rays are left out"
+                    .to_string()]
+            } else {
+                Vec::new()
+            },
         });
         if let (Some(measured), Some(centre)) = (&e.rays, crate::ensemble::response_centre(sc)) {
             if let Ok(exact) = crate::mean_response::exact_mean(sc) {
@@ -319,6 +323,22 @@ impl ResultDoc {
                         .iter()
                         .fold(f64::INFINITY, |m, v| m.min(*v)),
                 });
+            }
+        }
+        if let Some(m) = &doc.mean_response {
+            let bad = crate::finite::non_finite_paths(m);
+            if !bad.is_empty() {
+                // a lobe that carries no force at some depth has no centroid (the response
+                // wrapped around a narrow periodic slab, or it left through a wall)
+                doc.mean_response = None;
+                if let Some(ens) = doc.ensemble.as_mut() {
+                    ens.notes.push(format!(
+                        "mean_response: left out, its ray statistics are undefined ({}): a lobe \
+                         carries no force at a recorded depth (a response wrapped around a narrow \
+                         periodic slab, or absorbed by a wall)",
+                        bad.join(", ")
+                    ));
+                }
             }
         }
         doc.force_histogram = e.histogram.as_ref().map(|(spec, c)| {

@@ -24,6 +24,7 @@ impl Valid {
         // `check` validated the rule's parameters, so its nominal values exist; an error here
         // would still be reported, never turned into a NaN shape.
         let shape = scenario.rule.shape()?;
+        let scenario = wrap_periodic_loads(scenario, shape)?;
         Ok(Valid { scenario, shape })
     }
 
@@ -94,4 +95,47 @@ impl Serialize for Valid {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         self.scenario.serialize(s)
     }
+}
+
+/// On a periodic slab a point load's `x` is taken modulo the period `width × spacing` into the
+/// slab `[−L/2, L/2)` (a ring has no outside), so the engine, the theory and the pictures all see
+/// the grain it lands on; an `x` already inside is left as given. An `x` so large that its rounding
+/// exceeds 1 % of the grain spacing names no grain: refused. (Walls and wedges refuse a load
+/// outside the lattice when it is placed.)
+fn wrap_periodic_loads(
+    mut scenario: Scenario,
+    shape: LatticeShape,
+) -> Result<Scenario, ScenarioError> {
+    let super::LatticeSpec::Slab {
+        width,
+        sides: super::Sides::Periodic,
+        ..
+    } = scenario.lattice
+    else {
+        return Ok(scenario);
+    };
+    let l = width as f64 * shape.spacing;
+    for (i, p) in scenario.load.point_loads.iter_mut().enumerate() {
+        if !(p.x.abs() * f64::EPSILON <= 0.01 * shape.spacing) {
+            return Err(ScenarioError::Invalid {
+                key: format!("load.point_loads[{i}].x"),
+                value: p.x.to_string(),
+                allowed: format!(
+                    "on a periodic slab x is taken modulo the period {l}, but this x is too \
+                     large to name one grain (its rounding exceeds the grain spacing {}); give x \
+                     within the slab [{}, {})",
+                    shape.spacing,
+                    -0.5 * l,
+                    0.5 * l
+                ),
+            });
+        }
+        if !(-0.5 * l..0.5 * l).contains(&p.x) && l.is_finite() && l > 0.0 {
+            let x = (p.x + 0.5 * l).rem_euclid(l) - 0.5 * l;
+            // rounding may land on the excluded end L/2: that is the ring's −L/2 (so validating
+            // the wrapped scenario again leaves it unchanged)
+            p.x = if x >= 0.5 * l { -0.5 * l } else { x };
+        }
+    }
+    Ok(scenario)
 }
