@@ -393,7 +393,9 @@ pub fn deviation(
             max = e;
             at = x[i];
         }
-        sq += c[i] * e * e;
+        // in units of the scale: no overflow of e² for huge forces, no underflow for tiny ones
+        let es = if scale > 0.0 { e / scale } else { e };
+        sq += c[i] * es * es;
         l1 += c[i] * e;
         cw += c[i];
     }
@@ -406,7 +408,7 @@ pub fn deviation(
     };
     Deviation {
         max_rel: div(max, scale),
-        rms_rel: div((sq / cw.max(f64::MIN_POSITIVE)).sqrt(), scale),
+        rms_rel: (sq / cw.max(f64::MIN_POSITIVE)).sqrt(),
         l1_rel: div(l1, norm1),
         l1_rel_binned: binned,
         max_at_x: at,

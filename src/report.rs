@@ -411,11 +411,11 @@ impl ResultDoc {
         );
         if !b.x.is_empty() {
             s += &format!(
-                "base: {} sites; max sigma_zz = {:.6} at x = {:.4}; sigma_zz at centre = {:.6}\n",
+                "base: {} sites; max sigma_zz = {} at x = {:.4}; sigma_zz at centre = {}\n",
                 b.x.len(),
-                smax,
+                fixed_or_exp(smax),
                 b.x[imax],
-                centre
+                fixed_or_exp(centre)
             );
         }
         if let Some(w) = &self.walls {
@@ -454,9 +454,19 @@ impl ResultDoc {
     }
 }
 
+/// `v` with 6 decimals, or in exponent form when that would print 0.000000 for a non-zero value
+/// or hundreds of digits (the summary's numbers stay true for any force unit).
+fn fixed_or_exp(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e12).contains(&v.abs()) {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.6e}")
+    }
+}
+
 /// The comparison's headline numbers, one line each.
 fn comparison_summary(c: &Comparison) -> String {
-    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), fixed_or_exp);
     let mut s = String::new();
     if let Some(b) = &c.base {
         s += &format!(

@@ -83,6 +83,11 @@ fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>)
     }
 }
 
+/// Smallest non-zero magnitude of a grain weight, overload or point-load component: far enough
+/// above the subnormal range (2.2e-308) that results (forces times 1/spacing, ratios to ρg) keep
+/// every digit.
+pub const MIN_FORCE: f64 = 1e-290;
+
 /// A complete scenario.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -422,6 +427,35 @@ impl Scenario {
                 w,
                 "must be a finite number ≥ 0",
             ));
+        }
+        // Forces are scale-free, but not below the normal range of f64: a subnormal weight or
+        // load would come out of the engine with its digits gone (and its conservation with them).
+        let tiny = |v: f64| v != 0.0 && v.abs() < MIN_FORCE;
+        let tiny_msg = format!(
+            "must be 0 or at least {MIN_FORCE:e} in magnitude: smaller forces lose their digits \
+             in floating point (subnormal numbers); choose a smaller force unit (forces are \
+             scale-free: every result scales with it)"
+        );
+        if tiny(w) {
+            return Err(invalid("load.grain_weight", format!("{w:e}"), tiny_msg));
+        }
+        if tiny(self.load.overload) {
+            return Err(invalid(
+                "load.overload",
+                format!("{:e}", self.load.overload),
+                tiny_msg,
+            ));
+        }
+        for (i, p) in self.load.point_loads.iter().enumerate() {
+            for (what, v) in [("fx", p.fx), ("fz", p.fz)] {
+                if tiny(v) {
+                    return Err(invalid(
+                        &format!("load.point_loads[{i}].{what}"),
+                        format!("{v:e}"),
+                        tiny_msg.clone(),
+                    ));
+                }
+            }
         }
         if !self.load.overload.is_finite() {
             return Err(invalid(
