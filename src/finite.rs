@@ -155,11 +155,7 @@ impl<'a> ser::Serializer for &'a mut Walker {
     fn serialize_tuple(self, _: usize) -> Result<Compound<'a>, WalkError> {
         Ok(Compound { w: self, index: 0 })
     }
-    fn serialize_tuple_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Compound<'a>, WalkError> {
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Compound<'a>, WalkError> {
         Ok(Compound { w: self, index: 0 })
     }
     fn serialize_tuple_variant(

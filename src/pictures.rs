@@ -445,10 +445,10 @@ fn curve(s: &Scaling, p: &Profile) -> Curve {
         .as_ref()
         .filter(|e| e.iter().all(|v| v.is_finite()))
         .map(|e| {
-        let lo = y.iter().zip(e).map(|(v, e)| v - e * f).collect();
-        let hi = y.iter().zip(e).map(|(v, e)| v + e * f).collect();
-        (lo, hi)
-    });
+            let lo = y.iter().zip(e).map(|(v, e)| v - e * f).collect();
+            let hi = y.iter().zip(e).map(|(v, e)| v + e * f).collect();
+            (lo, hi)
+        });
     (x, y, band)
 }
 

@@ -106,6 +106,10 @@ pub struct ResultDoc {
     /// How close the lattice came to the continuum.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub comparison: Option<Comparison>,
+    /// Every value of this document that is NaN or infinite (written as `null` by JSON), by path:
+    /// flagged here and in the summary, never silent. Empty (and left out) for a sound run.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub non_finite: Vec<String>,
 }
 
 /// A ray's speed and diffusion constant measured from the Monte Carlo mean, with standard errors.
@@ -275,7 +279,16 @@ impl ResultDoc {
             ensemble: None,
             force_histogram: None,
             mean_response: None,
+            non_finite: Vec::new(),
         }
+        .flagged()
+    }
+
+    /// The document with [`ResultDoc::non_finite`] filled in.
+    fn flagged(mut self) -> ResultDoc {
+        self.non_finite.clear();
+        self.non_finite = crate::finite::non_finite_paths(&self);
+        self
     }
 
     /// Assemble the document for an ensemble run.
@@ -369,7 +382,7 @@ impl ResultDoc {
                 theory_name,
             }
         });
-        doc
+        doc.flagged()
     }
 
     /// A few lines for the terminal.
@@ -438,6 +451,14 @@ impl ResultDoc {
                 t.contact,
                 t.force,
                 dg.min_force.unwrap_or(0.0)
+            );
+        }
+        if !self.non_finite.is_empty() {
+            s += &format!(
+                "warning: {} values are not finite and are written as null in result.json \
+                 (listed under non_finite): {}\n",
+                self.non_finite.len(),
+                self.non_finite.join(", ")
             );
         }
         if let Some(r) = &self.row_balance {

@@ -78,7 +78,7 @@ pub(super) fn place_load(
 ) -> Result<(), PropagationError> {
     let spacing = d.parts[0].shape.spacing;
     let periodic = matches!(d.parts[0].extent, Extent::Periodic { .. });
-    if periodic && !(x.abs() * f64::EPSILON <= 0.01 * spacing) {
+    if periodic && (x.abs() * f64::EPSILON > 0.01 * spacing || x.is_nan()) {
         // beyond ~1e13 spacings the position no longer names one grain of the ring
         return Err(PropagationError::LoadUnresolvable { index, x, spacing });
     }

@@ -22,7 +22,7 @@ pub const PROBE_DRAWS: u32 = 4096;
 pub const PROBE_MIN_ACCEPTED: u32 = 16;
 
 /// Seed of the probe's generator (fixed: the verdict on a law is the same on every run).
-const PROBE_SEED: u64 = 0x5EED_0F_0BE5;
+const PROBE_SEED: u64 = 0x005E_ED0F_0BE5;
 
 /// Draws from `draw` until `accept` holds, at most [`MAX_DRAWS`] times (a plain draw when no check
 /// is needed).

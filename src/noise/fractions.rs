@@ -124,8 +124,7 @@ impl QParam {
                         "dirichlet concentration must be a finite number > 0, got {a}"
                     )));
                 }
-                let gamma =
-                    Gamma::new(*a, 1.0).map_err(|e| err(format!("dirichlet({a}): {e}")))?;
+                let gamma = Gamma::new(*a, 1.0).map_err(|e| err(format!("dirichlet({a}): {e}")))?;
                 probe_normalisable(&format!("dirichlet concentration {a:e}"), n, |r| {
                     gamma.sample(r)
                 })?;
@@ -284,7 +283,7 @@ fn probe_normalisable(
         reason: format!(
             "{law}: only {accepted} of {PROBE_DRAWS} test grains drew fractions with a positive, \
              finite sum (the per-neighbour draws underflow to 0 or overflow); use a concentration \
-             between about 1e-2 and 1e300, \"uniform_simplex\" or \"singular\""
+             between about 1e-5 and 1e307 (measured: about 2e-6 … 6e307 for three neighbours), \"uniform_simplex\" or \"singular\""
         ),
     })
 }

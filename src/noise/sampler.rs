@@ -280,7 +280,6 @@ pub struct Sampler {
     kind: Kind,
 }
 
-
 impl Sampler {
     /// Refuses a law whose draws the rejection loop would mostly throw away, or that gives
     /// non-finite draws, judged on [`PROBE_DRAWS`] raw draws from a fixed generator (cheap, and
@@ -545,8 +544,7 @@ impl Sampler {
                         let z = (x - mean) / std;
                         (-0.5 * z * z).exp()
                     };
-                    quad(&|x| g(x) * density(x), lo, hi, panels)?
-                        / quad(&density, lo, hi, panels)?
+                    quad(&|x| g(x) * density(x), lo, hi, panels)? / quad(&density, lo, hi, panels)?
                 } else {
                     // a std so large that mean ± 40 std overflows: in z = (x − mean)/std
                     let (al, be) = self.std_bounds(mean, std);

@@ -278,7 +278,11 @@ mod tests {
     #[test]
     fn adaptive_legendre_integrates_known_integrals() {
         let pi = std::f64::consts::PI;
-        assert_rel(adaptive_legendre(&f64::sin, 0.0, pi, 4).unwrap(), 2.0, 1e-14);
+        assert_rel(
+            adaptive_legendre(&f64::sin, 0.0, pi, 4).unwrap(),
+            2.0,
+            1e-14,
+        );
         let e = std::f64::consts::E;
         assert_rel(
             adaptive_legendre(&f64::exp, -1.0, 2.0, 1).unwrap(),
@@ -319,7 +323,12 @@ mod tests {
             adaptive_legendre(&noisy, 0.0, 1e3, 1),
             Err(QuadratureError::NotConverged { .. })
         ));
-        for (a, b) in [(1.0, 0.0), (0.0, f64::INFINITY), (f64::NAN, 1.0), (-f64::MAX, f64::MAX)] {
+        for (a, b) in [
+            (1.0, 0.0),
+            (0.0, f64::INFINITY),
+            (f64::NAN, 1.0),
+            (-f64::MAX, f64::MAX),
+        ] {
             assert!(matches!(
                 adaptive_legendre(&f64::sin, a, b, 4),
                 Err(QuadratureError::BadInterval { .. })

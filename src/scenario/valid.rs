@@ -116,7 +116,7 @@ fn wrap_periodic_loads(
     };
     let l = width as f64 * shape.spacing;
     for (i, p) in scenario.load.point_loads.iter_mut().enumerate() {
-        if !(p.x.abs() * f64::EPSILON <= 0.01 * shape.spacing) {
+        if p.x.abs() * f64::EPSILON > 0.01 * shape.spacing || p.x.is_nan() {
             return Err(ScenarioError::Invalid {
                 key: format!("load.point_loads[{i}].x"),
                 value: p.x.to_string(),
