@@ -114,6 +114,10 @@ pub struct ResultDoc {
     /// How close the lattice came to the continuum.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub comparison: Option<Comparison>,
+    /// Every value of this document that is NaN or infinite (written as `null` by JSON), by path:
+    /// flagged here and in the summary, never silent. Empty (and left out) for a sound run.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub non_finite: Vec<String>,
 }
 
 /// A ray's speed and diffusion constant measured from the Monte Carlo mean, with standard errors.
@@ -187,6 +191,10 @@ pub struct EnsembleFacts {
     /// ranges the means are over (the result is partial).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub partial_ranges: Option<Vec<[u64; 2]>>,
+    /// What is left out of the document and why, never written as NaN (one realisation has no
+    /// standard errors; mean-ray statistics with an empty lobe have no centroid).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// The pooled distribution P(v) of v = load / mean load over one layer and the ensemble.
@@ -287,7 +295,16 @@ impl ResultDoc {
             ensemble: None,
             force_histogram: None,
             mean_response: None,
+            non_finite: Vec::new(),
         }
+        .flagged()
+    }
+
+    /// The document with [`ResultDoc::non_finite`] filled in.
+    fn flagged(mut self) -> ResultDoc {
+        self.non_finite.clear();
+        self.non_finite = crate::finite::non_finite_paths(&self);
+        self
     }
 
     /// Assemble the document for an ensemble run.
@@ -309,6 +326,14 @@ impl ResultDoc {
             walls_stderr: e.walls_stderr,
             reduction: "exact 128-bit fixed-point sums: identical for any thread count, shard split or resume",
             partial_ranges: None,
+            notes: if e.samples < 2 {
+                vec!["standard errors: none, one realisation has no standard error (run samples \
+                      >= 2); sigma_zz_stderr, sigma_xz_stderr, walls_stderr and the measured mean \
+                      rays are left out"
+                    .to_string()]
+            } else {
+                Vec::new()
+            },
         });
         if let (Some(measured), Some(centre)) = (&e.rays, crate::ensemble::response_centre(sc)) {
             if let Ok(exact) = crate::mean_response::exact_mean(sc) {
@@ -328,6 +353,22 @@ impl ResultDoc {
                         .iter()
                         .fold(f64::INFINITY, |m, v| m.min(*v)),
                 });
+            }
+        }
+        if let Some(m) = &doc.mean_response {
+            let bad = crate::finite::non_finite_paths(m);
+            if !bad.is_empty() {
+                // a lobe that carries no force at some depth has no centroid (the response
+                // wrapped around a narrow periodic slab, or it left through a wall)
+                doc.mean_response = None;
+                if let Some(ens) = doc.ensemble.as_mut() {
+                    ens.notes.push(format!(
+                        "mean_response: left out, its ray statistics are undefined ({}): a lobe \
+                         carries no force at a recorded depth (a response wrapped around a narrow \
+                         periodic slab, or absorbed by a wall)",
+                        bad.join(", ")
+                    ));
+                }
             }
         }
         doc.force_histogram = e.histogram.as_ref().map(|(spec, c)| {
@@ -358,7 +399,7 @@ impl ResultDoc {
                 theory_name,
             }
         });
-        doc
+        doc.flagged()
     }
 
     /// A few lines for the terminal.
@@ -400,11 +441,11 @@ impl ResultDoc {
         );
         if !b.x.is_empty() {
             s += &format!(
-                "base: {} sites; max sigma_zz = {:.6} at x = {:.4}; sigma_zz at centre = {:.6}\n",
+                "base: {} sites; max sigma_zz = {} at x = {:.4}; sigma_zz at centre = {}\n",
                 b.x.len(),
-                smax,
+                fixed_or_exp(smax),
                 b.x[imax],
-                centre
+                fixed_or_exp(centre)
             );
         }
         if let Some(w) = &self.walls {
@@ -434,6 +475,14 @@ impl ResultDoc {
                 t.contact,
                 t.force,
                 dg.min_force.unwrap_or(0.0)
+            );
+        }
+        if !self.non_finite.is_empty() {
+            s += &format!(
+                "warning: {} values are not finite and are written as null in result.json \
+                 (listed under non_finite): {}\n",
+                self.non_finite.len(),
+                self.non_finite.join(", ")
             );
         }
         if let Some(r) = &self.row_balance {
@@ -467,9 +516,19 @@ fn coulomb_summary(c: &CoulombVerdict) -> String {
     s
 }
 
+/// `v` with 6 decimals, or in exponent form when that would print 0.000000 for a non-zero value
+/// or hundreds of digits (the summary's numbers stay true for any force unit).
+fn fixed_or_exp(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e12).contains(&v.abs()) {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.6e}")
+    }
+}
+
 /// The comparison's headline numbers, one line each.
 fn comparison_summary(c: &Comparison) -> String {
-    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), fixed_or_exp);
     let mut s = String::new();
     if let Some(b) = &c.base {
         s += &format!(
