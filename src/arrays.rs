@@ -19,6 +19,17 @@ where
     }
 }
 
+/// A 1-D float array serialised as a JSON list in which an undefined (non-finite) value is an
+/// explicit `null`: for columns where "no value" is a documented outcome (the mobilised friction
+/// angle of a bin without stress), so the NaN check ([`crate::finite`]) never sees a NaN there.
+pub(crate) struct NullableList<'a, S: Data<Elem = f64>>(pub &'a ArrayBase<S, Ix1>);
+
+impl<S: Data<Elem = f64>> Serialize for NullableList<'_, S> {
+    fn serialize<Z: Serializer>(&self, s: Z) -> Result<Z::Ok, Z::Error> {
+        s.collect_seq(self.0.iter().map(|v| v.is_finite().then_some(*v)))
+    }
+}
+
 /// `serialize_with` for an `Array1` field: a plain JSON list.
 pub(crate) fn list<T: Serialize, Z: Serializer>(a: &Array1<T>, s: Z) -> Result<Z::Ok, Z::Error> {
     List(a).serialize(s)

@@ -2,7 +2,7 @@
 //! [`StressField`]), written to result.json as one list per column and to `field.csv` as one
 //! row per bin.
 
-use crate::arrays::List;
+use crate::arrays::{List, NullableList};
 use crate::scenario::FieldKernel;
 use ndarray::{Array2, ArrayView1};
 use serde::ser::{SerializeStruct, Serializer};
@@ -248,7 +248,12 @@ impl Serialize for StressField {
             m.skip_field("default_bins")?;
         }
         for (c, name) in Self::COLUMNS.iter().enumerate() {
-            m.serialize_field(name, &List(&self.column(c)))?;
+            if c == Self::MOBILISED_DEG {
+                // undefined for a bin without stress: an explicit null (documented)
+                m.serialize_field(name, &NullableList(&self.column(c)))?;
+            } else {
+                m.serialize_field(name, &List(&self.column(c)))?;
+            }
         }
         m.end()
     }
