@@ -61,6 +61,10 @@ pub struct ResultDoc {
     pub forcelattice_version: String,
     /// The normalised scenario actually run (defaults filled in, overrides applied).
     pub scenario: serde_json::Value,
+    /// What the scenario's shorthands stand for (a rule preset's explicit rule, the surface
+    /// slope of `"repose"`), if it uses any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resolved: Option<crate::scenario::Resolved>,
     /// Lattice facts.
     pub lattice: LatticeFacts,
     /// Sum of all applied loads.
@@ -238,6 +242,7 @@ impl ResultDoc {
             comparison,
             forcelattice_version: env!("CARGO_PKG_VERSION").to_string(),
             scenario: sc.to_value(),
+            resolved: sc.resolved(),
             lattice: LatticeFacts {
                 column_spacing: out.column_spacing,
                 layer_spacing: out.layer_spacing,
@@ -381,6 +386,9 @@ impl ResultDoc {
             "total load (fx, fz) = ({:.6e}, {:.6e}); base + walls conserve it to {:.1e} relative\n",
             self.total_load.fx, self.total_load.fz, self.conservation.relative
         );
+        if let Some(r) = &self.resolved {
+            s += &r.summary();
+        }
         if !b.x.is_empty() {
             s += &format!(
                 "base: {} sites; max sigma_zz = {:.6} at x = {:.4}; sigma_zz at centre = {:.6}\n",

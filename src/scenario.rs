@@ -171,9 +171,9 @@ pub enum Symmetry {
     Half,
 }
 
-/// Lattice geometry.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+/// Lattice geometry. Serialised as the scenario file spells it (`surface_slope = "repose"` is
+/// written back as `"repose"`).
+#[derive(Clone, Debug, PartialEq)]
 pub enum LatticeSpec {
     /// A flat layer of `width` grains, `layers` deep.
     Slab {
@@ -182,25 +182,91 @@ pub enum LatticeSpec {
         /// Number of grain layers.
         layers: usize,
         /// Periodic sides or rigid walls.
-        #[serde(default)]
         sides: Sides,
         /// Full domain or half domain with a symmetry wall.
-        #[serde(default)]
         symmetry: Symmetry,
     },
     /// A two-dimensional pile with its apex at the top.
     Wedge {
         /// Number of grain layers (the apex is layer 0).
         layers: usize,
-        /// Half-width gained per unit depth (χ = cot of the free-surface angle).
+        /// Half-width gained per unit depth (χ = cot of the free-surface angle). When the file
+        /// says `"repose"` (`slope_is_repose`) this is cot φ of the rule preset's
+        /// repose angle, set by [`Scenario::resolve_slope`] (NaN until then).
         surface_slope: f64,
         /// Sieved or poured.
-        #[serde(default)]
         construction: Construction,
         /// Full domain or half domain with a symmetry wall.
-        #[serde(default)]
         symmetry: Symmetry,
+        /// The file gave `surface_slope = "repose"`: χ follows the repose angle.
+        slope_is_repose: bool,
     },
+}
+
+/// `lattice.surface_slope` as a scenario file spells it: a number or `"repose"`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+enum SlopeRepr {
+    Number(f64),
+    Word(ReposeWord),
+}
+
+/// The one word `lattice.surface_slope` accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ReposeWord {
+    Repose,
+}
+
+impl Serialize for LatticeSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        #[serde(tag = "kind", rename_all = "snake_case")]
+        enum Repr {
+            Slab {
+                width: usize,
+                layers: usize,
+                sides: Sides,
+                symmetry: Symmetry,
+            },
+            Wedge {
+                layers: usize,
+                surface_slope: SlopeRepr,
+                construction: Construction,
+                symmetry: Symmetry,
+            },
+        }
+        match *self {
+            LatticeSpec::Slab {
+                width,
+                layers,
+                sides,
+                symmetry,
+            } => Repr::Slab {
+                width,
+                layers,
+                sides,
+                symmetry,
+            },
+            LatticeSpec::Wedge {
+                layers,
+                surface_slope,
+                construction,
+                symmetry,
+                slope_is_repose,
+            } => Repr::Wedge {
+                layers,
+                surface_slope: if slope_is_repose {
+                    SlopeRepr::Word(ReposeWord::Repose)
+                } else {
+                    SlopeRepr::Number(surface_slope)
+                },
+                construction,
+                symmetry,
+            },
+        }
+        .serialize(s)
+    }
 }
 
 impl LatticeSpec {
@@ -220,6 +286,40 @@ impl LatticeSpec {
 
 pub use crate::rules::registry::RuleSpec;
 pub use crate::rules::rule::ANGLE_RANGE;
+
+/// What a scenario's shorthands stand for: result.json `resolved` (the scenario itself is
+/// recorded as given).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Resolved {
+    /// The explicit rule a preset (`rule.kind` = `fpa`, `bcc`) stands for: a run of it gives
+    /// the same bits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rule: Option<RuleSpec>,
+    /// The repose angle φ (degrees) of the preset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repose_deg: Option<f64>,
+    /// χ = cot φ, where the file says `lattice.surface_slope = "repose"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface_slope: Option<f64>,
+}
+
+impl Resolved {
+    /// One line for the run summary.
+    pub fn summary(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(r) = &self.rule {
+            let json = serde_json::to_string(r).unwrap_or_default();
+            match self.repose_deg {
+                Some(phi) => parts.push(format!("preset at repose {phi}° = {json}")),
+                None => parts.push(format!("preset = {json}")),
+            }
+        }
+        if let Some(chi) = self.surface_slope {
+            parts.push(format!("surface_slope \"repose\" = cot φ = {chi:.9}"));
+        }
+        format!("rule: {}\n", parts.join("; "))
+    }
+}
 
 /// A concentrated external force on one grain.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -364,7 +464,7 @@ impl Scenario {
 
     /// Build a scenario from a JSON value.
     pub fn from_value(value: Value, origin: &str) -> Result<Self, ScenarioError> {
-        serde_path_to_error::deserialize(value).map_err(|e| {
+        let mut sc: Scenario = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
             ScenarioError::Parse {
@@ -375,7 +475,50 @@ impl Scenario {
                     format!("at `{path}`: {inner}")
                 },
             }
+        })?;
+        sc.resolve_slope();
+        Ok(sc)
+    }
+
+    /// The repose angle φ (degrees) that `lattice.surface_slope = "repose"` stands for: the
+    /// rule preset's `repose_deg`, if any.
+    pub fn repose_deg(&self) -> Option<f64> {
+        self.rule.repose_deg()
+        // After the `material` block is merged: `.or(self.material.as_ref().map(|m| m.friction_deg))`
+    }
+
+    /// What this scenario's shorthands stand for (result.json `resolved`), if it uses any: a rule
+    /// preset or `surface_slope = "repose"`.
+    pub fn resolved(&self) -> Option<Resolved> {
+        let rule = self.rule.explicit().ok().flatten();
+        let surface_slope = match self.lattice {
+            LatticeSpec::Wedge {
+                surface_slope,
+                slope_is_repose: true,
+                ..
+            } => Some(surface_slope),
+            _ => None,
+        };
+        (rule.is_some() || surface_slope.is_some()).then(|| Resolved {
+            rule,
+            repose_deg: self.repose_deg(),
+            surface_slope,
         })
+    }
+
+    /// Set χ = cot φ where the file says `surface_slope = "repose"` (NaN if no repose angle is
+    /// known: validation then says what is missing). Called when a scenario is read and again
+    /// when it is validated, so an edited repose angle moves the surface with it.
+    pub fn resolve_slope(&mut self) {
+        let phi = self.repose_deg();
+        if let LatticeSpec::Wedge {
+            surface_slope,
+            slope_is_repose: true,
+            ..
+        } = &mut self.lattice
+        {
+            *surface_slope = phi.map_or(f64::NAN, crate::rules::two_neighbour::cot_deg);
+        }
     }
 
     /// Read a scenario file and apply `--set path=value` overrides.
@@ -544,7 +687,19 @@ impl Scenario {
                 }
                 self.rule.validate_lattice(&scene)?;
             }
-            LatticeSpec::Wedge { surface_slope, .. } => {
+            LatticeSpec::Wedge {
+                surface_slope,
+                construction,
+                slope_is_repose,
+                ..
+            } => {
+                if *slope_is_repose && self.repose_deg().is_none() {
+                    return Err(invalid(
+                        "lattice.surface_slope",
+                        "\"repose\"",
+                        "needs a repose angle: use a rule preset with one (\"fpa\" or \"bcc\", rule.repose_deg)",
+                    ));
+                }
                 if !(surface_slope.is_finite() && *surface_slope > 0.0) {
                     return Err(invalid(
                         "lattice.surface_slope",
@@ -553,16 +708,7 @@ impl Scenario {
                     ));
                 }
                 self.rule.validate_lattice(&scene)?;
-                let reach = self.rule.max_bond_reach()?;
-                if *surface_slope <= reach * (1.0 + 1e-9) {
-                    return Err(invalid(
-                        "lattice.surface_slope",
-                        surface_slope,
-                        format!(
-                            "must exceed the steepest bond's horizontal reach per layer ({reach:.6}), or forces would leave the pile through its free surface"
-                        ),
-                    ));
-                }
+                check_surface_reach(&self.rule, *construction, *surface_slope)?;
             }
         }
         if self.lattice.symmetry() == Symmetry::Half {
@@ -644,6 +790,51 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// The free surface of a wedge against its lattice's bonds (docs/hard-cases.md, "Wedges: the
+/// surface slope"). Every bond must end inside the pile. A bond that leaves a half through the
+/// centreline lands in the partner half, whose grains take it (linear split), however far it
+/// reaches; only a bond that leaves through a free surface is lost. In a half's own coordinates
+/// (outward = +x) the outermost grain of layer n sits at x ≤ χn, so its outward bond stays inside
+/// for every n exactly when `reach_out ≤ χ`.
+///
+/// - Poured: both halves run the rule in their own coordinates, so only the rule's outward reach
+///   counts; inward bonds all cross the centreline eventually and are taken by the other half.
+/// - Sieved: the left half runs the mirror image of the rule, whose outward bond is the rule's
+///   inward one: both reaches count.
+///
+/// `χ = reach` is allowed: the outermost grains then lie on the surface, which is a bond line
+/// (the outermost site of layer n is at `n · reach` exactly, bit for bit).
+fn check_surface_reach(
+    rule: &RuleSpec,
+    construction: Construction,
+    chi: f64,
+) -> Result<(), ScenarioError> {
+    let shape = rule.shape()?;
+    let dx = &shape.bond_dx[..rule.bonds().min(3)];
+    let outward = dx.iter().fold(0.0f64, |m, &d| m.max(d));
+    let inward = dx.iter().fold(0.0f64, |m, &d| m.max(-d));
+    let (reach, why) = match construction {
+        Construction::Poured => (
+            outward,
+            "the outward bond's horizontal reach per layer (the inward bonds cross the centreline into the other half, which takes them)",
+        ),
+        Construction::Sieved => (
+            outward.max(inward),
+            "the steepest bond's horizontal reach per layer (in a sieved wedge each bond is the outward bond of one half)",
+        ),
+    };
+    if chi < reach {
+        return Err(invalid(
+            "lattice.surface_slope",
+            chi,
+            format!(
+                "must be at least {why}, {reach:.6}, or forces would leave the pile through its free surface"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Apply one `path=value` override to a scenario JSON value.
@@ -735,11 +926,22 @@ mod raw {
     #[serde(deny_unknown_fields)]
     pub struct Wedge {
         pub layers: usize,
-        pub surface_slope: f64,
+        #[serde(deserialize_with = "slope")]
+        pub surface_slope: SlopeRepr,
         #[serde(default)]
         pub construction: Construction,
         #[serde(default)]
         pub symmetry: Symmetry,
+    }
+
+    /// A number or `"repose"`, with a message naming both.
+    fn slope<'de, D: serde::Deserializer<'de>>(d: D) -> Result<SlopeRepr, D::Error> {
+        let v = Value::deserialize(d)?;
+        serde_json::from_value(v.clone()).map_err(|_| {
+            serde::de::Error::custom(format!(
+                "surface_slope = {v}: must be a number (χ, half-width gained per layer) or \"repose\" (cot φ of the rule preset's repose angle)"
+            ))
+        })
     }
 }
 
@@ -759,11 +961,16 @@ impl<'de> Deserialize<'de> for LatticeSpec {
             }
             "wedge" => {
                 let r: raw::Wedge = variant(rest, "lattice", &kind)?;
+                let (surface_slope, slope_is_repose) = match r.surface_slope {
+                    SlopeRepr::Number(x) => (x, false),
+                    SlopeRepr::Word(ReposeWord::Repose) => (f64::NAN, true),
+                };
                 LatticeSpec::Wedge {
                     layers: r.layers,
-                    surface_slope: r.surface_slope,
+                    surface_slope,
                     construction: r.construction,
                     symmetry: r.symmetry,
+                    slope_is_repose,
                 }
             }
             other => {

@@ -68,9 +68,19 @@ impl Sink<'_> {
             let j = (u + SITE_EPS).floor();
             let frac = u - j;
             let j = j as i64 + qrow.lo;
-            // Near the apex of a coarse poured lattice the far grain may lie beyond the free
-            // surface: then the near grain (the partner's outermost) takes the whole force.
-            if frac <= SITE_EPS || (j + 1 >= qrow.hi && qpart.high == HighEnd::FreeSurface) {
+            // Near the apex of a coarse poured lattice the far grain (or, for a bond reaching
+            // more than a spacing past the partner's outermost grain, both) may lie beyond the
+            // free surface: then the partner's outermost grain takes the whole force.
+            if j + 1 >= qrow.hi && qpart.high == HighEnd::FreeSurface {
+                if qrow.is_empty() {
+                    return Err(PropagationError::LeftPile {
+                        layer: n - 1,
+                        x: qpart.x_real(n, j),
+                    });
+                }
+                return self.deposit(q, j.min(qrow.hi - 1), vq);
+            }
+            if frac <= SITE_EPS {
                 return self.deposit(q, j, vq);
             }
             // the second share is the remainder, so the two add up to the force to rounding
@@ -131,5 +141,79 @@ pub(super) fn walls_out(d: &Domain, walls: &[[ForceSum; 2]], unit: f64) -> Optio
             })
         }
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rules::LatticeShape;
+    use crate::scenario::{Construction, LatticeSpec, Symmetry};
+
+    /// A poured wedge whose (hypothetical) inward bond reaches `reach` per layer on a lattice of
+    /// spacing 1 and drift 0.37: a crossing force lands several partner columns beyond the
+    /// centreline and is shared between the two partner grains around its landing point, force
+    /// and moment conserved, or (beyond the partner's outermost grain, near the apex) given to
+    /// that grain whole; a landing beyond the partner's free surface is never an error.
+    #[test]
+    fn crossing_bonds_land_anywhere_in_the_partner_half() {
+        let shape = LatticeShape {
+            spacing: 1.0,
+            drift: 0.37,
+            bond_dx: [-3.63, 0.37, 0.0],
+        };
+        let lattice = LatticeSpec::Wedge {
+            layers: 40,
+            surface_slope: 1.5,
+            construction: Construction::Poured,
+            symmetry: Symmetry::Full,
+            slope_is_repose: false,
+        };
+        let d = Domain::with_shape(&lattice, shape);
+        for layer in [1usize, 2, 3, 7, 20] {
+            let rows: Vec<Row> = d.parts.iter().map(|p| p.row(layer)).collect();
+            let cap = rows.iter().map(|r| r.len()).max().unwrap() + 2;
+            // every site of the layer above whose bond crosses
+            let above = d.parts[0].row(layer - 1);
+            for a in above.lo..above.hi {
+                let t = a - 4; // offset of a bond reaching 3.63 = 4 spacings − drift
+                let x_land = d.parts[0].x_own(layer, t);
+                if x_land >= 0.0 {
+                    continue;
+                }
+                let mut next: Vec<Buf> = (0..2).map(|_| Buf::new(cap)).collect();
+                let mut walls = vec![[ForceSum::default(); 2]; 2];
+                let v = [-0.8, 1.3];
+                let mut sink = Sink {
+                    d: &d,
+                    rows: &rows,
+                    layer,
+                    next: &mut next,
+                    walls: &mut walls,
+                };
+                sink.deposit(0, t, v)
+                    .expect("a crossing force stays in the pile");
+                // in real coordinates: the force, and where it went
+                let (mut f, mut m) = ([0.0, 0.0], 0.0);
+                for (p, b) in next.iter().enumerate() {
+                    let part = &d.parts[p];
+                    for i in 0..rows[p].len() {
+                        let g = part.to_real([b.fx[i], b.fz[i]]);
+                        f[0] += g[0];
+                        f[1] += g[1];
+                        m += g[1] * part.x_real(layer, rows[p].lo + i as i64);
+                    }
+                }
+                assert!((f[0] - v[0]).abs() < 1e-15 && (f[1] - v[1]).abs() < 1e-15);
+                let partner = &d.parts[1];
+                let last = partner.x_real(layer, rows[1].hi - 1);
+                if x_land < last {
+                    // the apex: the partner's outermost grain takes it whole
+                    assert!((m - v[1] * last).abs() < 1e-12, "layer {layer}");
+                } else {
+                    assert!((m - v[1] * x_land).abs() < 1e-12, "layer {layer}: moment");
+                }
+            }
+        }
     }
 }

@@ -97,6 +97,10 @@ registry! { $;
     TrollopeRectified(super::trollope::TrollopeRectifiedSpec),
     /// Scalar q-model.
     QModel(super::q_model::QModelSpec),
+    /// Preset: FPA at repose φ (the asymmetric rule θL = 45° + φ/2, θR = 45° − φ/2, poured).
+    Fpa(super::two_neighbour::FpaSpec),
+    /// Preset: the symmetric rule at incipient failure at repose φ.
+    Bcc(super::two_neighbour::BccSpec),
 }
 
 impl RuleSpec {
@@ -233,6 +237,26 @@ impl RuleSpec {
     /// The mean-field single-grain load law, if any: its name and density.
     pub fn load_density(&self) -> Option<LoadDensity> {
         each!(self, r => r.load_density())
+    }
+
+    /// A preset's repose angle φ (degrees; `lattice.surface_slope = "repose"` is cot φ), None for
+    /// an explicit rule or a preset whose angle is not a number (validation refuses it).
+    pub fn repose_deg(&self) -> Option<f64> {
+        match self {
+            RuleSpec::Fpa(p) => p.repose().ok(),
+            RuleSpec::Bcc(p) => p.repose().ok(),
+            _ => None,
+        }
+    }
+
+    /// The explicit rule a preset stands for (a run of either gives the same bits); None for an
+    /// explicit rule.
+    pub fn explicit(&self) -> Result<Option<RuleSpec>, RuleError> {
+        Ok(match self {
+            RuleSpec::Fpa(p) => Some(RuleSpec::Asymmetric(p.explicit()?)),
+            RuleSpec::Bcc(p) => Some(RuleSpec::Symmetric(p.explicit()?)),
+            _ => None,
+        })
     }
 
     /// The fixed q-model fractions, leftmost first (None for other rules or random q).

@@ -19,7 +19,8 @@ pub struct Valid {
 
 impl Valid {
     /// Validate `scenario` (the same as [`Scenario::validate`]).
-    pub fn new(scenario: Scenario) -> Result<Valid, ScenarioError> {
+    pub fn new(mut scenario: Scenario) -> Result<Valid, ScenarioError> {
+        scenario.resolve_slope();
         scenario.check()?;
         // `check` validated the rule's parameters, so its nominal values exist; an error here
         // would still be reported, never turned into a NaN shape.

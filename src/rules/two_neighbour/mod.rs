@@ -1,14 +1,17 @@
 //! Two-neighbour rules: symmetric (Hong 1993; Bouchaud, Cates & Claudin 1995) and asymmetric.
 //!
 //! Scenario specs ([`SymmetricSpec`], [`AsymmetricSpec`]) and their [`Rule`] impls; the kernel is
-//! [`TwoNeighbour`], its noisy form [`NoisyTwoNeighbour`], the OSL constructors in `continuum`.
+//! [`TwoNeighbour`], its noisy form [`NoisyTwoNeighbour`], the OSL constructors in `continuum`,
+//! the presets named by a repose angle ([`FpaSpec`], [`BccSpec`]) in `presets`.
 
 mod continuum;
 mod kernel;
 mod noisy;
+mod presets;
 
 pub use kernel::TwoNeighbour;
 pub use noisy::NoisyTwoNeighbour;
+pub use presets::{bcc_theta_deg, cot_deg, BccSpec, FpaSpec, REPOSE_RANGE};
 
 use super::conditioning::{angle_span, inv_sin_worst, within_limit};
 use super::rule::{
