@@ -539,9 +539,26 @@ fn base_plot_with(
         None => xa,
     };
     let mut plot = LinePlot::new(title, xa, ya);
-    plot = match &band {
-        Some((lo, hi)) => plot.with_series(Series::band(band_name(samples), &x, &y, lo, hi)),
-        None => plot.with_series(Series::line("lattice", &x, &y)),
+    // A wedge under its own weight: the raw sites (the centreline notch and the fan's
+    // site-to-site ripple show) and the lattice averaged over equal bins, which converges
+    // to the continuum.
+    let cells: Vec<f64> = match s.radial {
+        Some((chi, _)) => b.cell_width.iter().map(|c| c / (chi * b.z)).collect(),
+        None => Vec::new(),
+    };
+    let binned = (band.is_none() && s.radial.is_some()).then(|| binned_curve(&x, &y, &cells));
+    plot = match (&band, &binned) {
+        (Some((lo, hi)), _) => plot.with_series(Series::band(band_name(samples), &x, &y, lo, hi)),
+        (None, Some((bx, by))) => plot
+            .with_series(
+                Series::points("lattice sites", &x, &y).with_color(svgplot::Rgb(150, 170, 200)),
+            )
+            .with_series(Series::line(
+                format!("lattice, mean over {BASE_BINS} equal bins"),
+                bx,
+                by,
+            )),
+        (None, None) => plot.with_series(Series::line("lattice", &x, &y)),
     };
     if let Some((n, t)) = &theory {
         plot = plot.with_series(Series::line(n.clone(), &x, t).dashed());
@@ -549,6 +566,36 @@ fn base_plot_with(
     let path = dir.join("base.svg");
     line_plot(&path, &plot)?;
     Ok(path)
+}
+
+/// Bins of the binned lattice curve of a wedge's base picture.
+pub const BASE_BINS: usize = 50;
+
+/// The mean of `y` over [`BASE_BINS`] equal bins across `x` (each site's value spread over its
+/// cell `c`, as in `comparison`'s binned L1): bin centres and means, empty bins left out.
+pub fn binned_curve(x: &[f64], y: &[f64], c: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let cmax = c.iter().cloned().fold(0.0f64, f64::max);
+    let e = x.iter().fold(0.0f64, |m, v| m.max(v.abs())) + 0.5 * cmax;
+    if e <= 0.0 || x.len() != y.len() || x.len() != c.len() {
+        return (Vec::new(), Vec::new());
+    }
+    let w = 2.0 * e / BASE_BINS as f64;
+    let (mut sum, mut wt) = (vec![0.0; BASE_BINS], vec![0.0; BASE_BINS]);
+    for i in 0..x.len() {
+        let (lo, hi) = (x[i] - 0.5 * c[i], x[i] + 0.5 * c[i]);
+        for j in 0..BASE_BINS {
+            let b0 = -e + j as f64 * w;
+            let ov = hi.min(b0 + w) - lo.max(b0);
+            if ov > 0.0 {
+                sum[j] += y[i] * ov;
+                wt[j] += ov;
+            }
+        }
+    }
+    (0..BASE_BINS)
+        .filter(|&j| wt[j] > 0.5 * w)
+        .map(|j| (-e + (j as f64 + 0.5) * w, sum[j] / wt[j]))
+        .unzip()
 }
 
 fn profiles_plot(
@@ -706,6 +753,27 @@ fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<P
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The binned curve is the cell-weighted mean: a constant stays constant, an alternating
+    /// ripple on a line averages out, and nothing is binned from nothing.
+    #[test]
+    fn binned_curve_averages_the_sites_over_their_cells() {
+        let x: Vec<f64> = (0..1000).map(|i| -1.0 + (i as f64 + 0.5) * 0.002).collect();
+        let c = vec![0.002; 1000];
+        let (bx, by) = binned_curve(&x, &vec![3.0; 1000], &c);
+        assert_eq!(bx.len(), BASE_BINS);
+        assert!(by.iter().all(|v| (v - 3.0).abs() < 1e-12));
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, x)| 1.0 + x + if i % 2 == 0 { 0.2 } else { -0.2 })
+            .collect();
+        let (bx, by) = binned_curve(&x, &y, &c);
+        for (x, y) in bx.iter().zip(&by) {
+            assert!((y - 1.0 - x).abs() < 1e-9, "{x}: {y}");
+        }
+        assert!(binned_curve(&[], &[], &[]).0.is_empty());
+    }
 
     /// The continuum overlay is in the lattice's units: scaled the same way, the two agree.
     #[test]

@@ -19,9 +19,8 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// FPA-like poured pile: repose angle φ = 15°, principal axes at 45° ± φ/2 from the vertical.
 /// The right half's inward bond is at θL = 45° + φ/2 = 52.5°, the outward one at
 /// θR = 45° − φ/2 = 37.5°: tan θL tan θR = 1 (η = 1) and tan θR − tan θL = −2 tan φ (μ of the
-/// FPA), and the surface is at repose, χ = cot φ. (φ = 20° with χ = cot φ is rejected by the
-/// engine: at layer 0 a centreline-crossing bond is split onto a site beyond the free surface;
-/// the lattice needs χ ≥ tan θL + 2 tan θR there, which holds for φ ≤ 19°.)
+/// FPA), and the surface is at repose, χ = cot φ. (Any φ runs: tests/fpa_repose.rs covers
+/// φ = 25°–40°.)
 const FPA_PHI: f64 = 15.0;
 
 fn fpa_chi() -> f64 {

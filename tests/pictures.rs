@@ -210,7 +210,16 @@ fn poured_wedge_base_shows_the_dip_against_the_continuum() {
         "no heat map for a wedge"
     );
     let svg = read_svg(&dir.join("base.svg"));
-    assert_eq!(svg_series_names(&svg), ["lattice", "continuum OSL"]);
+    // The raw sites (notch and ripple visible), the lattice averaged over equal bins, the
+    // continuum.
+    assert_eq!(
+        svg_series_names(&svg),
+        [
+            "lattice sites",
+            "lattice, mean over 50 equal bins",
+            "continuum OSL"
+        ]
+    );
     assert!(svg.contains("x / (χ z)") && svg.contains("σzz / (ρg z)"));
     // The dip: the continuum is lower under the apex than at its peak.
     let xs = [0.0, 0.3 * 1.7320508075688772 * 80.0];
