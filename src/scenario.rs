@@ -23,7 +23,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
 
+mod slope;
 mod valid;
+pub use slope::Resolved;
+use slope::{check_surface_reach, ReposeWord, SlopeRepr};
 pub use valid::Valid;
 
 /// Errors met while reading, overriding or validating a scenario.
@@ -203,72 +206,6 @@ pub enum LatticeSpec {
     },
 }
 
-/// `lattice.surface_slope` as a scenario file spells it: a number or `"repose"`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-enum SlopeRepr {
-    Number(f64),
-    Word(ReposeWord),
-}
-
-/// The one word `lattice.surface_slope` accepts.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-enum ReposeWord {
-    Repose,
-}
-
-impl Serialize for LatticeSpec {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        #[derive(Serialize)]
-        #[serde(tag = "kind", rename_all = "snake_case")]
-        enum Repr {
-            Slab {
-                width: usize,
-                layers: usize,
-                sides: Sides,
-                symmetry: Symmetry,
-            },
-            Wedge {
-                layers: usize,
-                surface_slope: SlopeRepr,
-                construction: Construction,
-                symmetry: Symmetry,
-            },
-        }
-        match *self {
-            LatticeSpec::Slab {
-                width,
-                layers,
-                sides,
-                symmetry,
-            } => Repr::Slab {
-                width,
-                layers,
-                sides,
-                symmetry,
-            },
-            LatticeSpec::Wedge {
-                layers,
-                surface_slope,
-                construction,
-                symmetry,
-                slope_is_repose,
-            } => Repr::Wedge {
-                layers,
-                surface_slope: if slope_is_repose {
-                    SlopeRepr::Word(ReposeWord::Repose)
-                } else {
-                    SlopeRepr::Number(surface_slope)
-                },
-                construction,
-                symmetry,
-            },
-        }
-        .serialize(s)
-    }
-}
-
 impl LatticeSpec {
     /// Number of grain layers.
     pub fn layers(&self) -> usize {
@@ -286,40 +223,6 @@ impl LatticeSpec {
 
 pub use crate::rules::registry::RuleSpec;
 pub use crate::rules::rule::ANGLE_RANGE;
-
-/// What a scenario's shorthands stand for: result.json `resolved` (the scenario itself is
-/// recorded as given).
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Resolved {
-    /// The explicit rule a preset (`rule.kind` = `fpa`, `bcc`) stands for: a run of it gives
-    /// the same bits.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rule: Option<RuleSpec>,
-    /// The repose angle φ (degrees) of the preset.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub repose_deg: Option<f64>,
-    /// χ = cot φ, where the file says `lattice.surface_slope = "repose"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub surface_slope: Option<f64>,
-}
-
-impl Resolved {
-    /// One line for the run summary.
-    pub fn summary(&self) -> String {
-        let mut parts = Vec::new();
-        if let Some(r) = &self.rule {
-            let json = serde_json::to_string(r).unwrap_or_default();
-            match self.repose_deg {
-                Some(phi) => parts.push(format!("preset at repose {phi}° = {json}")),
-                None => parts.push(format!("preset = {json}")),
-            }
-        }
-        if let Some(chi) = self.surface_slope {
-            parts.push(format!("surface_slope \"repose\" = cot φ = {chi:.9}"));
-        }
-        format!("rule: {}\n", parts.join("; "))
-    }
-}
 
 /// A concentrated external force on one grain.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -790,51 +693,6 @@ impl Scenario {
         }
         Ok(())
     }
-}
-
-/// The free surface of a wedge against its lattice's bonds (docs/hard-cases.md, "Wedges: the
-/// surface slope"). Every bond must end inside the pile. A bond that leaves a half through the
-/// centreline lands in the partner half, whose grains take it (linear split), however far it
-/// reaches; only a bond that leaves through a free surface is lost. In a half's own coordinates
-/// (outward = +x) the outermost grain of layer n sits at x ≤ χn, so its outward bond stays inside
-/// for every n exactly when `reach_out ≤ χ`.
-///
-/// - Poured: both halves run the rule in their own coordinates, so only the rule's outward reach
-///   counts; inward bonds all cross the centreline eventually and are taken by the other half.
-/// - Sieved: the left half runs the mirror image of the rule, whose outward bond is the rule's
-///   inward one: both reaches count.
-///
-/// `χ = reach` is allowed: the outermost grains then lie on the surface, which is a bond line
-/// (the outermost site of layer n is at `n · reach` exactly, bit for bit).
-fn check_surface_reach(
-    rule: &RuleSpec,
-    construction: Construction,
-    chi: f64,
-) -> Result<(), ScenarioError> {
-    let shape = rule.shape()?;
-    let dx = &shape.bond_dx[..rule.bonds().min(3)];
-    let outward = dx.iter().fold(0.0f64, |m, &d| m.max(d));
-    let inward = dx.iter().fold(0.0f64, |m, &d| m.max(-d));
-    let (reach, why) = match construction {
-        Construction::Poured => (
-            outward,
-            "the outward bond's horizontal reach per layer (the inward bonds cross the centreline into the other half, which takes them)",
-        ),
-        Construction::Sieved => (
-            outward.max(inward),
-            "the steepest bond's horizontal reach per layer (in a sieved wedge each bond is the outward bond of one half)",
-        ),
-    };
-    if chi < reach {
-        return Err(invalid(
-            "lattice.surface_slope",
-            chi,
-            format!(
-                "must be at least {why}, {reach:.6}, or forces would leave the pile through its free surface"
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// Apply one `path=value` override to a scenario JSON value.
