@@ -3,7 +3,7 @@
 //!
 //! | file | when | what |
 //! |---|---|---|
-//! | `base.svg` | always | base profile σzz(x); for a loaded wedge σzz/(ρg h) against x/(χh) with the continuum solution; for an ensemble the mean ± 1 standard error as a band |
+//! | `base.svg` | always | base profile σzz(x); for a loaded wedge σzz/(ρg h) against x/(χh): the raw sites, the lattice averaged over [`BASE_BINS`] equal bins, and the continuum solution; for an ensemble the mean ± 1 standard error as a band |
 //! | `profiles.svg` | profiles requested | every recorded profile; wedges in radial scaling (σzz/(ρg z) against x/(χz): the curves collapse when the stress field is radial); ensembles with bands; noisy responses with the exact mean recursion |
 //! | `response.svg` | point-load response | depth × x heat map of σzz with the predicted characteristic rays |
 //! | `response_sigma_zz.csv` | point-load response | the heat map's data |
