@@ -24,7 +24,10 @@ use serde_json::Value;
 use thiserror::Error;
 
 pub mod strict;
+mod slope;
 mod valid;
+pub use slope::Resolved;
+use slope::{check_surface_reach, ReposeWord, SlopeRepr};
 pub use valid::Valid;
 
 /// Errors met while reading, overriding or validating a scenario.
@@ -199,9 +202,9 @@ pub enum Symmetry {
     Half,
 }
 
-/// Lattice geometry.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+/// Lattice geometry. Serialised as the scenario file spells it (`surface_slope = "repose"` is
+/// written back as `"repose"`).
+#[derive(Clone, Debug, PartialEq)]
 pub enum LatticeSpec {
     /// A flat layer of `width` grains, `layers` deep.
     Slab {
@@ -210,24 +213,24 @@ pub enum LatticeSpec {
         /// Number of grain layers.
         layers: usize,
         /// Periodic sides or rigid walls.
-        #[serde(default)]
         sides: Sides,
         /// Full domain or half domain with a symmetry wall.
-        #[serde(default)]
         symmetry: Symmetry,
     },
     /// A two-dimensional pile with its apex at the top.
     Wedge {
         /// Number of grain layers (the apex is layer 0).
         layers: usize,
-        /// Half-width gained per unit depth (χ = cot of the free-surface angle).
+        /// Half-width gained per unit depth (χ = cot of the free-surface angle). When the file
+        /// says `"repose"` (`slope_is_repose`) this is cot φ of the rule preset's
+        /// repose angle, set by [`Scenario::resolve_slope`] (NaN until then).
         surface_slope: f64,
         /// Sieved or poured.
-        #[serde(default)]
         construction: Construction,
         /// Full domain or half domain with a symmetry wall.
-        #[serde(default)]
         symmetry: Symmetry,
+        /// The file gave `surface_slope = "repose"`: χ follows the repose angle.
+        slope_is_repose: bool,
     },
 }
 
@@ -396,7 +399,7 @@ impl Scenario {
             origin: origin.into(),
             message,
         })?;
-        serde_path_to_error::deserialize(value).map_err(|e| {
+        let mut sc: Scenario = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
             ScenarioError::Parse {
@@ -407,7 +410,52 @@ impl Scenario {
                     format!("at `{path}`: {inner}")
                 },
             }
+        })?;
+        sc.resolve_slope();
+        Ok(sc)
+    }
+
+    /// The repose angle φ (degrees) that `lattice.surface_slope = "repose"` stands for: the
+    /// rule preset's `repose_deg`, else the material's `friction_deg` (a pile at repose stands at
+    /// its friction angle), if either is given.
+    pub fn repose_deg(&self) -> Option<f64> {
+        self.rule
+            .repose_deg()
+            .or(self.material.as_ref().map(|m| m.friction_deg))
+    }
+
+    /// What this scenario's shorthands stand for (result.json `resolved`), if it uses any: a rule
+    /// preset or `surface_slope = "repose"`.
+    pub fn resolved(&self) -> Option<Resolved> {
+        let rule = self.rule.explicit().ok().flatten();
+        let surface_slope = match self.lattice {
+            LatticeSpec::Wedge {
+                surface_slope,
+                slope_is_repose: true,
+                ..
+            } => Some(surface_slope),
+            _ => None,
+        };
+        (rule.is_some() || surface_slope.is_some()).then(|| Resolved {
+            rule,
+            repose_deg: self.repose_deg(),
+            surface_slope,
         })
+    }
+
+    /// Set χ = cot φ where the file says `surface_slope = "repose"` (NaN if no repose angle is
+    /// known: validation then says what is missing). Called when a scenario is read and again
+    /// when it is validated, so an edited repose angle moves the surface with it.
+    pub fn resolve_slope(&mut self) {
+        let phi = self.repose_deg();
+        if let LatticeSpec::Wedge {
+            surface_slope,
+            slope_is_repose: true,
+            ..
+        } = &mut self.lattice
+        {
+            *surface_slope = phi.map_or(f64::NAN, crate::rules::two_neighbour::cot_deg);
+        }
     }
 
     /// Read a scenario file and apply `--set path=value` overrides.
@@ -626,7 +674,19 @@ impl Scenario {
                 }
                 self.rule.validate_lattice(&scene)?;
             }
-            LatticeSpec::Wedge { surface_slope, .. } => {
+            LatticeSpec::Wedge {
+                surface_slope,
+                construction,
+                slope_is_repose,
+                ..
+            } => {
+                if *slope_is_repose && self.repose_deg().is_none() {
+                    return Err(invalid(
+                        "lattice.surface_slope",
+                        "\"repose\"",
+                        "needs a repose angle: use a rule preset with one (\"fpa\" or \"bcc\", rule.repose_deg) or give material.friction_deg",
+                    ));
+                }
                 if !(surface_slope.is_finite() && *surface_slope > 0.0) {
                     return Err(invalid(
                         "lattice.surface_slope",
@@ -635,16 +695,7 @@ impl Scenario {
                     ));
                 }
                 self.rule.validate_lattice(&scene)?;
-                let reach = self.rule.max_bond_reach()?;
-                if *surface_slope <= reach * (1.0 + 1e-9) {
-                    return Err(invalid(
-                        "lattice.surface_slope",
-                        surface_slope,
-                        format!(
-                            "must exceed the steepest bond's horizontal reach per layer ({reach:.6}), or forces would leave the pile through its free surface"
-                        ),
-                    ));
-                }
+                check_surface_reach(&self.rule, *construction, *surface_slope)?;
             }
         }
         if self.lattice.symmetry() == Symmetry::Half {
@@ -823,11 +874,22 @@ mod raw {
     #[serde(deny_unknown_fields)]
     pub struct Wedge {
         pub layers: usize,
-        pub surface_slope: f64,
+        #[serde(deserialize_with = "slope")]
+        pub surface_slope: SlopeRepr,
         #[serde(default)]
         pub construction: Construction,
         #[serde(default)]
         pub symmetry: Symmetry,
+    }
+
+    /// A number or `"repose"`, with a message naming both.
+    fn slope<'de, D: serde::Deserializer<'de>>(d: D) -> Result<SlopeRepr, D::Error> {
+        let v = Value::deserialize(d)?;
+        serde_json::from_value(v.clone()).map_err(|_| {
+            serde::de::Error::custom(format!(
+                "surface_slope = {v}: must be a number (χ, half-width gained per layer) or \"repose\" (cot φ of the rule preset's repose angle)"
+            ))
+        })
     }
 }
 
@@ -847,11 +909,16 @@ impl<'de> Deserialize<'de> for LatticeSpec {
             }
             "wedge" => {
                 let r: raw::Wedge = variant(rest, "lattice", &kind)?;
+                let (surface_slope, slope_is_repose) = match r.surface_slope {
+                    SlopeRepr::Number(x) => (x, false),
+                    SlopeRepr::Word(ReposeWord::Repose) => (f64::NAN, true),
+                };
                 LatticeSpec::Wedge {
                     layers: r.layers,
-                    surface_slope: r.surface_slope,
+                    surface_slope,
                     construction: r.construction,
                     symmetry: r.symmetry,
+                    slope_is_repose,
                 }
             }
             other => {
