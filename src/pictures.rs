@@ -569,9 +569,7 @@ fn base_plot_with(
     };
     let binned = (band.is_none() && s.radial.is_some()).then(|| binned_curve(&x, &y, &cells));
     plot = match (&band, &binned) {
-        (Some((lo, hi)), _) => {
-            plot.with_series(Series::band(band_name(samples), &x, &y, lo, hi))
-        }
+        (Some((lo, hi)), _) => plot.with_series(Series::band(band_name(samples), &x, &y, lo, hi)),
         (None, Some((bx, by))) => plot
             .with_series(
                 Series::points("lattice sites", &x, &y).with_color(svgplot::Rgb(150, 170, 200)),

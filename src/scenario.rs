@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
 
-pub mod strict;
 mod slope;
+pub mod strict;
 mod valid;
 pub use slope::Resolved;
 use slope::{check_surface_reach, ReposeWord, SlopeRepr};

@@ -181,7 +181,10 @@ mod tests {
                 if x_land >= 0.0 {
                     continue;
                 }
-                let mut next: Vec<Buf> = (0..2).map(|_| Buf::new(cap)).collect::<Result<_, _>>().unwrap();
+                let mut next: Vec<Buf> = (0..2)
+                    .map(|_| Buf::new(cap))
+                    .collect::<Result<_, _>>()
+                    .unwrap();
                 let mut walls = vec![[ForceSum::default(); 2]; 2];
                 let v = [-0.8, 1.3];
                 let mut sink = Sink {
