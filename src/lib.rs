@@ -63,6 +63,7 @@ pub mod continuum;
 pub mod engine;
 pub mod ensemble;
 pub mod finite;
+pub mod input;
 pub mod io;
 pub mod lattice;
 pub mod limits;

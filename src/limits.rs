@@ -74,24 +74,6 @@ pub enum LimitsError {
         /// Sites of the base.
         sites: f64,
     },
-    /// An input file is larger than its cap (or not a regular file that ends).
-    #[error("cannot read {path}: {reason} (input files are read up to {cap})")]
-    InputTooLarge {
-        /// The file.
-        path: String,
-        /// What is wrong.
-        reason: String,
-        /// The cap, human readable.
-        cap: String,
-    },
-    /// An input file could not be read.
-    #[error("cannot read {path}: {source}")]
-    Read {
-        /// The file.
-        path: String,
-        /// The underlying error.
-        source: std::io::Error,
-    },
 }
 
 /// What a run will cost, estimated from the scenario alone.
@@ -361,47 +343,4 @@ pub fn check_theory(sc: &Valid) -> Result<(), LimitsError> {
     Ok(())
 }
 
-/// Largest scenario file read (a scenario is a few hundred bytes; a hand-made one with a long
-/// list of profiles a few kilobytes).
-pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
-/// Largest checkpoint.json or partial.json read (exact sums of every recorded site: ~ 500 bytes
-/// per site, so this allows about 2·10⁶ recorded sites).
-pub const MAX_PARTIAL_BYTES: u64 = 1 << 30;
-
-/// Read a text file of at most `cap` bytes, refusing anything larger, and anything that is not
-/// a regular file ending within the cap (`/dev/zero`, a FIFO that never closes is still read
-/// only up to the cap): a clean error naming the cap, never an unbounded read.
-pub fn read_capped(path: &std::path::Path, cap: u64) -> Result<String, LimitsError> {
-    use std::io::Read;
-    let name = || path.display().to_string();
-    let too_large = |reason: String| LimitsError::InputTooLarge {
-        path: name(),
-        reason,
-        cap: bytes(cap as f64),
-    };
-    let read_err = |source| LimitsError::Read {
-        path: name(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(read_err)?;
-    let meta = file.metadata().map_err(read_err)?;
-    if meta.is_dir() {
-        return Err(read_err(std::io::Error::other("it is a directory")));
-    }
-    if meta.is_file() && meta.len() > cap {
-        return Err(too_large(format!("the file has {} bytes", meta.len())));
-    }
-    let mut buf = Vec::new();
-    file.take(cap.saturating_add(1))
-        .read_to_end(&mut buf)
-        .map_err(read_err)?;
-    if buf.len() as u64 > cap {
-        return Err(too_large("it holds more than the cap".to_string()));
-    }
-    String::from_utf8(buf).map_err(|e| {
-        read_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("not UTF-8 text ({e})"),
-        ))
-    })
-}
+pub use crate::input::{read_capped, MAX_PARTIAL_BYTES, MAX_SCENARIO_BYTES};

@@ -54,7 +54,7 @@ pub enum ScenarioError {
     Read {
         /// The path given.
         path: String,
-        /// What went wrong (from [`crate::limits::read_capped`]).
+        /// What went wrong (from [`crate::input::read_capped`]).
         reason: String,
     },
     /// A `--set` override is malformed or names a path that does not exist.
@@ -460,9 +460,9 @@ impl Scenario {
 
     /// Read a scenario file and apply `--set path=value` overrides.
     pub fn load(path: &std::path::Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = crate::limits::read_capped(path, crate::limits::MAX_SCENARIO_BYTES).map_err(
+        let text = crate::input::read_capped(path, crate::input::MAX_SCENARIO_BYTES).map_err(
             |e| match e {
-                crate::limits::LimitsError::Read { source, .. } => ScenarioError::Io {
+                crate::input::InputError::Read { source, .. } => ScenarioError::Io {
                     path: path.display().to_string(),
                     source,
                 },

@@ -184,7 +184,7 @@ pub fn read_partial(path: &Path) -> Result<Partial, EnsembleError> {
         reason,
     };
     // Capped like a scenario file, and parsed strictly (a repeated key is refused, naming it).
-    let text = crate::limits::read_capped(path, crate::limits::MAX_PARTIAL_BYTES)
+    let text = crate::input::read_capped(path, crate::input::MAX_PARTIAL_BYTES)
         .map_err(|e| read_err(e.to_string()))?;
     let value = crate::scenario::strict::parse(&text).map_err(|e| read_err(e.to_string()))?;
     serde_json::from_value(value).map_err(|e| read_err(e.to_string()))

@@ -8,7 +8,7 @@
 //! the sample is the last draw moved to the nearest admissible value, so the loop ends whatever the
 //! law.
 
-use super::sampler::Accept;
+use super::ValidRange;
 use crate::rng::stream;
 
 /// Most draws one sample may take before the loop stops.
@@ -23,6 +23,40 @@ pub const PROBE_MIN_ACCEPTED: u32 = 16;
 
 /// Seed of the probe's generator (fixed: the verdict on a law is the same on every run).
 const PROBE_SEED: u64 = 0x005E_ED0F_0BE5;
+
+/// Closed acceptance bounds; `needed` is false when no draw can fall outside.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Accept {
+    pub(super) lo: f64,
+    pub(super) hi: f64,
+    pub(super) needed: bool,
+}
+
+impl Accept {
+    /// Acceptance for a law with support `[a, b]` inside the closure of
+    /// `range`: a check is needed only where the support touches an open end.
+    pub(super) fn new(range: ValidRange, a: f64, b: f64) -> Accept {
+        let (lo, hi) = range.closed_bounds();
+        Accept {
+            lo,
+            hi,
+            needed: (range.lo_open() && a <= range.lo()) || (range.hi_open() && b >= range.hi()),
+        }
+    }
+    #[inline(always)]
+    pub(super) fn ok(&self, x: f64) -> bool {
+        x >= self.lo && x <= self.hi
+    }
+    /// The admissible value nearest `x` (the lower bound for NaN): the last resort of a bounded
+    /// rejection loop ([`draw_accepted`]).
+    pub(super) fn nearest(&self, x: f64) -> f64 {
+        if x.is_nan() {
+            self.lo.max(-f64::MAX)
+        } else {
+            x.clamp(self.lo.max(-f64::MAX), self.hi.min(f64::MAX))
+        }
+    }
+}
 
 /// Draws from `draw` until `accept` holds, at most [`MAX_DRAWS`] times (a plain draw when no check
 /// is needed).

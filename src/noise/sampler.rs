@@ -5,7 +5,7 @@
 use rand::Rng as _;
 use rand_distr::{Beta, Distribution, Normal};
 
-use super::bounded::{draw_accepted, probe_acceptance, PROBE_DRAWS, PROBE_MIN_ACCEPTED};
+use super::bounded::{draw_accepted, probe_acceptance, Accept, PROBE_DRAWS, PROBE_MIN_ACCEPTED};
 use super::{NoiseError, Param, ValidRange};
 use crate::numerics::quadrature::{adaptive_legendre, gauss_jacobi_beta};
 use crate::numerics::special::{normal_mass, std_normal_pdf};
@@ -174,40 +174,6 @@ fn fixed_kind(name: &str, range: ValidRange, value: f64) -> Result<Kind, NoiseEr
             value,
             range,
         })
-    }
-}
-
-/// Closed acceptance bounds; `needed` is false when no draw can fall outside.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Accept {
-    lo: f64,
-    hi: f64,
-    pub(super) needed: bool,
-}
-
-impl Accept {
-    /// Acceptance for a law with support `[a, b]` inside the closure of
-    /// `range`: a check is needed only where the support touches an open end.
-    pub(super) fn new(range: ValidRange, a: f64, b: f64) -> Accept {
-        let (lo, hi) = range.closed_bounds();
-        Accept {
-            lo,
-            hi,
-            needed: (range.lo_open() && a <= range.lo()) || (range.hi_open() && b >= range.hi()),
-        }
-    }
-    #[inline(always)]
-    pub(super) fn ok(&self, x: f64) -> bool {
-        x >= self.lo && x <= self.hi
-    }
-    /// The admissible value nearest `x` (the lower bound for NaN): the last resort of a bounded
-    /// rejection loop (see `bounded.rs`).
-    pub(super) fn nearest(&self, x: f64) -> f64 {
-        if x.is_nan() {
-            self.lo.max(-f64::MAX)
-        } else {
-            x.clamp(self.lo.max(-f64::MAX), self.hi.min(f64::MAX))
-        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Validation of a parameter against its range: the truncation rule.
 
 use super::*;
-use crate::noise::sampler::Accept;
+use crate::noise::bounded::Accept;
 use crate::numerics::special::normal_upper_tail;
 
 #[test]
