@@ -43,7 +43,7 @@ pub fn read_capped(path: &std::path::Path, cap: u64) -> Result<String, InputErro
     let too_large = |reason: String| InputError::TooLarge {
         path: name(),
         reason,
-        cap: mebibytes(cap),
+        cap: bytes(cap as f64),
     };
     let read_err = |source| InputError::Read {
         path: name(),
@@ -72,23 +72,26 @@ pub fn read_capped(path: &std::path::Path, cap: u64) -> Result<String, InputErro
     })
 }
 
-/// A cap in MiB with one decimal (`16.0 MiB`), or in bytes below 1 MiB.
-fn mebibytes(cap: u64) -> String {
-    if cap < 1 << 20 {
-        format!("{cap} B")
-    } else {
-        format!("{:.1} MiB", cap as f64 / f64::from(1u32 << 20))
+/// Human-readable byte count.
+pub fn bytes(b: f64) -> String {
+    const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
+    let mut v = b;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
     }
+    format!("{v:.1} {}", UNITS[u])
 }
 
 #[cfg(test)]
 mod tests {
-    use super::mebibytes;
+    use super::bytes;
 
     #[test]
-    fn caps_read_as_people_write_them() {
-        assert_eq!(mebibytes(16 << 20), "16.0 MiB");
-        assert_eq!(mebibytes(1 << 30), "1024.0 MiB");
-        assert_eq!(mebibytes(10), "10 B");
+    fn sizes_read_as_people_write_them() {
+        assert_eq!(bytes((16u64 << 20) as f64), "16.0 MiB");
+        assert_eq!(bytes((1u64 << 30) as f64), "1.0 GiB");
+        assert_eq!(bytes(9.0), "9.0 B");
     }
 }

@@ -239,18 +239,6 @@ fn sat(x: f64) -> usize {
     }
 }
 
-/// Human-readable byte count.
-pub fn bytes(b: f64) -> String {
-    const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
-    let mut v = b;
-    let mut u = 0;
-    while v >= 1024.0 && u + 1 < UNITS.len() {
-        v /= 1024.0;
-        u += 1;
-    }
-    format!("{v:.1} {}", UNITS[u])
-}
-
 /// `x > limit`, or `x` is NaN.
 fn exceeds(x: f64, limit: f64) -> bool {
     x.is_nan() || x > limit
@@ -343,4 +331,4 @@ pub fn check_theory(sc: &Valid) -> Result<(), LimitsError> {
     Ok(())
 }
 
-pub use crate::input::{read_capped, MAX_PARTIAL_BYTES, MAX_SCENARIO_BYTES};
+pub use crate::input::{bytes, read_capped, MAX_PARTIAL_BYTES, MAX_SCENARIO_BYTES};
