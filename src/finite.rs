@@ -25,9 +25,16 @@ pub fn non_finite_paths<T: Serialize + ?Sized>(value: &T) -> Vec<String> {
 /// Most paths [`non_finite_paths`] lists.
 pub const MAX_REPORTED: usize = 20;
 
+/// One step of the path to a value: an element's index or a field's (map key's) name. Indices
+/// stay numbers until a non-finite value is found, so walking a long array allocates nothing.
+enum Segment {
+    Index(usize),
+    Key(String),
+}
+
 #[derive(Default)]
 struct Walker {
-    path: Vec<String>,
+    path: Vec<Segment>,
     found: Vec<String>,
     more: usize,
 }
@@ -43,10 +50,15 @@ impl Walker {
         }
         let mut p = String::new();
         for s in &self.path {
-            if !(p.is_empty() || s.starts_with('[')) {
-                p.push('.');
+            match s {
+                Segment::Index(i) => p.push_str(&format!("[{i}]")),
+                Segment::Key(k) => {
+                    if !p.is_empty() {
+                        p.push('.');
+                    }
+                    p.push_str(k);
+                }
             }
-            p.push_str(s);
         }
         self.found.push(format!("{p} = {v}"));
     }
@@ -78,14 +90,14 @@ struct Compound<'a> {
 
 impl Compound<'_> {
     fn element<T: Serialize + ?Sized>(&mut self, v: &T) -> R {
-        self.w.path.push(format!("[{}]", self.index));
+        self.w.path.push(Segment::Index(self.index));
         self.index += 1;
         let r = v.serialize(&mut *self.w);
         self.w.path.pop();
         r
     }
     fn field<T: Serialize + ?Sized>(&mut self, key: &str, v: &T) -> R {
-        self.w.path.push(key.to_string());
+        self.w.path.push(Segment::Key(key.to_string()));
         let r = v.serialize(&mut *self.w);
         self.w.path.pop();
         r
@@ -165,7 +177,7 @@ impl<'a> ser::Serializer for &'a mut Walker {
         variant: &'static str,
         _: usize,
     ) -> Result<Compound<'a>, WalkError> {
-        self.path.push(variant.to_string());
+        self.path.push(Segment::Key(variant.to_string()));
         Ok(Compound { w: self, index: 0 })
     }
     fn serialize_map(self, _: Option<usize>) -> Result<Compound<'a>, WalkError> {
@@ -181,7 +193,7 @@ impl<'a> ser::Serializer for &'a mut Walker {
         variant: &'static str,
         _: usize,
     ) -> Result<Compound<'a>, WalkError> {
-        self.path.push(variant.to_string());
+        self.path.push(Segment::Key(variant.to_string()));
         Ok(Compound { w: self, index: 0 })
     }
 }
