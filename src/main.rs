@@ -18,7 +18,7 @@ enum Command {
     /// Run a scenario and write DIR/result.json plus CSV tables and SVG plots.
     #[command(verbatim_doc_comment, long_about = include_str!("cli/run.txt"))]
     Run(Run),
-    /// Print the continuum predictions for a scenario (JSON), without running the lattice.
+    /// Print what the continuum predicts for a scenario (a short summary; --json for the full document), without running the lattice.
     ///
     /// Example: forcelattice theory scenarios/poured_wedge.json --set lattice.layers=800
     Theory {
@@ -27,6 +27,9 @@ enum Command {
         /// Override a scenario value by dotted path (repeatable).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
+        /// Print the full prediction document (JSON: the predicted base profile, rays at every depth, ...) instead of the summary.
+        #[arg(long)]
+        json: bool,
     },
     /// Check a scenario file without running it.
     ///
@@ -80,12 +83,15 @@ struct Run {
     /// Seconds between checkpoints (DIR/checkpoint.json) of an ensemble run, from 0 to 1e9. Example: --checkpoint-every 300
     #[arg(long, default_value = "30", value_name = "SECONDS", value_parser = parse_seconds)]
     checkpoint_every: Duration,
+    /// Off a terminal (stderr to a file, e.g. a Slurm log): seconds between plain progress lines of an ensemble run, from 0 to 1e9 (0: every batch). On a terminal a bar is drawn instead. Example: --progress-every 60
+    #[arg(long, default_value = "30", value_name = "SECONDS", value_parser = parse_seconds)]
+    progress_every: Duration,
     /// Run even if the estimated time, memory or output size is above the limits. Example: --force
     #[arg(long)]
     force: bool,
 }
 
-/// `--checkpoint-every`: a finite number of seconds in `0..=1e9` (clap reports anything else).
+/// `--checkpoint-every`, `--progress-every`: a finite number of seconds in `0..=1e9` (clap reports anything else).
 fn parse_seconds(s: &str) -> Result<Duration, String> {
     let v: f64 = s
         .trim()
@@ -99,6 +105,7 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 
 fn run(a: Run) -> Result<String> {
     let every = a.checkpoint_every;
+    let progress = app::TerminalBar::with_plain_every(a.progress_every);
     if let Some(dir) = a.resume {
         if a.scenario.is_some() || !a.set.is_empty() || a.shard.is_some() || a.out.is_some() {
             return Err(AppError::ResumeConflict(dir).into());
@@ -109,7 +116,7 @@ fn run(a: Run) -> Result<String> {
             plots: !a.no_plots,
             checkpoint_every: every,
         };
-        return Ok(app::resume(&opts, &app::TerminalBar::default())?.message);
+        return Ok(app::resume(&opts, &progress)?.message);
     }
     let scenario = a.scenario.ok_or(AppError::NoScenario)?;
     let shard = a.shard.as_deref().map(app::parse_shard).transpose()?;
@@ -125,15 +132,23 @@ fn run(a: Run) -> Result<String> {
         checkpoint_every: every,
         force: a.force,
     };
-    Ok(app::run(&o, &app::TerminalBar::default())?.message)
+    Ok(app::run(&o, &progress)?.message)
 }
 
 fn dispatch(command: Command) -> Result<String> {
     Ok(match command {
         Command::Run(a) => run(a)?,
-        Command::Theory { scenario, set } => {
+        Command::Theory {
+            scenario,
+            set,
+            json,
+        } => {
             let theory = app::theory(ScenarioSource::file(&scenario, &set))?;
-            format!("{}\n", serde_json::to_string_pretty(&theory)?)
+            if json {
+                format!("{}\n", serde_json::to_string_pretty(&theory)?)
+            } else {
+                app::theory_summary(&theory)?
+            }
         }
         Command::Validate { scenario, set } => {
             app::validate(ScenarioSource::file(&scenario, &set))?.message
@@ -142,6 +157,21 @@ fn dispatch(command: Command) -> Result<String> {
         Command::Sweep(o) => app::sweep(&o, &mut |line| eprintln!("{line}"))?.message,
         Command::Merge(o) => app::merge(&o)?.message,
     })
+}
+
+/// An error and its causes, `: `-joined, each said once: a cause whose text its error's
+/// message already holds (`cannot read FILE: {source}`) is not repeated.
+fn error_text(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let t = c.to_string();
+        if !t.is_empty() && !text.contains(&t) {
+            text = format!("{text}: {t}");
+        }
+        cause = c.source();
+    }
+    text
 }
 
 fn main() -> ExitCode {
@@ -153,7 +183,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(e.as_ref()));
             ExitCode::FAILURE
         }
     }

@@ -1079,6 +1079,7 @@ fn every_run_reports_theory_and_comparison() {
         .join("tests/fixtures/poured_wedge_45_15.json");
     let st = std::process::Command::new(bin())
         .arg("theory")
+        .arg("--json")
         .arg(&fixture)
         .output()
         .unwrap();

@@ -8,8 +8,9 @@
 use super::run::{finish, write_claimed};
 use super::{load_scenario, require_noisy, AppError, RunOutput, ScenarioSource};
 use crate::ensemble;
-use crate::io::{Intent, OutputClaim, PARTIAL};
+use crate::io::{Intent, OutputClaim, PARTIAL, RESULT};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// What `forcelattice merge DIR... --out DIR` does (its flags, as clap parses them).
 #[derive(Clone, Debug, clap::Args)]
@@ -65,14 +66,30 @@ fn same_dir(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// The propagation seconds a shard's run recorded (`timing.seconds` of its result.json, written
+/// beside its partial.json); `None` when that file is missing or holds no timing.
+fn shard_seconds(dir: &Path) -> Option<f64> {
+    let text = std::fs::read(dir.join(RESULT)).ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&text).ok()?;
+    v["timing"]["seconds"]
+        .as_f64()
+        .filter(|s| s.is_finite() && *s >= 0.0)
+}
+
 /// Read every shard's partial.json, check they fit together and their scenario, and write the
 /// merged result (means, standard errors, pictures) into `opts.out`.
 pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
+    let t0 = Instant::now();
     if let Some(d) = opts.dirs.iter().find(|d| same_dir(d, &opts.out)) {
         return Err(AppError::MergeIntoInput(d.clone()));
     }
     let mut parts = Vec::new();
+    let (mut shard_secs, mut untimed) = (0.0, 0usize);
     for d in &opts.dirs {
+        match shard_seconds(d) {
+            Some(s) => shard_secs += s,
+            None => untimed += 1,
+        }
         let path = d.join(PARTIAL);
         let part = ensemble::read_partial(&path)?;
         let origin = path.display().to_string();
@@ -108,7 +125,8 @@ pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
             overwrite: opts.overwrite,
         },
     )?;
-    let mut c = finish(&sc, merged, 0.0, 0)?;
+    // the result's timing is the shards' propagation time, summed (their runs' own records)
+    let mut c = finish(&sc, merged, shard_secs, 0)?;
     let note = if gaps.is_empty() {
         String::new()
     } else {
@@ -124,7 +142,18 @@ pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
         )
     };
     let mut out = write_claimed(&sc, &claim, c, !opts.no_plots)?;
-    out.message = format!("{note}{}", out.message);
+    let unknown = if untimed > 0 {
+        format!(" ({untimed} without a readable result.json: their time is not counted)")
+    } else {
+        String::new()
+    };
+    let timing = format!(
+        "merged {} shards in {:.3} s; their propagations took {:.3} s summed{unknown}\n",
+        opts.dirs.len(),
+        t0.elapsed().as_secs_f64(),
+        shard_secs
+    );
+    out.message = format!("{note}{timing}{}", out.message);
     Ok(out)
 }
 

@@ -11,12 +11,12 @@ mod inspect;
 mod merge;
 mod preflight;
 pub mod probe;
-mod progress;
+pub mod progress;
 mod run;
 pub mod sweep;
 
 pub use crate::ensemble::Progress;
-pub use inspect::{rules, theory, validate, ValidateOutput};
+pub use inspect::{rules, theory, theory_summary, validate, ValidateOutput};
 pub use merge::{merge, MergeOptions};
 pub use preflight::{preflight, Preflight};
 pub use progress::TerminalBar;

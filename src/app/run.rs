@@ -212,18 +212,50 @@ pub fn write_claimed(
         names.extend(drawn);
     }
     stage.commit()?;
-    let files = names
+    let files: Vec<PathBuf> = names
         .iter()
         .filter_map(|p| p.file_name())
         .map(|n| dir.join(n))
         .collect();
-    let message = format!("{}wrote {}\n", c.doc.summary(), dir.join(RESULT).display());
+    let message = format!(
+        "{}{}wrote {}\n",
+        c.doc.summary(),
+        files_line(&files),
+        dir.join(RESULT).display()
+    );
     Ok(RunOutput {
         doc: c.doc,
         dir: dir.to_path_buf(),
         files,
         message,
     })
+}
+
+/// The summary's list of the files written (names in the output directory), runs of
+/// numbered files (profile_000050.csv, ...) counted rather than listed past the first three.
+fn files_line(files: &[PathBuf]) -> String {
+    let names: Vec<String> = files
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .collect();
+    let numbered = |n: &str| n.starts_with("profile_");
+    let profiles = names.iter().filter(|n| numbered(n)).count();
+    let mut shown: Vec<String> = Vec::new();
+    let mut listed = 0;
+    for n in &names {
+        if numbered(n) {
+            listed += 1;
+            if listed > 3 {
+                if listed == 4 {
+                    shown.push(format!("... ({profiles} profile CSVs)"));
+                }
+                continue;
+            }
+        }
+        shown.push(n.clone());
+    }
+    format!("files ({}): {}\n", names.len(), shown.join(", "))
 }
 
 /// `forcelattice run SCENARIO`: load and check the scenario, run it, write the results.
