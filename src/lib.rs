@@ -77,3 +77,4 @@ pub mod scenario;
 /// `forcelattice sweep` (moved to [`mod@app::sweep`]).
 pub use app::sweep;
 pub mod theory;
+pub mod units;

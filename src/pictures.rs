@@ -717,13 +717,14 @@ fn response_plot(dir: &Path, sc: &Valid, f: &ResponseField) -> Result<PathBuf, P
 }
 
 fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> {
-    let mut s = String::from("z [layer spacing],x [layer spacing],sigma_zz [force/length]\n");
+    use crate::units::{csv_number as n, header, RESPONSE_COLUMNS, RESPONSE_CSV};
+    let mut s = header(&RESPONSE_COLUMNS) + "\n";
     for (z, row) in f.z.iter().zip(f.sigma_zz.rows()) {
         for (x, v) in f.x.iter().zip(row) {
-            s += &format!("{z},{x},{v}\n");
+            s += &format!("{},{},{}\n", n(*z), n(*x), n(*v));
         }
     }
-    let path = dir.join("response_sigma_zz.csv");
+    let path = dir.join(RESPONSE_CSV);
     crate::report::write_atomic(&path, s.as_bytes()).map_err(|e| PlotError::Io {
         path: path.clone(),
         source: std::io::Error::other(e.to_string()),
@@ -867,7 +868,7 @@ mod tests {
         let csv = std::fs::read_to_string(write_field_csv(&dir, &f).unwrap()).unwrap();
         let flat = row_major(&f.sigma_zz);
         let nx = f.x.len();
-        let mut old = String::from("z [layer spacing],x [layer spacing],sigma_zz [force/length]\n");
+        let mut old = String::from("z,x,sigma_zz\n");
         for (k, z) in f.z.iter().enumerate() {
             for (i, x) in f.x.iter().enumerate() {
                 old += &format!("{z},{x},{}\n", flat[k * nx + i]);

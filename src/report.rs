@@ -12,6 +12,7 @@ use crate::io::{
 };
 use crate::scenario::Valid;
 use crate::theory::{self, Theory};
+use crate::units::{self, csv_number, Units};
 use ndarray::Array1;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -29,8 +30,8 @@ pub struct LatticeFacts {
     pub layer_spacing: f64,
     /// Grain layers.
     pub layers: usize,
-    /// Grains in the full domain.
-    pub grains: f64,
+    /// Grains in the full domain (an integer in JSON).
+    pub grains: u64,
 }
 
 /// Timing facts in result.json.
@@ -70,6 +71,8 @@ pub struct ResultDoc {
     pub resolved: Option<crate::scenario::Resolved>,
     /// Lattice facts.
     pub lattice: LatticeFacts,
+    /// The unit of every kind of quantity, and each CSV table's columns ([`crate::units`]).
+    pub units: Units,
     /// Sum of all applied loads.
     pub total_load: ForceXZ,
     /// Base profile.
@@ -271,8 +274,10 @@ impl ResultDoc {
                 column_spacing: out.column_spacing,
                 layer_spacing: out.layer_spacing,
                 layers: out.layers,
-                grains: out.grains,
+                // a count: the engine sums it in f64 (exact below 2^53)
+                grains: out.grains.round() as u64,
             },
+            units: Units::default(),
             total_load: out.total_load,
             base: out.base.clone(),
             profiles: out.profiles.clone(),
@@ -305,11 +310,30 @@ impl ResultDoc {
         .flagged()
     }
 
-    /// The document with [`ResultDoc::non_finite`] filled in.
+    /// The document with [`ResultDoc::non_finite`] and the tables of [`ResultDoc::units`]
+    /// filled in.
     fn flagged(mut self) -> ResultDoc {
         self.non_finite.clear();
         self.non_finite = crate::finite::non_finite_paths(&self);
+        self.units = self.tables();
         self
+    }
+
+    /// The `units` block naming the columns of every CSV table [`write_result_files`] writes for
+    /// this document (the heat map's `response_sigma_zz.csv`, a picture's data written with the
+    /// pictures when they can draw it, has the columns [`units::RESPONSE_COLUMNS`]).
+    fn tables(&self) -> Units {
+        let mut u = Units::default().with_table(BASE_CSV, &profile_columns(&self.base));
+        for p in &self.profiles {
+            u = u.with_table(crate::io::profile_csv_name(p.layer), &profile_columns(p));
+        }
+        if self.force_histogram.is_some() {
+            u = u.with_table(FORCE_HISTOGRAM_CSV, &units::HISTOGRAM_COLUMNS);
+        }
+        if self.field.is_some() {
+            u = u.with_table(FIELD_CSV, &units::FIELD_COLUMNS);
+        }
+        u
     }
 
     /// Assemble the document for an ensemble run.
@@ -575,32 +599,70 @@ fn comparison_summary(c: &Comparison) -> String {
     s
 }
 
-/// Header of a profile CSV: plain column names with their units in brackets.
+/// Header of a profile CSV: plain column names ([`units::PROFILE_COLUMNS`]); their units are
+/// in result.json's `units` block.
 ///
 /// Lengths are in layer spacings (h = 1); forces in the units of the scenario's loads (grain
 /// weight, point loads); σ is force per unit horizontal length (the receiving site's Voronoi
 /// width), so ρg = grain_weight / (column_spacing · layer_spacing).
-pub const PROFILE_CSV_HEADER: &str = "layer,z [layer spacing],x [layer spacing],sigma_zz [force/length],sigma_xz [force/length],force_z [force],force_x [force]";
+pub const PROFILE_CSV_HEADER: &str = "layer,z,x,sigma_zz,sigma_xz,force_z,force_x";
 
-/// CSV of a profile: one header row with units (no comment lines, so pandas, gnuplot and
-/// spreadsheets read it as it is), then one row per site. Ensembles add the standard errors
-/// `sigma_zz_stderr [force/length]` and `sigma_xz_stderr [force/length]`.
-pub fn profile_csv(p: &Profile) -> String {
-    let mut s = String::from(PROFILE_CSV_HEADER);
-    let errors = p.sigma_zz_stderr.as_ref().zip(p.sigma_xz_stderr.as_ref());
-    if errors.is_some() {
-        s += ",sigma_zz_stderr [force/length],sigma_xz_stderr [force/length]";
+/// The columns of `p`'s CSV table: [`units::PROFILE_COLUMNS`], and for an ensemble with standard
+/// errors [`units::PROFILE_STDERR_COLUMNS`].
+pub fn profile_columns(p: &Profile) -> Vec<units::Column> {
+    let mut cols = units::PROFILE_COLUMNS.to_vec();
+    if p.sigma_zz_stderr.is_some() && p.sigma_xz_stderr.is_some() {
+        cols.extend(units::PROFILE_STDERR_COLUMNS);
     }
+    cols
+}
+
+/// CSV of a profile: one plain header row (no units, no comment lines, so pandas, gnuplot and
+/// spreadsheets read it as it is), then one row per site. Ensembles add the standard errors
+/// `sigma_zz_stderr` and `sigma_xz_stderr`. A value that is not finite is an empty field.
+pub fn profile_csv(p: &Profile) -> String {
+    let mut s = units::header(&profile_columns(p));
+    let errors = p.sigma_zz_stderr.as_ref().zip(p.sigma_xz_stderr.as_ref());
     s.push('\n');
+    let n = csv_number;
     for i in 0..p.x.len() {
         s += &format!(
             "{},{},{},{},{},{},{}",
-            p.layer, p.z, p.x[i], p.sigma_zz[i], p.sigma_xz[i], p.force_z[i], p.force_x[i]
+            p.layer,
+            n(p.z),
+            n(p.x[i]),
+            n(p.sigma_zz[i]),
+            n(p.sigma_xz[i]),
+            n(p.force_z[i]),
+            n(p.force_x[i])
         );
         if let Some((ez, ex)) = errors {
-            s += &format!(",{},{}", ez[i], ex[i]);
+            s += &format!(",{},{}", n(ez[i]), n(ex[i]));
         }
         s.push('\n');
+    }
+    s
+}
+
+/// CSV of the force histogram: [`units::HISTOGRAM_COLUMNS`], one row per bin; the totals repeat
+/// on every row so the file stands alone; `theory_density` is empty without a theory.
+pub fn histogram_csv(h: &HistogramDoc) -> String {
+    let mut s = units::header(&units::HISTOGRAM_COLUMNS);
+    s.push('\n');
+    let n = |v: Option<&f64>| v.copied().map(csv_number).unwrap_or_default();
+    for j in 0..h.counts.len() {
+        s += &format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            h.layer,
+            n(h.edges.get(j)),
+            n(h.edges.get(j + 1)),
+            h.counts[j],
+            n(h.density.get(j)),
+            n(h.theory.as_ref().and_then(|t| t.get(j))),
+            h.total,
+            h.overflow,
+            h.negative
+        );
     }
     s
 }
@@ -635,31 +697,7 @@ pub fn write_result_files(dir: &Path, doc: &ResultDoc) -> Result<Vec<PathBuf>, R
         written.push(path);
     }
     if let Some(h) = &doc.force_histogram {
-        // Plain header row; the totals repeat on every row so the file stands alone.
-        let mut s =
-            String::from("layer,v_lo,v_hi,count,density,theory_density,total,overflow,negative\n");
-        for j in 0..h.counts.len() {
-            let t = h
-                .theory
-                .as_ref()
-                .and_then(|t| t.get(j))
-                .map(|t| t.to_string())
-                .unwrap_or_default();
-            let (lo, hi) = (h.edges.get(j), h.edges.get(j + 1));
-            s += &format!(
-                "{},{},{},{},{},{},{},{},{}\n",
-                h.layer,
-                lo.copied().unwrap_or(f64::NAN),
-                hi.copied().unwrap_or(f64::NAN),
-                h.counts[j],
-                h.density.get(j).copied().unwrap_or(f64::NAN),
-                t,
-                h.total,
-                h.overflow,
-                h.negative
-            );
-        }
-        write_file(&dir.join(FORCE_HISTOGRAM_CSV), s.as_bytes())?;
+        write_file(&dir.join(FORCE_HISTOGRAM_CSV), histogram_csv(h).as_bytes())?;
         written.push(dir.join(FORCE_HISTOGRAM_CSV));
     }
     if let Some(f) = &doc.field {

@@ -388,7 +388,12 @@ fn csv_tables_have_one_header_row_and_parse_as_plain_csv() {
     let mut lines = base.lines();
     let header = lines.next().unwrap();
     assert_eq!(header, forcelattice::report::PROFILE_CSV_HEADER);
-    assert!(header.contains("x [layer spacing]") && header.contains("sigma_zz [force/length]"));
+    // plain names; the units are in result.json's `units` block
+    let cols: Vec<&str> = header.split(',').collect();
+    assert!(
+        cols.contains(&"x") && cols.contains(&"sigma_zz"),
+        "{header}"
+    );
     assert_eq!(lines.count(), out.base.x.len());
     assert!(!base.contains('#'), "no comment lines");
     for f in ["base.csv", "profile_000010.csv", "response_sigma_zz.csv"] {

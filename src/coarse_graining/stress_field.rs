@@ -4,6 +4,7 @@
 
 use crate::arrays::{List, NullableList};
 use crate::scenario::FieldKernel;
+use crate::units::csv_number;
 use ndarray::{Array2, ArrayView1};
 use serde::ser::{SerializeStruct, Serializer};
 use serde::Serialize;
@@ -202,20 +203,17 @@ impl StressField {
         (x - h, x + h)
     }
 
-    /// CSV: a comment header, then `x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg`, one row
-    /// per bin (`NaN` where the angle is undefined).
+    /// CSV: the plain header `x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg` (no comment
+    /// line: the bins and kernel are in result.json's `field`, the units in its `units`), then one
+    /// row per bin; a value that is not finite (the angle of a bin without stress) is empty.
     pub fn csv(&self) -> String {
-        let mut s = format!(
-            "# forcelattice coarse-grained stress field: sigma_ab = (1/A) sum f_a l_b over the contacts in each bin; bins of {} layers x {} columns (width {}), kernel {:?}\n",
-            self.bin_layers, self.bin_columns, self.bin_width, self.kernel
-        );
-        s += &Self::COLUMNS.join(",");
+        let mut s = Self::COLUMNS.join(",");
         s += "\n";
         for bin in self.bins.rows() {
             for (c, v) in bin.iter().enumerate() {
                 let sep = if c == 0 { "" } else { "," };
                 // writing to a String cannot fail
-                let _ = write!(s, "{sep}{v}");
+                let _ = write!(s, "{sep}{}", csv_number(*v));
             }
             s.push('\n');
         }
@@ -367,7 +365,9 @@ mod tests {
         ];
         assert_eq!(consts, [0, 1, 2, 3, 4, 5, 6]);
         let csv = f.csv();
-        let lines: Vec<&str> = csv.lines().skip(1).collect();
+        let lines: Vec<&str> = csv.lines().collect();
+        let names: Vec<&str> = crate::units::FIELD_COLUMNS.iter().map(|c| c.name).collect();
+        assert_eq!(names, StressField::COLUMNS);
         assert_eq!(
             lines[0],
             "x,z,sigma_zz,sigma_xx,sigma_xz,fill,mobilised_deg"
