@@ -11,7 +11,7 @@
 //! - `φ_mob = 90°` for a **tensile** or uniaxial state (`p ≤ 0`, or the minor principal stress
 //!   `p − R ≤ 0`): no cohesionless material carries a pull, so such a bin always fails (it is
 //!   counted as failing for every φ < 90°);
-//! - `NaN` (`null` in result.json, `NaN` in field.csv) for a bin without stress (`p = R = 0`:
+//! - `NaN` (`null` in result.json, an empty field in field.csv) for a bin without stress (`p = R = 0`:
 //!   no contact force was booked in it).
 //!
 //! # The verdict
