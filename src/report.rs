@@ -649,7 +649,8 @@ pub fn profile_csv(p: &Profile) -> String {
 pub fn histogram_csv(h: &HistogramDoc) -> String {
     let mut s = units::header(&units::HISTOGRAM_COLUMNS);
     s.push('\n');
-    let n = |v: Option<&f64>| v.copied().map(csv_number).unwrap_or_default();
+    // a missing bin value (no theory) is an empty field, like a non-finite one
+    let n = |v: Option<&f64>| csv_number(v.copied().unwrap_or(f64::NAN));
     for j in 0..h.counts.len() {
         s += &format!(
             "{},{},{},{},{},{},{},{},{}\n",

@@ -230,12 +230,22 @@ pub fn header(cols: &[Column]) -> String {
 
 /// A CSV field for a number: its shortest round-trip decimal form, empty when it is NaN or
 /// infinite (every CSV reader takes an empty field as missing; result.json writes `null` there
-/// and lists the path under `non_finite`).
-pub fn csv_number(v: f64) -> String {
-    if v.is_finite() {
-        v.to_string()
-    } else {
-        String::new()
+/// and lists the path under `non_finite`). Formats in place, without allocating.
+pub fn csv_number(v: f64) -> CsvNumber {
+    CsvNumber(v)
+}
+
+/// A number as a CSV field ([`csv_number`]).
+#[derive(Clone, Copy, Debug)]
+pub struct CsvNumber(pub f64);
+
+impl std::fmt::Display for CsvNumber {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0.is_finite() {
+            write!(f, "{}", self.0)
+        } else {
+            Ok(())
+        }
     }
 }
 
@@ -360,9 +370,10 @@ mod tests {
         for (unit, _) in DEFINITIONS {
             assert!(Kind::ALL.iter().any(|k| k.unit() == unit), "{unit}");
         }
-        assert_eq!(csv_number(f64::NAN), "");
-        assert_eq!(csv_number(f64::NEG_INFINITY), "");
-        assert_eq!(csv_number(0.25), "0.25");
-        assert_eq!(csv_number(-3.0), "-3");
+        assert_eq!(csv_number(f64::NAN).to_string(), "");
+        assert_eq!(csv_number(f64::NEG_INFINITY).to_string(), "");
+        assert_eq!(csv_number(0.25).to_string(), "0.25");
+        assert_eq!(csv_number(-3.0).to_string(), "-3");
+        assert_eq!(csv_number(1e-7).to_string(), (1e-7f64).to_string());
     }
 }
