@@ -105,9 +105,14 @@ const DEFINITIONS: [(&str, &str); 4] = [
     ),
 ];
 
+/// How keys name their units where [`QUANTITIES`] does not list them.
+const CONVENTIONS: &str = "a key ending in _deg is an angle in degrees; a key ending in _stderr \
+     (base.sigma_zz_stderr, ...) is the standard error of the quantity it names, in that \
+     quantity's unit";
+
 /// Quantities of result.json and their kinds, by path (`a.b` a key, `[]` every element of a
 /// list). Parts of the document a run does not write are absent from it, not from this list.
-pub const QUANTITIES: [(&str, Kind); 47] = [
+pub const QUANTITIES: [(&str, Kind); 45] = [
     ("lattice.column_spacing", Kind::Length),
     ("lattice.layer_spacing", Kind::Length),
     ("lattice.layers", Kind::Count),
@@ -122,8 +127,6 @@ pub const QUANTITIES: [(&str, Kind); 47] = [
     ("base.force_z", Kind::Force),
     ("base.force_x", Kind::Force),
     ("base.cell_width", Kind::Length),
-    ("base.sigma_zz_stderr", Kind::Stress),
-    ("base.sigma_xz_stderr", Kind::Stress),
     ("profiles[].layer", Kind::Index),
     ("profiles[].z", Kind::Length),
     ("profiles[].x", Kind::Length),
@@ -293,6 +296,7 @@ impl Serialize for Units {
             m.serialize_entry(k.name(), k.unit())?;
         }
         m.serialize_entry("definitions", &Pairs(&DEFINITIONS))?;
+        m.serialize_entry("conventions", CONVENTIONS)?;
         let quantities: Vec<(&str, &str)> =
             QUANTITIES.iter().map(|(p, k)| (*p, k.name())).collect();
         m.serialize_entry("quantities", &Pairs(&quantities))?;
