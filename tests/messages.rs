@@ -265,6 +265,12 @@ fn merge_reports_the_shards_time_and_its_own() {
     );
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
-    assert_eq!(r["timing"]["seconds"].as_f64().unwrap(), shard_seconds);
+    // serde_json's default float parser may be one ulp off the written value, so the sum of the
+    // parsed shard times and the parsed merged time agree to rounding, not bit for bit
+    let merged = r["timing"]["seconds"].as_f64().unwrap();
+    assert!(
+        (merged - shard_seconds).abs() <= 1e-12 * shard_seconds,
+        "{merged} vs {shard_seconds}"
+    );
     assert!(shard_seconds > 0.0);
 }
