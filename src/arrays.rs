@@ -1,9 +1,52 @@
 //! ndarray helpers shared by the result types: serialise arrays as the plain JSON lists
-//! result.json has always had, and borrow them as slices for the plots.
+//! result.json has always had, and borrow them as slices for the plots; and the switch that
+//! leaves the big arrays out of result.json when they are written to `.npy` files only.
+//!
+//! # Inline or in files
+//! Every array of the document that grows with the run (a profile's columns, the field's bins,
+//! row forces, the histogram, the predicted base profile) is a column of a table that the
+//! writer puts in a `.npy` file (`crate::report`'s `arrays` block names them). Serialised as
+//! usual, the document holds these arrays inline as JSON lists (tests, sweeps and front ends
+//! that serialise the in-memory document see everything). Inside [`without_tables`], the fields
+//! marked `skip_serializing_if = "crate::arrays::in_files"` (or [`none_or_in_files`]) are left
+//! out: that is how result.json is written when the tables are too big to be inline.
 
 use ndarray::{Array1, ArrayBase, Data, Ix1};
 use serde::{Serialize, Serializer};
 use std::borrow::Cow;
+use std::cell::Cell;
+
+thread_local! {
+    /// True while [`without_tables`] runs on this thread.
+    static IN_FILES: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Restores the previous mode when dropped (also on a panic).
+struct Mode(bool);
+
+impl Drop for Mode {
+    fn drop(&mut self) {
+        IN_FILES.with(|m| m.set(self.0));
+    }
+}
+
+/// Run `f` (a serialisation) with the table columns left out of the document: every field
+/// marked with [`in_files`] or [`none_or_in_files`] is skipped.
+pub(crate) fn without_tables<R>(f: impl FnOnce() -> R) -> R {
+    let _restore = Mode(IN_FILES.with(|m| m.replace(true)));
+    f()
+}
+
+/// `skip_serializing_if` for a table column: skipped inside [`without_tables`].
+pub(crate) fn in_files<T: ?Sized>(_: &T) -> bool {
+    IN_FILES.with(Cell::get)
+}
+
+/// `skip_serializing_if` for an optional table column: skipped when absent, and inside
+/// [`without_tables`].
+pub(crate) fn none_or_in_files<T>(v: &Option<T>) -> bool {
+    v.is_none() || in_files(v)
+}
 
 /// A 1-D array (or view) serialised as a plain JSON list, like a `Vec` (ndarray's own serde
 /// format, with its `v`/`dim`/`data` object, is not used).
@@ -117,6 +160,33 @@ mod tests {
             serde_json::to_string_pretty(&empty).unwrap(),
             "{\n  \"a\": [],\n  \"b\": []\n}"
         );
+    }
+
+    /// Inside `without_tables` the marked fields are left out; outside (and after it, even
+    /// when it unwinds) they are written.
+    #[test]
+    fn table_columns_are_skipped_only_inside_without_tables() {
+        #[derive(Serialize)]
+        struct T {
+            layer: usize,
+            #[serde(skip_serializing_if = "in_files")]
+            x: Vec<f64>,
+            #[serde(skip_serializing_if = "none_or_in_files")]
+            e: Option<Vec<f64>>,
+        }
+        let t = T {
+            layer: 3,
+            x: vec![1.5],
+            e: Some(vec![2.5]),
+        };
+        let full = r#"{"layer":3,"x":[1.5],"e":[2.5]}"#;
+        assert_eq!(serde_json::to_string(&t).unwrap(), full);
+        let lean = without_tables(|| serde_json::to_string(&t).unwrap());
+        assert_eq!(lean, r#"{"layer":3}"#);
+        assert_eq!(serde_json::to_string(&t).unwrap(), full);
+        let caught = std::panic::catch_unwind(|| without_tables(|| panic!("inside")));
+        assert!(caught.is_err());
+        assert_eq!(serde_json::to_string(&t).unwrap(), full);
     }
 
     /// A strided view is copied into row-major order; a standard array is borrowed.

@@ -24,6 +24,20 @@ pub const BASE_CSV: &str = "base.csv";
 pub const FORCE_HISTOGRAM_CSV: &str = "force_histogram.csv";
 /// The coarse-grained stress field's CSV table.
 pub const FIELD_CSV: &str = "field.csv";
+/// The base profile's table as a NumPy array.
+pub const BASE_NPY: &str = "base.npy";
+/// The single-grain load histogram's table as a NumPy array.
+pub const FORCE_HISTOGRAM_NPY: &str = "force_histogram.npy";
+/// The coarse-grained stress field's table as a NumPy array.
+pub const FIELD_NPY: &str = "field.npy";
+/// The coarse-grained stress field as VTK XML ImageData (ParaView).
+pub const FIELD_VTI: &str = "field.vti";
+/// The continuum's predicted base profile as a NumPy array.
+pub const THEORY_BASE_NPY: &str = "theory_base_profile.npy";
+/// The point-response heat map's table (written with the pictures).
+pub const RESPONSE_CSV: &str = "response_sigma_zz.csv";
+/// The point-response heat map's table as a NumPy array (written with the pictures).
+pub const RESPONSE_NPY: &str = "response_sigma_zz.npy";
 /// The sweep table as JSON.
 pub const SWEEP_JSON: &str = "sweep.json";
 /// The sweep table as CSV.
@@ -34,6 +48,16 @@ pub const SWEEP_SVG: &str = "sweep.svg";
 /// The CSV table of the profile at `layer`: `profile_NNNNNN.csv`.
 pub fn profile_csv_name(layer: usize) -> String {
     format!("profile_{layer:06}.csv")
+}
+
+/// The NumPy table of the profile at `layer`: `profile_NNNNNN.npy`.
+pub fn profile_npy_name(layer: usize) -> String {
+    format!("profile_{layer:06}.npy")
+}
+
+/// The NumPy table of Trollope's row forces at `layer`: `row_forces_NNNNNN.npy`.
+pub fn row_forces_npy_name(layer: usize) -> String {
+    format!("row_forces_{layer:06}.npy")
 }
 
 /// Errors while writing files.
@@ -114,6 +138,22 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let mut f = std::fs::File::create(path).map_err(io_err(path))?;
     fault::op();
     f.write_all(bytes).map_err(io_err(path))?;
+    fault::op();
+    f.sync_all().map_err(io_err(path))
+}
+
+/// Write a new file `path` (created or truncated) through a buffer by `fill`, then sync it:
+/// [`write_file`] for files too big to build in memory first (the `.npy` tables).
+pub fn write_file_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
+    fault::op();
+    let f = std::fs::File::create(path).map_err(io_err(path))?;
+    fault::op();
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+    fill(&mut w).and_then(|()| w.flush()).map_err(io_err(path))?;
+    let f = w.into_inner().map_err(|e| io_err(path)(e.into_error()))?;
     fault::op();
     f.sync_all().map_err(io_err(path))
 }

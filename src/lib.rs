@@ -62,6 +62,7 @@ pub mod comparison;
 pub mod continuum;
 pub mod engine;
 pub mod ensemble;
+pub mod export;
 pub mod finite;
 pub mod input;
 pub mod io;

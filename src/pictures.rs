@@ -6,7 +6,7 @@
 //! | `base.svg` | always | base profile σzz(x); for a loaded wedge σzz/(ρg h) against x/(χh): the raw sites, the lattice averaged over [`BASE_BINS`] equal bins, and the continuum solution; for an ensemble the mean ± 1 standard error as a band |
 //! | `profiles.svg` | profiles requested | every recorded profile; wedges in radial scaling (σzz/(ρg z) against x/(χz): the curves collapse when the stress field is radial); ensembles with bands; noisy responses with the exact mean recursion |
 //! | `response.svg` | point-load response | depth × x heat map of σzz with the predicted characteristic rays |
-//! | `response_sigma_zz.csv` | point-load response | the heat map's data |
+//! | `response_sigma_zz.csv`, `.npy` | point-load response | the heat map's data (written with result.json's tables, [`crate::report::tables`]) |
 //! | `force_histogram.svg` | `output.force_histogram` | P(v) with the theory curve where one exists |
 //! | `coulomb.svg` | wedges (every wedge has a field) | the mobilised friction angle per bin, its break at `material.friction_deg`, the outer sectors ([`coulomb`]) |
 //!
@@ -372,7 +372,6 @@ pub fn write_pictures(
     }
     if let Some(f) = field {
         files.push(response_plot(dir, sc, f)?);
-        files.push(write_field_csv(dir, f)?);
     }
     if let Some(h) = ens.histogram {
         files.push(force_histogram_plot(dir, sc, h)?);
@@ -716,22 +715,6 @@ fn response_plot(dir: &Path, sc: &Valid, f: &ResponseField) -> Result<PathBuf, P
     Ok(path)
 }
 
-fn write_field_csv(dir: &Path, f: &ResponseField) -> Result<PathBuf, PlotError> {
-    use crate::units::{csv_number as n, header, RESPONSE_COLUMNS, RESPONSE_CSV};
-    let mut s = header(&RESPONSE_COLUMNS) + "\n";
-    for (z, row) in f.z.iter().zip(f.sigma_zz.rows()) {
-        for (x, v) in f.x.iter().zip(row) {
-            s += &format!("{},{},{}\n", n(*z), n(*x), n(*v));
-        }
-    }
-    let path = dir.join(RESPONSE_CSV);
-    crate::report::write_atomic(&path, s.as_bytes()).map_err(|e| PlotError::Io {
-        path: path.clone(),
-        source: std::io::Error::other(e.to_string()),
-    })?;
-    Ok(path)
-}
-
 fn force_histogram_plot(dir: &Path, sc: &Scenario, h: &HistogramDoc) -> Result<PathBuf, PlotError> {
     let title = format!(
         "{}: single-grain loads at layer {} ({} values, {} above v = {}, {} negative)",
@@ -863,9 +846,11 @@ mod tests {
         assert!(checked > 100);
         // the rows above the load are zero
         assert!(f.sigma_zz.row(0).iter().all(|&v| v == 0.0));
-        let dir = std::env::temp_dir().join(format!("fl-response-axes-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let csv = std::fs::read_to_string(write_field_csv(&dir, &f).unwrap()).unwrap();
+        let csv = crate::report::tables::response_csv(&crate::report::ResponseTable {
+            z: &f.z,
+            x: &f.x,
+            sigma_zz: f.sigma_zz.as_slice().unwrap(),
+        });
         let flat = row_major(&f.sigma_zz);
         let nx = f.x.len();
         let mut old = String::from("z,x,sigma_zz\n");
@@ -875,7 +860,6 @@ mod tests {
             }
         }
         assert_eq!(csv, old);
-        std::fs::remove_dir_all(&dir).ok();
     }
 
     /// Cropping keeps the same columns of every depth as the flat-`Vec` crop did.

@@ -1,4 +1,5 @@
-//! Reports: `result.json`, CSV tables and the human summary, written atomically.
+//! Reports: `result.json`, its tables (`.npy`, CSV, `field.vti`: [`tables`]) and the human
+//! summary, written atomically.
 //!
 //! `result.json` is the contract other tools read. Fields may be added; none is ever renamed.
 
@@ -7,9 +8,7 @@ use crate::coarse_graining::coulomb::{coulomb_verdict, CoulombVerdict};
 use crate::coarse_graining::StressField;
 use crate::comparison::{self, Comparison};
 use crate::engine::{Diagnostics, ForceXZ, Outcome, Profile, RowBalance, RowForces, Walls};
-use crate::io::{
-    write_file, Intent, OutputClaim, BASE_CSV, FIELD_CSV, FORCE_HISTOGRAM_CSV, RESULT,
-};
+use crate::io::{write_file, Intent, OutputClaim, RESPONSE_CSV, RESULT};
 use crate::scenario::Valid;
 use crate::theory::{self, Theory};
 use crate::units::{self, csv_number, Units};
@@ -18,6 +17,8 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 pub use crate::io::write_atomic;
+pub mod tables;
+pub use tables::{ArraysBlock, ResponseTable, TableRef, CSV_MAX_ROWS, INLINE_MAX_VALUES};
 /// Errors while writing results (the crate's one writer lives in [`crate::io`]).
 pub use crate::io::WriteError as ReportError;
 
@@ -71,8 +72,11 @@ pub struct ResultDoc {
     pub resolved: Option<crate::scenario::Resolved>,
     /// Lattice facts.
     pub lattice: LatticeFacts,
-    /// The unit of every kind of quantity, and each CSV table's columns ([`crate::units`]).
+    /// The unit of every kind of quantity, and each table file's columns ([`crate::units`]).
     pub units: Units,
+    /// Where the tables are (`.npy` files, CSV twins, `field.vti`) and whether this document
+    /// holds them inline too ([`tables`]).
+    pub arrays: ArraysBlock,
     /// Sum of all applied loads.
     pub total_load: ForceXZ,
     /// Base profile.
@@ -278,6 +282,7 @@ impl ResultDoc {
                 grains: out.grains.round() as u64,
             },
             units: Units::default(),
+            arrays: ArraysBlock::default(),
             total_load: out.total_load,
             base: out.base.clone(),
             profiles: out.profiles.clone(),
@@ -310,30 +315,31 @@ impl ResultDoc {
         .flagged()
     }
 
-    /// The document with [`ResultDoc::non_finite`] and the tables of [`ResultDoc::units`]
-    /// filled in.
+    /// The document with [`ResultDoc::non_finite`], the [`ResultDoc::arrays`] block and the
+    /// tables of [`ResultDoc::units`] filled in.
     fn flagged(mut self) -> ResultDoc {
         self.non_finite.clear();
         self.non_finite = crate::finite::non_finite_paths(&self);
-        self.units = self.tables();
+        let (block, listing) = tables::block(&self);
+        self.arrays = block;
+        self.units = listing
+            .iter()
+            .fold(Units::default(), |u, (file, cols)| u.with_table(file, cols));
         self
     }
 
-    /// The `units` block naming the columns of every CSV table [`write_result_files`] writes for
-    /// this document (the heat map's `response_sigma_zz.csv`, a picture's data written with the
-    /// pictures when they can draw it, has the columns [`units::RESPONSE_COLUMNS`]).
-    fn tables(&self) -> Units {
-        let mut u = Units::default().with_table(BASE_CSV, &profile_columns(&self.base));
-        for p in &self.profiles {
-            u = u.with_table(crate::io::profile_csv_name(p.layer), &profile_columns(p));
+    /// The document with the heat map of a point response added to its tables (`arrays.response`
+    /// and `units.tables`): call it before writing with [`write_run_files`] and the same `r`.
+    pub fn with_response(mut self, r: &ResponseTable<'_>) -> ResultDoc {
+        let (t, listing) = tables::response_ref(r);
+        if t.csv.is_none() {
+            self.arrays.csv_skipped.push(RESPONSE_CSV.to_string());
         }
-        if self.force_histogram.is_some() {
-            u = u.with_table(FORCE_HISTOGRAM_CSV, &units::HISTOGRAM_COLUMNS);
+        for (file, cols) in &listing {
+            self.units = std::mem::take(&mut self.units).with_table(file, cols);
         }
-        if self.field.is_some() {
-            u = u.with_table(FIELD_CSV, &units::FIELD_COLUMNS);
-        }
-        u
+        self.arrays.response = Some(t);
+        self
     }
 
     /// Assemble the document for an ensemble run.
@@ -509,6 +515,21 @@ impl ResultDoc {
                 dg.min_force.unwrap_or(0.0)
             );
         }
+        if !self.arrays.csv_skipped.is_empty() {
+            s += &format!(
+                "tables: {} not written (a CSV table has at most {} rows); the .npy files hold \
+                 every table\n",
+                self.arrays.csv_skipped.join(", "),
+                self.arrays.csv_max_rows
+            );
+        }
+        if !self.arrays.inline {
+            s += &format!(
+                "tables: {} numbers, more than {} to hold inline: result.json names their .npy \
+                 files (its arrays block) instead of listing them\n",
+                self.arrays.values, self.arrays.inline_max_values
+            );
+        }
         if !self.non_finite.is_empty() {
             s += &format!(
                 "warning: {} values are not finite and are written as null in result.json \
@@ -668,7 +689,7 @@ pub fn histogram_csv(h: &HistogramDoc) -> String {
     s
 }
 
-/// Write result.json and the CSV tables into `dir` as one transaction: `dir` is claimed (a
+/// Write result.json and its tables into `dir` as one transaction: `dir` is claimed (a
 /// second writer fails, an existing result.json is kept without `overwrite`), the files are
 /// staged beside it and replace its contents in one step (see [`crate::io::claim`]).
 pub fn write_result(
@@ -687,25 +708,28 @@ pub fn write_result(
         .collect())
 }
 
-/// Write result.json and the CSV tables into the (staging) directory `dir`, result.json last,
-/// and return their paths there. Plain writes: nobody reads a staging directory.
+/// Write result.json and its tables into the (staging) directory `dir`, result.json last,
+/// and return their paths there: [`write_run_files`] without a heat map.
 pub fn write_result_files(dir: &Path, doc: &ResultDoc) -> Result<Vec<PathBuf>, ReportError> {
-    let mut written = vec![dir.join(BASE_CSV)];
-    write_file(&dir.join(BASE_CSV), profile_csv(&doc.base).as_bytes())?;
-    for p in &doc.profiles {
-        let path = dir.join(crate::io::profile_csv_name(p.layer));
-        write_file(&path, profile_csv(p).as_bytes())?;
-        written.push(path);
-    }
-    if let Some(h) = &doc.force_histogram {
-        write_file(&dir.join(FORCE_HISTOGRAM_CSV), histogram_csv(h).as_bytes())?;
-        written.push(dir.join(FORCE_HISTOGRAM_CSV));
-    }
-    if let Some(f) = &doc.field {
-        write_file(&dir.join(FIELD_CSV), f.csv().as_bytes())?;
-        written.push(dir.join(FIELD_CSV));
-    }
-    let json = serde_json::to_vec_pretty(doc)?;
+    write_run_files(dir, doc, None)
+}
+
+/// Write a run's files into the directory `dir` (a staging directory, or any directory a front
+/// end chooses): every table `doc.arrays` lists (`.npy` files, the CSV twins it keeps,
+/// `field.vti`; the heat map `response` when `doc` was built [`ResultDoc::with_response`] of
+/// it), then result.json, with the tables inline only when `doc.arrays.inline`. Returns the
+/// paths written. Plain writes: for a transaction use [`write_result`] or `app::run::write`.
+pub fn write_run_files(
+    dir: &Path,
+    doc: &ResultDoc,
+    response: Option<&ResponseTable<'_>>,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let mut written = tables::write_tables(dir, doc, response)?;
+    let json = if doc.arrays.inline {
+        serde_json::to_vec_pretty(doc)?
+    } else {
+        arrays::without_tables(|| serde_json::to_vec_pretty(doc))?
+    };
     write_file(&dir.join(RESULT), &json)?;
     written.push(dir.join(RESULT));
     Ok(written)

@@ -76,12 +76,16 @@ pub struct ProfileTheory {
     /// How it was computed: `characteristics` (wedges) or `uniform` (periodic slabs).
     pub method: &'static str,
     /// Positions.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub x: Vec<f64>,
     /// σzz.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub sigma_zz: Vec<f64>,
     /// σxz.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub sigma_xz: Vec<f64>,
     /// σxx (including the row force of a rule that has one).
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub sigma_xx: Vec<f64>,
     /// Name of the independent closed form evaluated alongside, if any.
     #[serde(skip_serializing_if = "Option::is_none")]

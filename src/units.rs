@@ -112,7 +112,7 @@ const CONVENTIONS: &str = "a key ending in _deg is an angle in degrees; a key en
 
 /// Quantities of result.json and their kinds, by path (`a.b` a key, `[]` every element of a
 /// list). Parts of the document a run does not write are absent from it, not from this list.
-pub const QUANTITIES: [(&str, Kind); 45] = [
+pub const QUANTITIES: [(&str, Kind); 50] = [
     ("lattice.column_spacing", Kind::Length),
     ("lattice.layer_spacing", Kind::Length),
     ("lattice.layers", Kind::Count),
@@ -136,6 +136,7 @@ pub const QUANTITIES: [(&str, Kind); 45] = [
     ("profiles[].force_x", Kind::Force),
     ("walls.left.fx", Kind::Force),
     ("walls.left.fz", Kind::Force),
+    ("row_forces[].x", Kind::Length),
     ("row_forces[].r", Kind::Force),
     ("conservation.relative", Kind::Dimensionless),
     ("timing.seconds", Kind::Time),
@@ -158,6 +159,10 @@ pub const QUANTITIES: [(&str, Kind); 45] = [
     ("force_histogram.counts", Kind::Count),
     ("theory.rho_g", Kind::BodyForce),
     ("theory.height", Kind::Length),
+    ("theory.base_profile.x", Kind::Length),
+    ("theory.base_profile.sigma_zz", Kind::Stress),
+    ("theory.base_profile.sigma_xz", Kind::Stress),
+    ("theory.base_profile.sigma_xx", Kind::Stress),
 ];
 
 /// One column of a CSV table: its plain header name and what it measures.
@@ -223,8 +228,43 @@ pub const RESPONSE_COLUMNS: [Column; 3] = [
     col("sigma_zz", Kind::Stress),
 ];
 
+/// Columns of `base.npy` and `profile_NNNNNN.npy`: the profile's per-site arrays, named as in
+/// result.json (`base.x`, ...); ensembles of two or more realisations add
+/// [`PROFILE_STDERR_COLUMNS`].
+pub const PROFILE_NPY_COLUMNS: [Column; 6] = [
+    col("x", Kind::Length),
+    col("sigma_zz", Kind::Stress),
+    col("sigma_xz", Kind::Stress),
+    col("force_z", Kind::Force),
+    col("force_x", Kind::Force),
+    col("cell_width", Kind::Length),
+];
+
+/// Columns of `row_forces_NNNNNN.npy` (Trollope's row forces of one layer).
+pub const ROW_FORCE_COLUMNS: [Column; 2] = [col("x", Kind::Length), col("r", Kind::Force)];
+
+/// Columns of `force_histogram.npy`; a histogram with a theory adds [`HISTOGRAM_THEORY_COLUMN`].
+pub const HISTOGRAM_NPY_COLUMNS: [Column; 5] = [
+    col("v_lo", Kind::Dimensionless),
+    col("v_hi", Kind::Dimensionless),
+    col("v", Kind::Dimensionless),
+    col("count", Kind::Count),
+    col("density", Kind::Dimensionless),
+];
+
+/// The theory's density at the bin centres, in `force_histogram.npy`.
+pub const HISTOGRAM_THEORY_COLUMN: Column = col("theory_density", Kind::Dimensionless);
+
+/// Columns of `theory_base_profile.npy` (result.json's `theory.base_profile`).
+pub const THEORY_PROFILE_COLUMNS: [Column; 4] = [
+    col("x", Kind::Length),
+    col("sigma_zz", Kind::Stress),
+    col("sigma_xz", Kind::Stress),
+    col("sigma_xx", Kind::Stress),
+];
+
 /// File name of the heat map's table.
-pub const RESPONSE_CSV: &str = "response_sigma_zz.csv";
+pub use crate::io::RESPONSE_CSV;
 
 /// A CSV header row (without the newline): the columns' plain names, comma-separated.
 pub fn header(cols: &[Column]) -> String {
@@ -342,6 +382,11 @@ mod tests {
             &FIELD_COLUMNS[..],
             &HISTOGRAM_COLUMNS[..],
             &RESPONSE_COLUMNS[..],
+            &PROFILE_NPY_COLUMNS[..],
+            &ROW_FORCE_COLUMNS[..],
+            &HISTOGRAM_NPY_COLUMNS[..],
+            &[HISTOGRAM_THEORY_COLUMN][..],
+            &THEORY_PROFILE_COLUMNS[..],
         ] {
             for (i, c) in t.iter().enumerate() {
                 assert!(plain(c.name), "{}", c.name);

@@ -202,27 +202,22 @@ fn every_csv_of_every_bundled_scenario_reads_strictly_and_has_its_units() {
         let ub = &r["units"];
         let listed = ub["tables"].as_object().unwrap();
         let tables = tables_of(dir);
-        // every CSV written with result.json is listed with its columns in file order, and
-        // nothing else is; the heat map's table (written with the pictures) has the library's
-        // RESPONSE_COLUMNS, whose kinds are checked like a listed table's
-        let written: Vec<&str> = tables
-            .iter()
-            .map(|(f, _)| f.as_str())
-            .filter(|f| *f != units::RESPONSE_CSV)
+        // every table written with result.json (CSV and .npy, the heat map's included) is
+        // listed with its columns in file order, and nothing else is
+        let mut written: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .filter(|f| f.ends_with(".csv") || f.ends_with(".npy"))
             .collect();
+        written.sort();
         let mut names: Vec<&str> = listed.keys().map(String::as_str).collect();
         names.sort();
-        assert_eq!(written, names, "{name}: CSV files against units.tables");
+        assert_eq!(written, names, "{name}: table files against units.tables");
         let text = std::fs::read_to_string(dir.join("result.json")).unwrap();
         for (file, t) in &tables {
             seen.insert(file.clone());
             if file == units::RESPONSE_CSV {
                 assert_eq!(t.header.join(","), units::header(&units::RESPONSE_COLUMNS));
-                for c in units::RESPONSE_COLUMNS {
-                    assert!(ub[c.kind.name()].is_string());
-                    kinds.insert(c.kind.name().to_string());
-                }
-                continue;
             }
             let cols = listed[file].as_object().unwrap();
             let kinds_of: Vec<&str> = t

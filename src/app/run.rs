@@ -6,7 +6,7 @@ use crate::engine::{propagate, Outcome};
 use crate::ensemble::{self, EnsembleOptions, Partial, Progress};
 use crate::io::{write_file, Intent, OutputClaim, CHECKPOINT, RESULT};
 use crate::pictures::{self, ResponseField};
-use crate::report::{write_result_files, ResultDoc};
+use crate::report::{write_run_files, ResponseTable, ResultDoc};
 use crate::scenario::Valid;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -189,17 +189,33 @@ pub fn write_claimed(
         write_file(&path, &partial.to_json()?)?;
         names.push(path);
     }
-    names.extend(write_result_files(stage.path(), &c.doc).map_err(|source| {
-        AppError::WriteResults {
-            dir: dir.to_path_buf(),
-            source,
-        }
-    })?);
+    // the heat map of a point response (with the pictures): a table of the result, listed in
+    // result.json, written with the other tables
+    let (field, samples) = match (&c.partial, plots) {
+        (_, false) => (None, 0),
+        (Some(_), true) => (pictures::mean_field(sc), c.doc.samples),
+        (None, true) => (c.field.clone(), 0),
+    };
+    let response = field.as_ref().and_then(|f| {
+        Some(ResponseTable {
+            z: &f.z,
+            x: &f.x,
+            sigma_zz: f.sigma_zz.as_slice()?,
+        })
+    });
+    let mut c = c;
+    if let Some(r) = &response {
+        c.doc = c.doc.with_response(r);
+    }
+    names.extend(
+        write_run_files(stage.path(), &c.doc, response.as_ref()).map_err(|source| {
+            AppError::WriteResults {
+                dir: dir.to_path_buf(),
+                source,
+            }
+        })?,
+    );
     if plots {
-        let (field, samples) = match &c.partial {
-            Some(_) => (pictures::mean_field(sc), c.doc.samples),
-            None => (c.field.clone(), 0),
-        };
         let info = pictures::EnsembleInfo {
             samples,
             histogram: c.doc.force_histogram.as_ref(),
@@ -239,16 +255,35 @@ fn files_line(files: &[PathBuf]) -> String {
         .filter_map(|p| p.file_name())
         .map(|n| n.to_string_lossy().into_owned())
         .collect();
-    let numbered = |n: &str| n.starts_with("profile_");
-    let profiles = names.iter().filter(|n| numbered(n)).count();
+    // numbered files (one per recorded layer): the first three of each kind are listed
+    let kind = |n: &str| -> Option<&'static str> {
+        [
+            ("profile_", ".csv", "profile CSVs"),
+            ("profile_", ".npy", "profile .npy files"),
+            ("row_forces_", ".npy", "row-force .npy files"),
+        ]
+        .into_iter()
+        .find(|(p, e, _)| n.starts_with(p) && n.ends_with(e))
+        .map(|(_, _, k)| k)
+    };
     let mut shown: Vec<String> = Vec::new();
-    let mut listed = 0;
+    let mut listed: Vec<(&str, usize)> = Vec::new();
     for n in &names {
-        if numbered(n) {
-            listed += 1;
-            if listed > 3 {
-                if listed == 4 {
-                    shown.push(format!("... ({profiles} profile CSVs)"));
+        if let Some(k) = kind(n) {
+            let count = names.iter().filter(|m| kind(m) == Some(k)).count();
+            let seen = match listed.iter_mut().find(|(l, _)| *l == k) {
+                Some((_, s)) => {
+                    *s += 1;
+                    *s
+                }
+                None => {
+                    listed.push((k, 1));
+                    1
+                }
+            };
+            if seen > 3 {
+                if seen == 4 {
+                    shown.push(format!("... ({count} {k})"));
                 }
                 continue;
             }

@@ -246,7 +246,10 @@ impl Serialize for StressField {
             m.skip_field("default_bins")?;
         }
         for (c, name) in Self::COLUMNS.iter().enumerate() {
-            if c == Self::MOBILISED_DEG {
+            if crate::arrays::in_files(name) {
+                // result.json without inline tables: the bins are in field.npy
+                m.skip_field(name)?;
+            } else if c == Self::MOBILISED_DEG {
                 // undefined for a bin without stress: an explicit null (documented)
                 m.serialize_field(name, &NullableList(&self.column(c)))?;
             } else {

@@ -61,29 +61,35 @@ pub struct Profile {
     /// Depth of the cut, `layer × layer_spacing`.
     pub z: f64,
     /// Positions of the receiving sites, ascending.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub x: Vec<f64>,
     /// Vertical force per unit horizontal length (σzz on the cut).
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub sigma_zz: Vec<f64>,
     /// Horizontal force per unit horizontal length (σxz on the cut).
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub sigma_xz: Vec<f64>,
     /// Vertical force received by each site.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub force_z: Vec<f64>,
     /// Horizontal force received by each site.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub force_x: Vec<f64>,
     /// Width of the cut each site stands for (σ = force / cell width): the grain spacing, or
     /// half the distance between its neighbours where the spacing is irregular (wedge centreline).
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub cell_width: Vec<f64>,
     /// Ensemble runs: mean σzz over the realisations (equal to `sigma_zz`).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "crate::arrays::none_or_in_files")]
     pub sigma_zz_mean: Option<Vec<f64>>,
     /// Ensemble runs: standard error of the mean σzz.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "crate::arrays::none_or_in_files")]
     pub sigma_zz_stderr: Option<Vec<f64>>,
     /// Ensemble runs: mean σxz over the realisations (equal to `sigma_xz`).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "crate::arrays::none_or_in_files")]
     pub sigma_xz_mean: Option<Vec<f64>>,
     /// Ensemble runs: standard error of the mean σxz.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "crate::arrays::none_or_in_files")]
     pub sigma_xz_stderr: Option<Vec<f64>>,
 }
 
@@ -149,8 +155,10 @@ pub struct RowForces {
     /// Depth of the layer, `layer × layer_spacing`.
     pub z: f64,
     /// Positions of the grains, ascending.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub x: Vec<f64>,
     /// Compressive row force in each grain's inner contact.
+    #[serde(skip_serializing_if = "crate::arrays::in_files")]
     pub r: Vec<f64>,
 }
 

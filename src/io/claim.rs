@@ -100,7 +100,7 @@ fn pid_after(name: &str, prefix: &str) -> Option<u32> {
 /// Is `name` a file a run writes into its output directory (a result set or a checkpoint)?
 fn is_result_file(name: &str) -> bool {
     !name.starts_with('.')
-        && [".json", ".csv", ".svg"]
+        && [".json", ".csv", ".svg", ".npy", ".vti"]
             .iter()
             .any(|ext| name.len() > ext.len() && name.ends_with(ext))
 }
@@ -443,6 +443,8 @@ mod tests {
     fn result_and_temp_names_are_told_apart() {
         assert!(is_result_file("result.json"));
         assert!(is_result_file("profile_000010.csv"));
+        assert!(is_result_file("base.npy"));
+        assert!(is_result_file("field.vti"));
         assert!(!is_result_file(".json"));
         assert!(!is_result_file("notes.txt"));
         assert!(is_temp_file(".checkpoint.json.tmp.123"));
