@@ -4,7 +4,19 @@ depth H, the relative deviation from the continuum of the two base sites nearest
 the largest and smallest relative deviation in the fan 2 spacings <= |x| < tan(theta_R) H (the
 ripple), and the site-wise and binned L1 errors. Run from the repository root after
 `cargo build --release`: python3 benches/centreline.py"""
-import json,math,os,subprocess,sys,tempfile
+import json,math,os,struct,subprocess,sys,tempfile
+def npy_columns(path, columns):
+    """A table of result.json's `arrays` block (a .npy file: 2-D <f8, C order) as {column: list}."""
+    b=open(path,'rb').read()
+    n=struct.unpack('<H',b[8:10])[0]; h=b[10:10+n].decode()
+    rows,cols=(int(v) for v in h[h.index("'shape': (")+10:].split(')')[0].split(',')[:2])
+    v=struct.unpack(f'<{rows*cols}d',b[10+n:10+n+8*rows*cols])
+    return {c:list(v[j::cols]) for j,c in enumerate(columns)}
+def table(d,out,key):
+    """The arrays of the table `key` (`base`, `theory.base_profile`): inline lists or the .npy file."""
+    t=d['arrays']
+    for k in key.split('.'): t=t[k]
+    return npy_columns(os.path.join(out,t['npy']),t['columns'])
 B=os.path.join('target','release','forcelattice')
 TMP=tempfile.mkdtemp(prefix='centreline-')
 def run(scen, H, sets, tag):
@@ -15,7 +27,8 @@ def run(scen, H, sets, tag):
     if r.returncode: 
         cmd.remove('--no-plots'); r=subprocess.run(cmd,capture_output=True,text=True)
     d=json.load(open(out+'/result.json'))
-    x=d['base']['x']; l=d['base']['sigma_zz']; p=d['theory']['base_profile']['sigma_zz']
+    base=table(d,out,'base'); x=base['x']; l=base['sigma_zz']
+    p=table(d,out,'theory.base_profile')['sigma_zz']
     s=d['lattice']['column_spacing']
     lp=None
     osl=d['theory']['osl']

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Does a change alter any output? Runs every bundled scenario with two builds of forcelattice
 # and compares what they write: result.json without its timing fields (and the free-text
-# description), and every CSV and SVG byte for byte.
+# description), and every other file (CSV, .npy, field.vti, SVG) byte for byte. Files only the
+# new build writes are named on NEW lines (not a difference: an old build may predate them).
 #
 #   git worktree add /tmp/old <commit> && (cd /tmp/old && cargo build --release)
 #   cargo build --release
@@ -42,6 +43,9 @@ for f in scenarios/*.json; do
     else
       cmp -s "$g" "$work/new/$n/$b" || { echo "DIFF $n/$b"; bad=1; }
     fi
+  done
+  for g in "$work/new/$n"/*; do
+    [ -e "$work/old/$n/$(basename "$g")" ] || echo "NEW $n/$(basename "$g")"
   done
 done
 [ $bad = 0 ] && echo "SAME: every output of every bundled scenario matches"

@@ -9,7 +9,9 @@
 //! The CSV tables carry plain headers (`sigma_zz`, no bracketed unit); their columns are defined
 //! here ([`PROFILE_COLUMNS`], [`FIELD_COLUMNS`], [`HISTOGRAM_COLUMNS`], [`RESPONSE_COLUMNS`]), so
 //! the header a writer prints and the unit result.json names for it come from one list.
-//! result.json's `units.tables` names, for each CSV file of the run, each column's kind, and the
+//! The `.npy` tables ([`crate::report::tables`]) have theirs here too ([`PROFILE_NPY_COLUMNS`], ...).
+//! result.json's `units.tables` names, for each table file of the run (CSV and `.npy`), each
+//! column's kind, and the
 //! block's top level maps each kind to its unit: `units[units.tables["base.csv"]["sigma_zz"]]` is
 //! `"load unit / layer spacing"`.
 
@@ -220,8 +222,8 @@ pub const HISTOGRAM_COLUMNS: [Column; 9] = [
     col("negative", Kind::Count),
 ];
 
-/// Columns of `response_sigma_zz.csv` (the point-response heat map's data, written with the
-/// pictures).
+/// Columns of `response_sigma_zz.csv` and `.npy` (the point-response heat map's data, written
+/// when pictures are drawn).
 pub const RESPONSE_COLUMNS: [Column; 3] = [
     col("z", Kind::Length),
     col("x", Kind::Length),

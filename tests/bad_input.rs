@@ -340,8 +340,9 @@ fn an_existing_result_is_kept_intact_without_overwrite() {
 
 #[test]
 fn an_interrupted_overwrite_leaves_the_old_result_or_the_new_one() {
-    // A result.json of ~20 MB takes a while to write; kill the run at various moments and check
-    // that result.json is always complete JSON describing either the old run or the new one.
+    // A 40000-wide run's tables (~10 MB of CSV and .npy) take a while to write; kill the run at
+    // various moments and check that result.json is always complete JSON describing either the
+    // old run or the new one.
     let dir = tempdir("interrupt");
     let base = write(&dir, "base.json", BASE);
     let out = dir.join("out");

@@ -159,15 +159,14 @@ fn the_summary_lists_the_files_written() {
     // every file but the profiles beyond the third is named, relative to the output directory
     for f in &written {
         let later_profile = f.starts_with("profile_")
-            && ![
-                "profile_000010.csv",
-                "profile_000020.csv",
-                "profile_000030.csv",
-            ]
-            .contains(&f.as_str());
+            && !["000010", "000020", "000030"]
+                .iter()
+                .any(|l| f.starts_with(&format!("profile_{l}.")));
         assert_eq!(line.contains(f.as_str()), !later_profile, "{f} in {line}");
     }
+    // the first three of each kind of numbered file are listed, the rest counted
     assert!(line.contains("(5 profile CSVs)"), "{line}");
+    assert!(line.contains("(5 profile .npy files)"), "{line}");
     assert!(!line.contains(out.to_str().unwrap()), "{line}");
     // the last line still says where result.json is
     assert!(text.trim_end().ends_with("result.json"), "{text}");
