@@ -72,6 +72,9 @@ pub struct Computed {
     pub field: Option<ResponseField>,
     /// The ensemble's sums (noisy rules).
     pub partial: Option<Partial>,
+    /// The `--set` overrides the scenario was run with, for the pictures' titles (empty
+    /// unless the caller sets them).
+    pub overrides: Vec<String>,
 }
 
 /// How [`compute`] runs a scenario.
@@ -127,6 +130,7 @@ pub fn compute(
         outcome,
         field,
         partial: None,
+        overrides: Vec::new(),
     })
 }
 
@@ -144,6 +148,7 @@ pub fn finish(
         outcome: e.outcome,
         field: None,
         partial: Some(partial),
+        overrides: Vec::new(),
     })
 }
 
@@ -204,11 +209,13 @@ pub fn write_claimed(
             samples,
             histogram: c.doc.force_histogram.as_ref(),
         };
-        let drawn = pictures::write_pictures(stage.path(), sc, &c.outcome, field.as_ref(), info)
-            .map_err(|source| AppError::Plot {
-                dir: dir.to_path_buf(),
-                source,
-            })?;
+        let (outcome, field) = (&c.outcome, field.as_ref());
+        let drawn =
+            pictures::write_pictures_with(stage.path(), sc, outcome, field, info, &c.overrides)
+                .map_err(|source| AppError::Plot {
+                    dir: dir.to_path_buf(),
+                    source,
+                })?;
         names.extend(drawn);
     }
     stage.commit()?;
@@ -297,7 +304,8 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
         pictures: opts.plots,
         repeats: 1,
     };
-    let c = compute(&sc, &copts, None, progress)?;
+    let mut c = compute(&sc, &copts, None, progress)?;
+    c.overrides = opts.overrides.clone();
     let noisy = c.partial.is_some();
     write_claimed(&sc, &claim, c, opts.plots).map_err(|e| if noisy { saved(&dir, e) } else { e })
 }

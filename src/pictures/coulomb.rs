@@ -32,6 +32,7 @@ pub(super) fn coulomb_plot(
     dir: &Path,
     sc: &Valid,
     field: &StressField,
+    subtitle: &str,
 ) -> Result<Option<PathBuf>, PlotError> {
     let LatticeSpec::Wedge {
         surface_slope: chi,
@@ -90,11 +91,11 @@ pub(super) fn coulomb_plot(
     }
     let title = match friction {
         Some(f) => format!(
-            "{}: mobilised friction angle φ_mob (material φ = {f}°{sector})",
+            "{}: mobilised friction angle φ_mob (material φ = {f}°{sector}){subtitle}",
             sc.name
         ),
         None => format!(
-            "{}: mobilised friction angle φ_mob (no material given{sector})",
+            "{}: mobilised friction angle φ_mob (no material given{sector}){subtitle}",
             sc.name
         ),
     };

@@ -175,7 +175,10 @@ impl BinMap<'_> {
         let (w, h) = (self.width as f64, self.height as f64);
         // Layout: [z labels | map | colour bar | legend]; x and depth are scaled separately to
         // fill the map (the caller says in the axis label if depth is stretched).
-        let (left, top, bottom_pad) = (70.0, 40.0, 90.0);
+        // title lines after the first (a subtitle: `\n` in the title) push the map down
+        let title_lines: Vec<&str> = self.title.split('\n').collect();
+        let extra = 17.0 * (title_lines.len().max(1) - 1) as f64;
+        let (left, top, bottom_pad) = (70.0, 40.0 + extra, 90.0);
         let legend_w = if self.lines.is_empty() { 0.0 } else { 250.0 };
         let right_block = 120.0 + legend_w;
         let (aw, ah) = (w - left - right_block, h - top - bottom_pad);
@@ -190,12 +193,16 @@ impl BinMap<'_> {
             r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">"#
         );
         let _ = write!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>"#,
-            w / 2.0,
-            esc(&self.title)
-        );
+        for (k, line) in title_lines.iter().enumerate() {
+            let size = if k == 0 { 15 } else { 12 };
+            let _ = write!(
+                s,
+                r#"<text x="{}" y="{}" font-size="{size}" text-anchor="middle">{}</text>"#,
+                w / 2.0,
+                22.0 + 17.0 * k as f64,
+                esc(line)
+            );
+        }
         // cells
         s += r#"<g class="binmap-cells" shape-rendering="crispEdges">"#;
         for c in &drawn {

@@ -2,7 +2,9 @@
 //! pixel rectangle, the mesh (grid, axes, ticks, axis titles), the black frame and the title.
 
 use crate::coord::TickAxis;
-use crate::style::{font, px, render_err, text_width, FONT_LABEL, FONT_TICK, FONT_TITLE};
+use crate::style::{
+    font, px, render_err, text_width, FONT_LABEL, FONT_SUBTITLE, FONT_TICK, FONT_TITLE,
+};
 use crate::text::plain_text;
 use crate::ticks::{max_label_chars, Tick};
 use crate::PlotError;
@@ -41,12 +43,16 @@ pub(crate) fn chart_in<'a, 'b>(
     y: TickAxis,
 ) -> Result<Chart<'a, 'b>, PlotError> {
     let (w, h) = root.dim_in_pixel();
+    // the x axis' labels take BOTTOM_MARGIN below the plot; anything below that (a legend)
+    // is margin
+    let below = (h as i32 - px(f.bottom)).max(0);
+    let labels = below.min(px(BOTTOM_MARGIN));
     ChartBuilder::on(root)
         .margin_top(px(f.top).max(0) as u32)
         .margin_right((w as i32 - px(f.right)).max(0) as u32)
         .margin_left(0)
-        .margin_bottom(0)
-        .x_label_area_size((h as i32 - px(f.bottom)).max(0) as u32)
+        .margin_bottom((below - labels) as u32)
+        .x_label_area_size(labels as u32)
         .y_label_area_size(px(f.left).max(0) as u32)
         .build_cartesian_2d(x, y)
         .map_err(render_err)
@@ -89,23 +95,76 @@ pub(crate) fn draw_frame(chart: &Chart<'_, '_>) -> Result<(), PlotError> {
         .map_err(render_err)
 }
 
-/// The bold figure title centred at the top (nothing for an empty title).
+/// The lines of a figure title `width` pixels wide: split at `\n`, each line longer than the
+/// figure wrapped at its last `", "`, `"; "`, `" ("` or space that fits. The first line is the
+/// title proper (bold), the others its subtitle.
+pub(crate) fn title_lines(title: &str, width: u32) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, line) in title.split('\n').enumerate() {
+        let size = if k == 0 { FONT_TITLE } else { FONT_SUBTITLE };
+        let max = (((width as f64 - 24.0) / (size * 0.6)).floor() as usize).max(10);
+        let mut rest: Vec<char> = line.trim().chars().collect();
+        while rest.len() > max {
+            let head: String = rest[..max].iter().collect();
+            let cut = [", ", "; ", " (", " "]
+                .iter()
+                .filter_map(|sep| head.rfind(sep).map(|i| (i, sep.len())))
+                .find(|&(i, _)| i > max / 3)
+                .map(|(i, l)| {
+                    let keep = head[..i].chars().count();
+                    // keep the comma or semicolon on this line, the bracket on the next
+                    if head[i..].starts_with(" (") || head[i..].starts_with(' ') {
+                        (keep, keep + 1)
+                    } else {
+                        (keep + 1, keep + l)
+                    }
+                })
+                .unwrap_or((max, max));
+            out.push(
+                rest[..cut.0]
+                    .iter()
+                    .collect::<String>()
+                    .trim_end()
+                    .to_string(),
+            );
+            rest = rest[cut.1.min(rest.len())..].to_vec();
+        }
+        if !rest.is_empty() || k == 0 {
+            out.push(rest.iter().collect());
+        }
+    }
+    out
+}
+
+/// Room above the plotting area for the title `title` of a figure `width` pixels wide.
+pub(crate) fn top_margin(title: &str, width: u32) -> f64 {
+    let n = title_lines(title, width).len().max(1);
+    TOP_MARGIN + TITLE_LINE * (n - 1) as f64
+}
+
+/// The bold figure title centred at the top, wrapped ([`title_lines`]); lines after the first
+/// (a subtitle) in a smaller regular font (nothing for an empty title).
 pub(crate) fn draw_title(root: &Area<'_>, width: u32, title: &str) -> Result<(), PlotError> {
     if title.is_empty() {
         return Ok(());
     }
-    let style = TextStyle::from(
+    let bold = TextStyle::from(
         ("sans-serif", FONT_TITLE * 1.24)
             .into_font()
             .style(FontStyle::Bold),
     )
     .pos(Pos::new(HPos::Center, VPos::Center));
-    root.draw(&Text::new(
-        plain_text(title),
-        (px(width as f64 / 2.0), 26),
-        style,
-    ))
-    .map_err(render_err)
+    let regular = font(FONT_SUBTITLE).pos(Pos::new(HPos::Center, VPos::Center));
+    for (k, line) in title_lines(title, width).iter().enumerate() {
+        let style = if k == 0 { &bold } else { &regular };
+        root.draw(&Text::new(
+            plain_text(line),
+            (px(width as f64 / 2.0), px(26.0 + TITLE_LINE * k as f64)),
+            style.clone(),
+        ))
+        .map_err(render_err)?;
+    }
+    Ok(())
 }
 
 /// Room left of the plotting area for the tick labels and the axis title.
@@ -115,5 +174,30 @@ pub(crate) fn left_margin(yticks: &[Tick]) -> f64 {
 
 /// Room below the plotting area for the tick labels and the axis title.
 pub(crate) const BOTTOM_MARGIN: f64 = 12.0 + FONT_TICK + 10.0 + FONT_LABEL + 14.0;
-/// Room above the plotting area for the title.
+/// Room above the plotting area for a one-line title.
 pub(crate) const TOP_MARGIN: f64 = 48.0;
+/// Height of each further title line, pixels.
+const TITLE_LINE: f64 = 20.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Titles split at newlines and wrap at a separator that fits; a short title is one line.
+    #[test]
+    fn titles_wrap_at_separators() {
+        assert_eq!(title_lines("short", 800), ["short"]);
+        assert_eq!(title_lines("a: b\n--set x=1", 800), ["a: b", "--set x=1"]);
+        let long = "response_asymmetric: σzz below a point load at x = 0, layer 0 (lattice), and more words";
+        let l = title_lines(long, 400);
+        assert!(l.len() >= 2, "{l:?}");
+        for line in &l {
+            assert!(
+                line.chars().count() as f64 * FONT_TITLE * 0.6 <= 400.0,
+                "{line}"
+            );
+        }
+        assert_eq!(l.join(" "), long);
+        assert_eq!(top_margin("a\nb", 800), TOP_MARGIN + TITLE_LINE);
+    }
+}

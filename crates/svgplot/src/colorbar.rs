@@ -7,7 +7,7 @@ use crate::legend::pixel_line;
 use crate::style::{color, font, px, render_err, text_width, FONT_LABEL, FONT_TICK};
 use crate::tags::Splices;
 use crate::text::plain_text;
-use crate::ticks::{max_label_chars, Tick};
+use crate::ticks::{fmt_sig, max_label_chars, Tick};
 use crate::PlotError;
 use plotters::element::{Rectangle, Text};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -25,9 +25,23 @@ fn label_width(ticks: &[Tick]) -> f64 {
     text_width(max_label_chars(ticks), FONT_TICK)
 }
 
-/// Room the colour bar with the tick labels `ticks` takes right of the map, pixels.
+/// Room the colour bar with the tick labels `ticks` takes right of the map, pixels (the
+/// rotated label has two lines: the value and the scale).
 pub(crate) fn block_width(ticks: &[Tick]) -> f64 {
-    BAR_GAP + BAR_W + 8.0 + label_width(ticks) + 10.0 + FONT_LABEL + 6.0
+    BAR_GAP + BAR_W + 8.0 + label_width(ticks) + 10.0 + FONT_LABEL + 4.0 + FONT_TICK + 6.0
+}
+
+/// Height of the swatch under the bar that shows the colour of an exact zero, pixels.
+const ZERO_SWATCH: f64 = 12.0;
+
+/// The colour bar's rotated label: `value_label`, and on a second line what the scale is
+/// ([`ColorMapping::describe`]) and, when the grid was block-averaged, over how many cells.
+pub(crate) fn bar_label(value_label: &str, cmap: &ColorMapping, block: (usize, usize)) -> String {
+    let mut second = cmap.describe();
+    if block != (1, 1) {
+        second += &format!("; cells: means of {}×{}", block.0, block.1);
+    }
+    format!("{value_label}\n{second}")
 }
 
 /// Draws the colour bar of `cmap` right of a map whose right edge is at `right`, from `top`
@@ -86,15 +100,45 @@ pub(crate) fn draw_colorbar(
             .map_err(render_err)?;
         }
     }
-    let lx = bx + BAR_W + 8.0 + label_width(ticks) + 10.0 + FONT_LABEL * 0.5;
+    // the colours outside the map (sequential maps): zero, and below a log scale's floor, in
+    // swatches below the bar
+    let mut swatches = Vec::new();
+    if let Some(c) = cmap.special(0.0) {
+        swatches.push((c, "0".to_string()));
+    }
+    if let Some(lo) = cmap.below() {
+        if let Some(c) = cmap.special(0.5 * lo) {
+            swatches.push((c, format!("< {}", fmt_sig(lo))));
+        }
+    }
+    for (k, (c, text)) in swatches.iter().enumerate() {
+        let ya = bb + 6.0 + k as f64 * (ZERO_SWATCH + 4.0);
+        let yb = ya + ZERO_SWATCH;
+        let corners = [(px(bx), px(ya)), (px(bx + BAR_W), px(yb))];
+        root.draw(&Rectangle::new(corners, color(*c).filled()))
+            .map_err(render_err)?;
+        root.draw(&Rectangle::new(corners, BLACK.stroke_width(1)))
+            .map_err(render_err)?;
+        root.draw(&Text::new(
+            text.clone(),
+            (px(bx + BAR_W + 8.0), px((ya + yb) / 2.0)),
+            font(FONT_TICK).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(render_err)?;
+    }
+    let mut lx = bx + BAR_W + 8.0 + label_width(ticks) + 10.0 + FONT_LABEL * 0.5;
     let ly = (bt + bb) / 2.0;
-    root.draw(&Text::new(
-        plain_text(label),
-        (px(lx), px(ly)),
-        font(FONT_LABEL)
-            .pos(Pos::new(HPos::Center, VPos::Center))
-            .transform(FontTransform::Rotate270),
-    ))
-    .map_err(render_err)?;
+    for (k, line) in label.split('\n').enumerate() {
+        let size = if k == 0 { FONT_LABEL } else { FONT_TICK };
+        root.draw(&Text::new(
+            plain_text(line),
+            (px(lx), px(ly)),
+            font(size)
+                .pos(Pos::new(HPos::Center, VPos::Center))
+                .transform(FontTransform::Rotate270),
+        ))
+        .map_err(render_err)?;
+        lx += FONT_LABEL * 0.5 + 4.0 + FONT_TICK * 0.5;
+    }
     sp.close_group(root)
 }

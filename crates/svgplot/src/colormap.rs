@@ -37,6 +37,14 @@ const DIVERGING: [Rgb; 11] = [
     Rgb(0x67, 0x00, 0x1f),
 ];
 
+/// The colour of an exact zero on a sequential map: white, outside the map, so "no force"
+/// never reads as "the smallest force".
+pub(crate) const ZERO_COLOR: Rgb = Rgb(0xff, 0xff, 0xff);
+
+/// The colour of a non-zero value below a sequential logarithmic scale's floor: light grey,
+/// outside the map, so "below the scale" reads neither as zero nor as the floor's colour.
+pub(crate) const BELOW_COLOR: Rgb = Rgb(0xdd, 0xdd, 0xdd);
+
 /// The colour at `t` (clamped to 0..=1; NaN counts as 0) of the piecewise-linear map through
 /// `anchors`.
 pub(crate) fn sample_map(anchors: &[Rgb], t: f64) -> Rgb {
@@ -54,15 +62,18 @@ pub(crate) fn sample_map(anchors: &[Rgb], t: f64) -> Rgb {
 ///
 /// Whenever the data contain negative values (tensile stress), a diverging
 /// blue–white–red map symmetric about zero is used, so negative values stay
-/// visible; otherwise a viridis-like sequential map. Negative values within
-/// 1e-12 of the largest magnitude count as rounding noise (zero).
+/// visible; otherwise a viridis-like sequential map, on which an exact zero is
+/// painted white (outside the map: "nothing" never reads as "the least"). Negative
+/// values within 1e-12 of the largest magnitude count as rounding noise (zero).
+/// The colour bar states the scale's range and what it clips.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ColorScale {
     /// Linear in the value. With negative values: symmetric about zero,
     /// limits ±max|v|.
     Linear,
     /// Logarithmic in the value, spanning `decades` decades below the
-    /// largest magnitude (smaller magnitudes take the end colour). With
+    /// largest magnitude (smaller non-zero magnitudes take the end colour, and
+    /// the colour bar says so). With
     /// negative values: signed logarithm, `sign(v)·log10(|v|/floor)`, on the
     /// diverging map (white = |v| below the floor).
     Log {
@@ -143,12 +154,9 @@ impl ColorMapping {
                         diverging: false,
                     });
                 }
-                let min_nonzero = values
-                    .iter()
-                    .map(|v| v.abs())
-                    .filter(|&v| v > 0.0)
-                    .fold(f64::INFINITY, f64::min);
-                let mut floor = (maxabs * 10f64.powf(-decades)).max(min_nonzero);
+                // The floor is the scale's: a value just above the smallest one keeps a colour
+                // of the map (it is not pushed to the end colour by the data's own minimum).
+                let mut floor = maxabs * 10f64.powf(-decades);
                 if floor >= maxabs {
                     floor = maxabs / 10.0;
                 }
@@ -192,6 +200,68 @@ impl ColorMapping {
             }
         };
         t.clamp(0.0, 1.0)
+    }
+
+    /// The colour of a value painted outside the map: on a sequential map an exact zero
+    /// ([`ZERO_COLOR`]) and, on a logarithmic one, a magnitude below the floor
+    /// ([`BELOW_COLOR`]).
+    pub(crate) fn special(&self, v: f64) -> Option<Rgb> {
+        if self.diverging {
+            return None;
+        }
+        if v == 0.0 {
+            return Some(ZERO_COLOR);
+        }
+        match self.transform {
+            Transform::Log { lo, .. } if v.abs() < lo => Some(BELOW_COLOR),
+            _ => None,
+        }
+    }
+
+    /// The floor of a sequential logarithmic scale (below it: [`BELOW_COLOR`]).
+    pub(crate) fn below(&self) -> Option<f64> {
+        match self.transform {
+            Transform::Log { lo, .. } if !self.diverging => Some(lo),
+            _ => None,
+        }
+    }
+
+    /// The scale's lower and upper ends, in value units.
+    pub(crate) fn range(&self) -> (f64, f64) {
+        match self.transform {
+            Transform::Linear { lo, hi } | Transform::Log { lo, hi } => (lo, hi),
+            Transform::SymLog { floor, max } => (floor, max),
+        }
+    }
+
+    /// What the colour bar says about its scale: kind, range and what is clipped, e.g.
+    /// `"log scale 0.000551 to 0.551; white: 0"`.
+    pub(crate) fn describe(&self) -> String {
+        let (lo, hi) = self.range();
+        match self.transform {
+            Transform::Linear { .. } if self.diverging => {
+                format!("linear, {} to {}; white: 0", fmt_sig(lo), fmt_sig(hi))
+            }
+            Transform::Linear { .. } => {
+                format!(
+                    "linear {} to {}; white: exactly 0",
+                    fmt_sig(lo),
+                    fmt_sig(hi)
+                )
+            }
+            Transform::Log { .. } => format!(
+                "log {} to {}; grey: below {}; white: 0",
+                fmt_sig(lo),
+                fmt_sig(hi),
+                fmt_sig(lo)
+            ),
+            Transform::SymLog { .. } => format!(
+                "signed log, |v| {} to {}; white: |v| < {}",
+                fmt_sig(lo),
+                fmt_sig(hi),
+                fmt_sig(lo)
+            ),
+        }
     }
 
     /// The colour map's anchor colours.
@@ -276,6 +346,33 @@ mod tests {
         assert!((m.t(10.0) - 0.5).abs() < 1e-12);
     }
 
+    /// An exact zero on a sequential map is painted outside the map (white); the data's
+    /// smallest non-zero value keeps a colour of the map above its end (the asymmetric rule's
+    /// weak ray, 0.2515 beside 0.55, was painted like the background before).
+    #[test]
+    fn zero_is_not_the_smallest_value() {
+        let log = ColorScale::Log { decades: 3.0 };
+        let m = ColorMapping::build(log, None, &[0.0, 0.2515, 0.551]).unwrap();
+        assert_eq!(m.special(0.0), Some(ZERO_COLOR));
+        assert_eq!(m.special(0.2515), None);
+        assert!(m.t(0.2515) > 0.8, "{}", m.t(0.2515));
+        assert_ne!(sample_map(m.anchors(), m.t(0.2515)), ZERO_COLOR);
+        assert!(!VIRIDIS.contains(&ZERO_COLOR));
+        let (lo, hi) = m.range();
+        assert!((lo / 0.551e-3 - 1.0).abs() < 1e-12 && hi == 0.551);
+        assert!(m.describe().contains("white: 0"), "{}", m.describe());
+        // below the floor: grey, neither zero's white nor the floor's colour
+        assert_eq!(m.special(1e-5), Some(BELOW_COLOR));
+        assert_eq!(m.special(lo), None);
+        assert!(!VIRIDIS.contains(&BELOW_COLOR) && BELOW_COLOR != ZERO_COLOR);
+        let lin = ColorMapping::build(ColorScale::Linear, None, &[0.0, 0.2, 0.43]).unwrap();
+        assert_eq!(lin.special(0.0), Some(ZERO_COLOR));
+        assert!(lin.t(0.2) > 0.4);
+        // On the diverging map zero is the white midpoint itself.
+        let div = ColorMapping::build(ColorScale::Linear, None, &[-1.0, 0.0, 1.0]).unwrap();
+        assert_eq!(div.special(0.0), None);
+    }
+
     #[test]
     fn signed_log_ticks_are_symmetric_about_zero() {
         let scale = ColorScale::Log { decades: 3.0 };
@@ -286,7 +383,12 @@ mod tests {
             .iter()
             .filter_map(|t| t.label.as_ref().map(Label::text))
             .collect();
-        assert_eq!(labels, ["0", "1000", "-1000", "100", "-100", "10", "-10"]);
+        // the floor is the scale's (3 decades below 1000), not the data's smallest value
+        assert_eq!(
+            labels,
+            ["0", "1000", "-1000", "100", "-100", "10", "-10", "1", "-1"]
+        );
+        assert!(m.describe().starts_with("signed log"));
         assert_eq!(m.t(0.0), 0.5);
         assert_eq!((m.t(1000.0), m.t(-1000.0)), (1.0, 0.0));
     }

@@ -26,6 +26,8 @@ pub(crate) struct Grid {
     pub(crate) ez: Vec<f64>,
     /// Block means, row-major (`nz` rows of `nx`).
     pub(crate) values: Vec<f64>,
+    /// Input cells per block, (x, z): (1, 1) when nothing was averaged.
+    pub(crate) block: (usize, usize),
 }
 
 /// Cells per block so that `n` cells become at most `max` blocks.
@@ -46,6 +48,7 @@ pub(crate) fn downsample(x: &[f64], z: &[f64], values: &[f64], max_cells: usize)
             ex: ex_full,
             ez: ez_full,
             values: values.to_vec(),
+            block: (1, 1),
         };
     }
     let (mx, mz) = (nx.div_ceil(fx), nz.div_ceil(fz));
@@ -69,6 +72,7 @@ pub(crate) fn downsample(x: &[f64], z: &[f64], values: &[f64], max_cells: usize)
         ex,
         ez,
         values: sum,
+        block: (fx, fz),
     }
 }
 
@@ -84,6 +88,7 @@ mod tests {
         let g = downsample(&x, &z, &v, 2);
         assert_eq!((g.nx, g.nz), (2, 2));
         assert_eq!(g.values, vec![2.0, 6.0, 4.0, 8.0]);
+        assert_eq!(g.block, (2, 1));
         assert_eq!(g.ex, vec![-0.5, 1.5, 3.5]);
         let g = downsample(&x, &z, &v, 1);
         assert_eq!((g.nx, g.nz), (1, 1));

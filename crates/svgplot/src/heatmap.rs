@@ -4,11 +4,11 @@
 use crate::axis::Axis;
 use crate::chart::{chart_in, draw_frame, draw_mesh, Area, Chart};
 use crate::colorbar;
-use crate::colormap::{sample_map, ColorMapping, ColorScale};
+use crate::colormap::{sample_map, ColorMapping, ColorScale, BELOW_COLOR, ZERO_COLOR};
 use crate::coord::TickAxis;
-use crate::figure::{draw_figure, frame_left_of};
+use crate::figure::{draw_figure, layout};
 use crate::grid::{downsample, Grid};
-use crate::legend::{draw_legend, legend_width};
+use crate::legend::draw_legend;
 use crate::rays::{draw_rays, ray_entries, Ray};
 use crate::style::{color, render_err, Rgb};
 use crate::tags::Splices;
@@ -104,17 +104,19 @@ fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
     let zticks = linear_ticks(zmin, zmax, 6);
     let cticks = cmap.ticks();
     let ray_entries = ray_entries(&m.rays);
-    // Layout: [z labels | map | colour bar + labels | legend].
+    // Layout: [z labels | map | colour bar + labels | legend], the legend below when long.
     let bar_block = colorbar::block_width(&cticks);
-    let legend_block = if ray_entries.is_empty() {
-        0.0
-    } else {
-        legend_width(&ray_entries) + 12.0
-    };
-    let right = m.width as f64 - 10.0 - legend_block - bar_block;
-    let f = frame_left_of(&zticks, right, m.height);
+    let lay = layout(
+        &m.title,
+        &zticks,
+        &ray_entries,
+        bar_block,
+        (m.width, m.height),
+    );
+    let f = lay.frame;
     let id = |v: f64| v;
-    draw_figure(m.width, m.height, &m.title, |root, sp| {
+    let blocks = grid.block;
+    draw_figure(m.width, lay.height, &m.title, |root, sp| {
         let mut chart = chart_in(
             root,
             &f,
@@ -127,10 +129,17 @@ fn render_heatmap(m: &Heatmap<'_>) -> Result<String, PlotError> {
         let (xs, zs) = ((xmin, xmax), (zmin, zmax));
         draw_rays(root, sp, &chart, &m.rays, &ray_entries, xs, zs)?;
         let bar_at = (f.right, f.top, f.bottom);
-        colorbar::draw_colorbar(root, sp, &cmap, &cticks, bar_at, &m.value_label)?;
-        let legend_x = f.right + bar_block + 6.0;
-        let legend_bg = Rgb(0xe6, 0xe6, 0xe6);
-        draw_legend(root, sp, legend_x, f.top, &ray_entries, legend_bg)
+        let label = colorbar::bar_label(&m.value_label, &cmap, blocks);
+        colorbar::draw_colorbar(root, sp, &cmap, &cticks, bar_at, &label)?;
+        let legend_bg = Rgb(0xf4, 0xf4, 0xf4);
+        draw_legend(
+            root,
+            sp,
+            lay.legend_at,
+            &ray_entries,
+            legend_bg,
+            lay.legend_cols,
+        )
     })
 }
 
@@ -191,7 +200,12 @@ fn draw_cells(
     for k in 0..grid.nz {
         let (z0, z1) = (grid.ez[k], grid.ez[k + 1]);
         let row = &grid.values[k * grid.nx..(k + 1) * grid.nx];
-        let level = |v: f64| (cmap.t(v) * 255.0).round() as usize;
+        // levels 256 and 257: values painted outside the map (zero, below the floor)
+        let level = |v: f64| match cmap.special(v) {
+            Some(c) if c == ZERO_COLOR => 256,
+            Some(_) => 257,
+            None => (cmap.t(v) * 255.0).round() as usize,
+        };
         let mut i = 0;
         while i < grid.nx {
             let l = level(row[i]);
@@ -199,9 +213,14 @@ fn draw_cells(
             while j < grid.nx && level(row[j]) == l {
                 j += 1;
             }
+            let c = match l {
+                256 => ZERO_COLOR,
+                257 => BELOW_COLOR,
+                _ => lut.get(l).copied().unwrap_or(ZERO_COLOR),
+            };
             cells.push(Rectangle::new(
                 [(grid.ex[i], z0), (grid.ex[j], z1)],
-                color(lut[l]).filled(),
+                color(c).filled(),
             ));
             i = j;
         }

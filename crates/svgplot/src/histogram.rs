@@ -3,7 +3,7 @@
 
 use crate::axis::{axis_range, transform, Axis};
 use crate::chart::{draw_frame, Chart};
-use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend, xy_chart};
+use crate::figure::{draw_figure, layout, series_colors, series_legend, xy_chart};
 use crate::legend::{draw_legend, Sample};
 use crate::series::{draw_series_body, validate_series, Series};
 use crate::style::{color, render_err, Rgb, PALETTE};
@@ -150,9 +150,10 @@ fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
     let colors = series_colors(&hg.theory, 1);
     let mut legend = vec![(hg.name.clone(), Sample::Bar { color: bar_color })];
     legend.extend(series_legend(&hg.theory, &colors));
-    let f = frame_with_legend(&yticks, &legend, hg.width, hg.height);
+    let lay = layout(&hg.title, &yticks, &legend, 0.0, (hg.width, hg.height));
+    let f = lay.frame;
     let (tx, ty) = (transform(hg.x_axis.log), transform(log_y));
-    draw_figure(hg.width, hg.height, &hg.title, |root, sp| {
+    draw_figure(hg.width, lay.height, &hg.title, |root, sp| {
         let x = (&hg.x_axis, (x0, x1), &xticks[..]);
         let y = (&hg.y_axis, (y0, y1), &yticks[..]);
         let mut chart = xy_chart(root, &f, x, y)?;
@@ -168,7 +169,8 @@ fn render_histogram(hg: &Histogram<'_>) -> Result<String, PlotError> {
         }
         sp.close_group(root)?;
         draw_frame(&chart)?;
-        draw_legend(root, sp, f.right + 15.0, f.top, &legend, Rgb(255, 255, 255))
+        let white = Rgb(255, 255, 255);
+        draw_legend(root, sp, lay.legend_at, &legend, white, lay.legend_cols)
     })
 }
 

@@ -11,7 +11,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, RGBColor, ShapeStyle, BLACK};
 
 /// What a legend entry shows left of its name.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Sample {
     /// A line, solid or dashed.
     Line { color: Rgb, dashed: bool },
@@ -23,6 +23,8 @@ pub(crate) enum Sample {
     Bar { color: Rgb },
     /// A heat-map ray (dashed, with its halo).
     Ray { color: Rgb, dash: (u32, u32) },
+    /// A vertical mark of a line plot (dotted).
+    Mark { color: Rgb },
 }
 
 /// Height of one legend entry, pixels.
@@ -36,6 +38,11 @@ pub(crate) fn legend_width(entries: &[(String, Sample)]) -> f64 {
         .max()
         .unwrap_or(0);
     10.0 + 28.0 + 8.0 + text_width(chars, FONT_LEGEND) + 10.0
+}
+
+/// Height of a legend box of `rows` entries, pixels.
+pub(crate) fn legend_height(rows: usize) -> f64 {
+    8.0 + LEGEND_ROW * rows as f64
 }
 
 /// A pixel-space line, solid or dashed, on the root area.
@@ -58,20 +65,23 @@ pub(crate) fn pixel_line(
     .map_err(render_err)
 }
 
-/// The legend box at `(x, y)` with background `bg`: one tagged entry per name, in order.
+/// The legend box at `(x, y)` with background `bg`: one tagged entry per name, in order, in
+/// `cols` columns (filled row by row).
 pub(crate) fn draw_legend(
     root: &Area<'_>,
     sp: &mut Splices,
-    x: f64,
-    y: f64,
+    (x, y): (f64, f64),
     entries: &[(String, Sample)],
     bg: Rgb,
+    cols: usize,
 ) -> Result<(), PlotError> {
     if entries.is_empty() {
         return Ok(());
     }
-    let w = legend_width(entries);
-    let h = 8.0 + LEGEND_ROW * entries.len() as f64;
+    let cols = cols.clamp(1, entries.len());
+    let cw = legend_width(entries);
+    let w = cw * cols as f64;
+    let h = legend_height(entries.len().div_ceil(cols));
     sp.put(root, "<g class=\"legend\">")?;
     let corners = [(px(x), px(y)), (px(x + w), px(y + h))];
     root.draw(&Rectangle::new(corners, color(bg).filled()))
@@ -89,8 +99,10 @@ pub(crate) fn draw_legend(
                 xml_escape(name)
             ),
         )?;
-        let cy = px(y + 4.0 + LEGEND_ROW * (i as f64 + 0.5));
-        let (sx0, sx1) = (px(x + 10.0), px(x + 38.0));
+        let (row, col) = (i / cols, i % cols);
+        let cy = px(y + 4.0 + LEGEND_ROW * (row as f64 + 0.5));
+        let ex = x + cw * col as f64;
+        let (sx0, sx1) = (px(ex + 10.0), px(ex + 38.0));
         let line = |c: Rgb, dashed: bool| {
             pixel_line(
                 root,
@@ -122,6 +134,9 @@ pub(crate) fn draw_legend(
             Sample::Ray { color: c, dash } => {
                 draw_ray_line(root, (sx0, cy), (sx1, cy), c, dash)?;
             }
+            Sample::Mark { color: c } => {
+                crate::marks::mark_sample(root, (sx0, cy), (sx1, cy), c)?;
+            }
         }
         root.draw(&Text::new(
             plain_text(name),
@@ -134,8 +149,9 @@ pub(crate) fn draw_legend(
     sp.close_group(root)
 }
 
-/// A ray in pixel coordinates: a dark dashed halo under the coloured dashes
-/// keeps it visible on light and dark cells alike; the gaps show the data.
+/// A ray in pixel coordinates: a thin translucent dark halo under thin coloured dashes
+/// keeps it visible on light and dark cells alike without hiding the lattice's own ray under
+/// it; the gaps show the data.
 pub(crate) fn draw_ray_line(
     root: &Area<'_>,
     a: (i32, i32),
@@ -143,6 +159,6 @@ pub(crate) fn draw_ray_line(
     c: Rgb,
     dash: (u32, u32),
 ) -> Result<(), PlotError> {
-    pixel_line(root, a, b, BLACK.mix(0.7).stroke_width(4), Some(dash))?;
-    pixel_line(root, a, b, color(c).stroke_width(2), Some(dash))
+    pixel_line(root, a, b, BLACK.mix(0.45).stroke_width(3), Some(dash))?;
+    pixel_line(root, a, b, color(c).stroke_width(1), Some(dash))
 }

@@ -3,8 +3,9 @@
 
 use crate::axis::{axis_range, transform, Axis};
 use crate::chart::draw_frame;
-use crate::figure::{draw_figure, frame_with_legend, series_colors, series_legend, xy_chart};
+use crate::figure::{draw_figure, layout, series_colors, series_legend, xy_chart};
 use crate::legend::draw_legend;
+use crate::marks::{draw_marks, mark_entries, Mark};
 use crate::series::{draw_series_body, validate_series, Series, SeriesKind};
 use crate::style::Rgb;
 use crate::ticks::axis_ticks;
@@ -24,6 +25,8 @@ pub struct LinePlot<'a> {
     pub y_axis: Axis,
     /// Series, drawn in this order (put bands first so lines lie on top).
     pub series: Vec<Series<'a>>,
+    /// Vertical marks (e.g. where a theory puts a ray), drawn over the series.
+    pub marks: Vec<Mark>,
     /// Width in pixels (at least 200).
     pub width: u32,
     /// Height in pixels (at least 150).
@@ -38,6 +41,7 @@ impl<'a> LinePlot<'a> {
             x_axis,
             y_axis,
             series: Vec::new(),
+            marks: Vec::new(),
             width: 800,
             height: 560,
         }
@@ -46,6 +50,12 @@ impl<'a> LinePlot<'a> {
     /// Adds a series.
     pub fn with_series(mut self, series: Series<'a>) -> Self {
         self.series.push(series);
+        self
+    }
+
+    /// Adds a vertical mark.
+    pub fn with_mark(mut self, mark: Mark) -> Self {
+        self.marks.push(mark);
         self
     }
 
@@ -79,10 +89,12 @@ fn render_line_plot(p: &LinePlot<'_>) -> Result<String, PlotError> {
     let xticks = axis_ticks(p.x_axis.log, x0, x1, 7);
     let yticks = axis_ticks(p.y_axis.log, y0, y1, 6);
     let colors = series_colors(&p.series, 0);
-    let legend = series_legend(&p.series, &colors);
-    let f = frame_with_legend(&yticks, &legend, p.width, p.height);
+    let mut legend = series_legend(&p.series, &colors);
+    legend.extend(mark_entries(&p.marks));
+    let lay = layout(&p.title, &yticks, &legend, 0.0, (p.width, p.height));
+    let f = lay.frame;
     let (tx, ty) = (transform(p.x_axis.log), transform(p.y_axis.log));
-    draw_figure(p.width, p.height, &p.title, |root, sp| {
+    draw_figure(p.width, lay.height, &p.title, |root, sp| {
         let x = (&p.x_axis, (x0, x1), &xticks[..]);
         let y = (&p.y_axis, (y0, y1), &yticks[..]);
         let chart = xy_chart(root, &f, x, y)?;
@@ -93,8 +105,10 @@ fn render_line_plot(p: &LinePlot<'_>) -> Result<String, PlotError> {
             sp.close_group(root)?;
         }
         sp.close_group(root)?;
+        draw_marks(root, sp, &chart, &p.marks, &tx)?;
         draw_frame(&chart)?;
-        draw_legend(root, sp, f.right + 15.0, f.top, &legend, Rgb(255, 255, 255))
+        let white = Rgb(255, 255, 255);
+        draw_legend(root, sp, lay.legend_at, &legend, white, lay.legend_cols)
     })
 }
 

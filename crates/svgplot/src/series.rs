@@ -43,6 +43,8 @@ pub struct Series<'a> {
     pub color: Option<Rgb>,
     /// Dashed line (for `Line` and the centre line of `Band`).
     pub dashed: bool,
+    /// Line width in pixels (2 unless set); a point series' marker radius is this plus 1.
+    pub width: u32,
 }
 
 impl<'a> Series<'a> {
@@ -55,6 +57,7 @@ impl<'a> Series<'a> {
             kind: SeriesKind::Line,
             color: None,
             dashed: false,
+            width: 2,
         }
     }
 
@@ -89,6 +92,12 @@ impl<'a> Series<'a> {
     /// Draws the line dashed.
     pub fn dashed(mut self) -> Self {
         self.dashed = true;
+        self
+    }
+
+    /// Sets the line width (pixels, at least 1; a point series' marker radius is this + 1).
+    pub fn with_width(mut self, width: u32) -> Self {
+        self.width = width.max(1);
         self
     }
 }
@@ -175,7 +184,7 @@ pub(crate) fn draw_series_body(
 ) -> Result<(), PlotError> {
     let dash = s.dashed.then_some(SERIES_DASH);
     let pts: Vec<(f64, f64)> = s.x.iter().zip(s.y).map(|(&a, &b)| (tx(a), ty(b))).collect();
-    let style = color(c).stroke_width(2);
+    let style = color(c).stroke_width(s.width.max(1));
     match s.kind {
         SeriesKind::Line => chart_polyline(chart, &pts, style, dash),
         SeriesKind::Points => {
@@ -185,7 +194,7 @@ pub(crate) fn draw_series_body(
             };
             let area = chart.plotting_area();
             for &p in pts.iter().filter(inside) {
-                area.draw(&Circle::new(p, 3, color(c).filled()))
+                area.draw(&Circle::new(p, s.width.max(1) + 1, color(c).filled()))
                     .map_err(render_err)?;
             }
             Ok(())

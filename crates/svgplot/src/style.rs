@@ -44,6 +44,8 @@ pub(crate) const FONT_TICK: f64 = 12.0;
 pub(crate) const FONT_LABEL: f64 = 14.0;
 /// Figure-title font size, SVG pixels.
 pub(crate) const FONT_TITLE: f64 = 17.0;
+/// Subtitle font size (title lines after the first), SVG pixels.
+pub(crate) const FONT_SUBTITLE: f64 = 13.0;
 /// Legend font size, SVG pixels.
 pub(crate) const FONT_LEGEND: f64 = 13.0;
 

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Regenerate every picture in docs/ (each docs/*.svg) from the bundled scenarios, with the
+# commands a user would type (printed as they run). Each run writes into a scratch directory
+# (its --out), and the picture is copied from there.
+#
+#   docs/gallery.sh [OUT_DIR]          # OUT_DIR defaults to docs/
+#   FORCELATTICE_BIN=path/to/forcelattice docs/gallery.sh /tmp/pictures
+#
+# FORCELATTICE_BIN defaults to target/release/forcelattice (build it with
+# `cargo build --release`). tests/gallery.rs runs this script and checks that it writes every
+# picture the README and docs/*.md show.
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+abs() { case $1 in /*) printf '%s\n' "$1" ;; *) printf '%s\n' "$PWD/$1" ;; esac; }
+bin=$(abs "${FORCELATTICE_BIN:-$root/target/release/forcelattice}")
+out=$(abs "${1:-$root/docs}")
+if [ ! -x "$bin" ]; then
+    echo "gallery.sh: no forcelattice binary at $bin: run \`cargo build --release\` or set FORCELATTICE_BIN" >&2
+    exit 1
+fi
+mkdir -p "$out"
+work=$(mktemp -d "${TMPDIR:-/tmp}/forcelattice-gallery.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$root"
+
+# fl ARGS...: run `forcelattice ARGS...` (shown as a user types it), its log in the scratch dir
+n=0
+fl() {
+    n=$((n + 1))
+    echo "forcelattice $*"
+    if ! "$bin" "$@" >"$work/log-$n.txt" 2>&1; then
+        cat "$work/log-$n.txt" >&2
+        echo "gallery.sh: \`forcelattice $*\` failed" >&2
+        exit 1
+    fi
+}
+# pic RUN FILE NAME: copy RUN's FILE to OUT/NAME
+pic() {
+    cp "$work/$1/$2" "$out/$3"
+    echo "  -> $3"
+}
+
+fl run scenarios/poured_wedge.json --out "$work/poured_wedge"
+pic poured_wedge base.svg poured_wedge_base.svg
+pic poured_wedge profiles.svg poured_wedge_profiles.svg
+pic poured_wedge coulomb.svg poured_wedge_coulomb.svg
+
+fl run scenarios/trollope_wedge.json --out "$work/trollope_wedge"
+pic trollope_wedge base.svg trollope_wedge_base.svg
+
+fl run scenarios/response_trollope.json --out "$work/response_trollope"
+pic response_trollope response.svg response_trollope.svg
+
+fl run scenarios/response_asymmetric.json --out "$work/response_asymmetric"
+pic response_asymmetric response.svg response_asymmetric.svg
+
+fl run scenarios/response_three_neighbour.json --out "$work/response_three_neighbour"
+pic response_three_neighbour profiles.svg response_three_neighbour_profiles.svg
+
+fl run scenarios/noisy_three_neighbour.json --threads 2 --out "$work/noisy_three_neighbour"
+pic noisy_three_neighbour response.svg noisy_three_neighbour_response.svg
+pic noisy_three_neighbour profiles.svg noisy_three_neighbour_profiles.svg
+
+fl run scenarios/q_model_simplex.json --threads 2 --out "$work/q_model_simplex"
+pic q_model_simplex force_histogram.svg q_model_simplex_histogram.svg
+
+# speed against error (docs/performance.md)
+fl sweep scenarios/poured_wedge.json --set 'output.profiles=[]' \
+    --param lattice.layers=50,100,200,400,800,1600 --out "$work/poured_wedge_sweep"
+pic poured_wedge_sweep sweep.svg sweep_poured_wedge.svg
+
+fl sweep scenarios/noisy_three_neighbour.json --set 'output.profiles=[]' \
+    --param samples=50,100,200,400,800,1600 --threads 2 --out "$work/noisy_three_neighbour_sweep"
+pic noisy_three_neighbour_sweep sweep.svg sweep_noisy_three_neighbour.svg
+
+echo "gallery: $n runs, pictures in $out"
