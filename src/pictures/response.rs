@@ -136,7 +136,7 @@ fn grid_field(
     // One cell per grain when every layer sits on the grid, else half-spacing cells.
     let on_grid = layer_offsets(&below, lo_all, spacing)
         .iter()
-        .all(|&o| o < 1e-6 || o > 1.0 - 1e-6);
+        .all(|&o| !(1e-6..=1.0 - 1e-6).contains(&o));
     let (step, first) = if on_grid {
         (spacing, lo)
     } else {
