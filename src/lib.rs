@@ -56,6 +56,7 @@
 pub mod app;
 pub mod arch;
 mod arrays;
+pub mod base_summary;
 pub mod catalog;
 pub mod coarse_graining;
 pub mod comparison;

@@ -121,6 +121,10 @@ pub struct ResultDoc {
     /// How close the lattice came to the continuum.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub comparison: Option<Comparison>,
+    /// Scalars of the base profile: centre value, maximum and its position, dip depth
+    /// ([`crate::base_summary`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_summary: Option<crate::base_summary::BaseSummary>,
     /// Every value of this document that is NaN or infinite (written as `null` by JSON), by path:
     /// flagged here and in the summary, never silent. Empty (and left out) for a sound run.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -301,6 +305,7 @@ impl ResultDoc {
                 threads,
             },
             samples: 1,
+            base_summary: crate::base_summary::BaseSummary::of(&out.base),
             seed: sc.seed,
             ensemble: None,
             force_histogram: None,

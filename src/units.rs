@@ -297,8 +297,11 @@ impl Serialize for Units {
         }
         m.serialize_entry("definitions", &Pairs(&DEFINITIONS))?;
         m.serialize_entry("conventions", CONVENTIONS)?;
-        let quantities: Vec<(&str, &str)> =
-            QUANTITIES.iter().map(|(p, k)| (*p, k.name())).collect();
+        let quantities: Vec<(&str, &str)> = QUANTITIES
+            .iter()
+            .chain(&crate::base_summary::QUANTITIES)
+            .map(|(p, k)| (*p, k.name()))
+            .collect();
         m.serialize_entry("quantities", &Pairs(&quantities))?;
         let tables: Vec<(&str, Vec<(&str, &str)>)> = self
             .tables

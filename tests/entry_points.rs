@@ -93,6 +93,7 @@ fn every_file_entry_point_refuses_an_invalid_scenario_with_a_typed_error() {
         let sweep = app::SweepOptions {
             scenario: file.clone(),
             params: vec!["seed=1,2".into()],
+            quantities: Vec::new(),
             overrides: Vec::new(),
             out: Some(dir.join(format!("sweep{k}"))),
             threads: 1,

@@ -21,7 +21,7 @@ fn sweep(scenario: &str, args: &[&str], tag: &str) -> serde_json::Value {
         assert!(dir.join(f).exists(), "{f} missing");
     }
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
-    assert!(csv.starts_with("lattice.layers,") || csv.starts_with("samples,"));
+    assert!(csv.starts_with("lattice_layers,") || csv.starts_with("samples,"));
     serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap()
 }
 

@@ -20,17 +20,35 @@
 //! χh of a wedge), and `σ̃ = σzz · X / F`, with `F` the total vertical load. For a wedge of unit
 //! ρg (`F = χh²`) this is `σzz / (ρ g h)`, the weak radial stress-field scaling, so profiles of
 //! piles of different heights are compared on one grid.
+//!
+//! **Quantities.** `--quantity PATH` (repeatable, or comma-separated) records, for every run, the
+//! number at a dotted path of its result.json (`base_summary.dip`, `timing.seconds`,
+//! `comparison.base.sigma_zz.l1_rel`, `scenario.rule.theta_deg`, ...): checked before any point
+//! runs ([`quantity`]), written to sweep.json (`rows[].quantities`) and sweep.csv (one column per
+//! path, [`quantity::plain_column`]), and plotted against the first axis (`sweep_COLUMN.svg`,
+//! [`plot`]).
+//!
+//! **Each point's result** (result.json and its CSV tables, no pictures) is kept in a directory
+//! of the sweep's output named by its parameter values, `PATH=VALUE` joined by `+`
+//! (`lattice.layers=100+rule.theta_deg=30`; characters other than `[A-Za-z0-9._=+-]` as `_`);
+//! `rows[].dir` and the `dir` column of sweep.csv name it.
+
+pub mod plot;
+pub mod quantity;
 
 use super::run::{compute, ComputeOptions};
 use super::{default_dir_for, load_scenario, AppError, ScenarioSource};
 use crate::engine::Profile;
 use crate::ensemble::EnsembleOptions;
-use crate::io::{write_file, Intent, OutputClaim, WriteError, SWEEP_CSV, SWEEP_JSON, SWEEP_SVG};
-use crate::report::ResultDoc;
+use crate::io::{create_dir, write_file, Intent, OutputClaim, WriteError, SWEEP_CSV, SWEEP_JSON};
+use crate::report::{write_result_files, ResultDoc};
 use crate::scenario::{ScenarioError, Valid};
+use crate::units::Kind;
+use quantity::{QKind, Quantity, QuantityError};
+use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use svgplot::{line_plot, Axis, LinePlot, PlotError, Series};
+use svgplot::PlotError;
 use thiserror::Error;
 
 /// Why a sweep failed.
@@ -47,6 +65,17 @@ pub enum SweepError {
     /// A grid point's scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// A `--quantity` path is not a number of result.json.
+    #[error(transparent)]
+    Quantity(#[from] QuantityError),
+    /// A grid point's results could not be written into its directory.
+    #[error("writing the results of grid point {point}: {source}")]
+    Point {
+        /// The point's directory name.
+        point: String,
+        /// What failed.
+        source: WriteError,
+    },
     /// A run of the grid failed.
     #[error(transparent)]
     Run(#[from] AppError),
@@ -126,6 +155,8 @@ impl Axis1 {
 pub struct SweepRow {
     /// The grid point: `(path, value)` per axis.
     pub params: Vec<(String, String)>,
+    /// The directory, inside the sweep's, holding this point's result.json and CSV tables.
+    pub dir: String,
     /// Wall time of the propagation (best of [`DETERMINISTIC_REPEATS`]) or of the ensemble, seconds.
     pub seconds: f64,
     /// Grain updates performed.
@@ -138,6 +169,43 @@ pub struct SweepRow {
     pub error: Option<f64>,
     /// Which error: `continuum_l1`, `mean_stderr` or `vs_most_resolved`.
     pub error_kind: ErrorKind,
+    /// The `--quantity` values, by path (`null`: not in this point's result.json).
+    pub quantities: Values,
+}
+
+/// `--quantity` values by path, written as a JSON object in the order asked, each number as
+/// result.json writes it (a count stays an integer).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Values(pub Vec<(String, Option<serde_json::Number>)>);
+
+impl Values {
+    /// The value of quantity `i`, as a float (`None`: not in that point's result.json).
+    pub fn get(&self, i: usize) -> Option<f64> {
+        self.0.get(i)?.1.as_ref()?.as_f64()
+    }
+}
+
+impl Serialize for Values {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+/// A recorded quantity, as sweep.json describes it.
+#[derive(Clone, Debug, Serialize)]
+pub struct QuantityDoc {
+    /// The dotted path into result.json.
+    pub path: String,
+    /// Its column in sweep.csv.
+    pub column: String,
+    /// Its human name.
+    pub name: String,
+    /// Its kind (a key of sweep.json's `units`).
+    pub kind: &'static str,
 }
 
 /// The sweep table.
@@ -151,6 +219,8 @@ pub struct SweepDoc {
     pub name: String,
     /// Grid axes: `(path, values)`.
     pub axes: Vec<(String, Vec<String>)>,
+    /// The `--quantity` paths recorded, in order.
+    pub quantities: Vec<QuantityDoc>,
     /// Runs, in grid order.
     pub rows: Vec<SweepRow>,
     /// Index of the most resolved run (the reference of `vs_most_resolved` errors).
@@ -159,6 +229,170 @@ pub struct SweepDoc {
     pub threads: usize,
     /// How the error is defined (the module documentation, in short).
     pub error_definition: String,
+    /// The unit of each kind and the kind of each column of sweep.csv ([`SweepUnits`]).
+    pub units: SweepUnits,
+    /// Points whose result.json lacked a `--quantity` number (recorded as `null`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+/// sweep.json's `units` block, laid out like result.json's ([`crate::units`]): each kind's unit,
+/// then `tables["sweep.csv"]`, each column's kind, in file order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SweepUnits {
+    /// The columns of sweep.csv and their kinds.
+    pub columns: Vec<(String, QKind)>,
+}
+
+impl Serialize for SweepUnits {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        struct Cols<'a>(&'a [(String, QKind)]);
+        impl Serialize for Cols<'_> {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                let mut m = s.serialize_map(Some(self.0.len()))?;
+                for (c, k) in self.0 {
+                    m.serialize_entry(c, k.name())?;
+                }
+                m.end()
+            }
+        }
+        struct Tables<'a>(&'a [(String, QKind)]);
+        impl Serialize for Tables<'_> {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                let mut m = s.serialize_map(Some(1))?;
+                m.serialize_entry(SWEEP_CSV, &Cols(self.0))?;
+                m.end()
+            }
+        }
+        let mut m = s.serialize_map(None)?;
+        for k in Kind::ALL {
+            m.serialize_entry(k.name(), k.unit())?;
+        }
+        m.serialize_entry("rate", "1 / second")?;
+        m.serialize_entry(
+            "scenario",
+            "the unit the scenario gives the value in (docs/scenario-format.md)",
+        )?;
+        m.serialize_entry("text", "not a number")?;
+        m.serialize_entry("tables", &Tables(&self.columns))?;
+        m.end()
+    }
+}
+
+/// The fixed columns of sweep.csv after the axes, and their kinds.
+const FIXED_COLUMNS: [(&str, QKind); 7] = [
+    ("layers", QKind::Unit(Kind::Count)),
+    ("samples", QKind::Unit(Kind::Count)),
+    ("seconds", QKind::Unit(Kind::Time)),
+    ("grain_updates", QKind::Unit(Kind::Count)),
+    ("updates_per_second", QKind::Rate),
+    ("error", QKind::Unit(Kind::Dimensionless)),
+    ("error_kind", QKind::Text),
+];
+
+/// One column of sweep.csv: its header, kind, and how a row fills it.
+enum Col {
+    /// Grid axis `i`.
+    Axis(usize),
+    /// A fixed column (its name).
+    Fixed(&'static str),
+    /// `--quantity` `i`.
+    Quantity(usize),
+    /// The point's directory.
+    Dir,
+}
+
+/// The columns of sweep.csv: the axes (plain names, [`quantity::plain_column`]), the fixed
+/// columns (one an axis already names is left out: a `samples` axis is the `samples` column),
+/// the quantities (prefixed `result_` when an axis or fixed column has that name), `dir`.
+fn columns(
+    axes: &[(String, Vec<String>)],
+    quantities: &[QuantityDoc],
+) -> Vec<(String, QKind, Col)> {
+    let mut cols: Vec<(String, QKind, Col)> = Vec::new();
+    for (i, (path, _)) in axes.iter().enumerate() {
+        let name = quantity::plain_column(path);
+        let kind = if path == "samples" || path == "lattice.layers" {
+            QKind::Unit(Kind::Count)
+        } else if path.ends_with("_deg") {
+            QKind::Unit(Kind::Angle)
+        } else {
+            QKind::Scenario
+        };
+        if !cols.iter().any(|c| c.0 == name) {
+            cols.push((name, kind, Col::Axis(i)));
+        }
+    }
+    for (name, kind) in FIXED_COLUMNS {
+        if !cols.iter().any(|c| c.0 == name) {
+            cols.push((name.to_string(), kind, Col::Fixed(name)));
+        }
+    }
+    for (i, q) in quantities.iter().enumerate() {
+        let name = if cols.iter().any(|c| c.0 == q.column) || q.column == "dir" {
+            format!("result_{}", q.column)
+        } else {
+            q.column.clone()
+        };
+        let kind = quantity_kind(q);
+        cols.push((name, kind, Col::Quantity(i)));
+    }
+    cols.push(("dir".to_string(), QKind::Text, Col::Dir));
+    cols
+}
+
+/// The kind of a quantity from its `kind` name.
+fn quantity_kind(q: &QuantityDoc) -> QKind {
+    Kind::ALL
+        .iter()
+        .find(|k| k.name() == q.kind)
+        .map(|k| QKind::Unit(*k))
+        .unwrap_or(match q.kind {
+            "rate" => QKind::Rate,
+            "text" => QKind::Text,
+            _ => QKind::Scenario,
+        })
+}
+
+/// The directory name of a grid point: `PATH=VALUE` per axis, joined by `+`, characters other
+/// than `[A-Za-z0-9._=+-]` as `_`, at most 120 characters (a longer name is cut and ends in its
+/// grid index).
+pub fn point_dir_name(params: &[(String, String)], index: usize) -> String {
+    let raw: Vec<String> = params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    let mut name: String = raw
+        .join("+")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._=+-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if name.is_empty() || name.starts_with('.') {
+        name = format!("point{name}");
+    }
+    if name.chars().count() > 120 {
+        name = name.chars().take(100).collect::<String>() + &format!("~{index}");
+    }
+    name
+}
+
+/// Unique directory names for the grid points, in order (a name taken twice, after the
+/// replacement of characters, gets `~INDEX`).
+fn point_dir_names(points: &[Vec<(String, String)>]) -> Vec<String> {
+    let mut seen = std::collections::HashSet::new();
+    let mut names: Vec<String> = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        let mut n = point_dir_name(p, i);
+        if !seen.insert(n.clone()) {
+            n = format!("{n}~{i}");
+            seen.insert(n.clone());
+        }
+        names.push(n);
+    }
+    names
 }
 
 const GRID: usize = 401;
@@ -242,15 +476,37 @@ fn run_one(sc: &Valid, threads: usize) -> Result<ResultDoc, AppError> {
     Ok(compute(sc, &opts, None, &())?.doc)
 }
 
-/// Run the grid: every grid point of `axes` on the scenario file `path` (with `overrides`
-/// applied first). Tells `log` one line per run.
+/// What [`run_grid`] runs: the scenario file, its overrides, the axes and the quantities.
+#[derive(Clone, Copy, Debug)]
+pub struct Grid<'a> {
+    /// The scenario file.
+    pub path: &'a Path,
+    /// `--set` overrides applied to every point before its axis values.
+    pub overrides: &'a [String],
+    /// The axes (the grid is their cartesian product, first axis slowest).
+    pub axes: &'a [Axis1],
+    /// `--quantity` paths to record.
+    pub quantities: &'a [String],
+    /// Worker threads for ensembles (0: all cores).
+    pub threads: usize,
+}
+
+/// Run the grid: every grid point of `grid.axes` on the scenario file (with the overrides
+/// applied first). Every point's scenario and every quantity path are checked before the first
+/// point runs. With `points`, each point's result.json and CSV tables are written into its own
+/// directory there ([`point_dir_name`]) as it finishes. Tells `log` one line per run.
 pub fn run_grid(
-    path: &Path,
-    overrides: &[String],
-    axes: &[Axis1],
-    threads: usize,
+    grid: &Grid<'_>,
+    points_dir: Option<&Path>,
     log: &mut dyn FnMut(&str),
 ) -> Result<SweepDoc, SweepError> {
+    let Grid {
+        path,
+        overrides,
+        axes,
+        threads,
+        ..
+    } = *grid;
     // a grid too large to hold is refused before it is built (the axes come from the command
     // line: two axes of 10⁵ values would be 10¹⁰ points)
     let size = axes
@@ -293,18 +549,61 @@ pub fn run_grid(
             .and_then(|pf| pf.admit(false))?;
         scenarios.push(sc);
     }
+    // ... and every quantity path, against the first point's scenario and the catalogue
+    let qs = check_quantities(grid.quantities, scenarios.first())?;
+    let dirs = point_dir_names(&points);
     let mut runs = Vec::new();
+    let mut values = Vec::with_capacity(points.len());
+    let mut notes = Vec::new();
     let mut name = String::new();
-    for (p, sc) in points.iter().zip(&scenarios) {
+    for (i, (p, sc)) in points.iter().zip(&scenarios).enumerate() {
         name = sc.name.clone();
         let doc = run_one(sc, threads)?;
         let what: Vec<String> = p.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let what = what.join(" ");
+        let v = if qs.is_empty() {
+            Vec::new()
+        } else {
+            let json = serde_json::to_value(&doc).map_err(WriteError::from)?;
+            let v: Vec<(String, Option<serde_json::Number>)> = qs
+                .iter()
+                .map(|q| (q.path.clone(), quantity::number_in(&json, q)))
+                .collect();
+            for (q, (_, x)) in qs.iter().zip(&v) {
+                match x {
+                    None if i == 0 => {
+                        return Err(quantity::missing_at_first_point(q, &json, &what).into())
+                    }
+                    None => notes.push(format!(
+                        "{what}: result.json holds no number at {} (recorded as null)",
+                        q.path
+                    )),
+                    Some(_) => {}
+                }
+            }
+            v
+        };
+        if let Some(dir) = points_dir {
+            let d = dir.join(&dirs[i]);
+            let point = |source| SweepError::Point {
+                point: dirs[i].clone(),
+                source,
+            };
+            create_dir(&d).map_err(point)?;
+            write_result_files(&d, &doc).map_err(point)?;
+        }
+        let shown: Vec<String> = v
+            .iter()
+            .map(|(k, x)| format!("{k} = {}", shown(x.as_ref())))
+            .collect();
         log(&format!(
-            "{}: {:.4} s, {:.3e} grain updates",
-            what.join(" "),
+            "{what}: {:.4} s, {:.3e} grain updates{}{}",
             doc.timing.seconds,
-            doc.timing.grain_updates as f64
+            doc.timing.grain_updates as f64,
+            if shown.is_empty() { "" } else { "; " },
+            shown.join(", ")
         ));
+        values.push(Values(v));
         runs.push((sc.lattice.layers(), sc.rule.is_noisy(), doc));
     }
     let updates = |i: usize| runs[i].2.timing.grain_updates;
@@ -344,6 +643,8 @@ pub fn run_grid(
         };
         rows.push(SweepRow {
             params: points[i].clone(),
+            dir: dirs[i].clone(),
+            quantities: values.get(i).cloned().unwrap_or_default(),
             seconds: r.timing.seconds,
             grain_updates: r.timing.grain_updates,
             samples: r.samples,
@@ -352,14 +653,33 @@ pub fn run_grid(
             error_kind: kind,
         });
     }
+    let axes: Vec<(String, Vec<String>)> = axes
+        .iter()
+        .map(|a| (a.path.clone(), a.values.clone()))
+        .collect();
+    let quantities: Vec<QuantityDoc> = qs
+        .iter()
+        .map(|q| QuantityDoc {
+            path: q.path.clone(),
+            column: q.column.clone(),
+            name: q.name.clone(),
+            kind: q.kind.name(),
+        })
+        .collect();
+    let units = SweepUnits {
+        columns: columns(&axes, &quantities)
+            .into_iter()
+            .map(|(n, k, _)| (n, k))
+            .collect(),
+    };
     Ok(SweepDoc {
         forcelattice_version: env!("CARGO_PKG_VERSION").to_string(),
         scenario_file: path.display().to_string(),
         name,
-        axes: axes
-            .iter()
-            .map(|a| (a.path.clone(), a.values.clone()))
-            .collect(),
+        axes,
+        quantities,
+        units,
+        notes,
         rows,
         reference,
         threads,
@@ -371,6 +691,23 @@ pub fn run_grid(
     })
 }
 
+/// The `--quantity` paths (each may be a comma-separated list), checked and without repeats.
+fn check_quantities(paths: &[String], first: Option<&Valid>) -> Result<Vec<Quantity>, SweepError> {
+    let Some(sc) = first else {
+        return Ok(Vec::new());
+    };
+    let scv = sc.to_value();
+    let resv = serde_json::to_value(sc.resolved()).map_err(WriteError::from)?;
+    let mut out: Vec<Quantity> = Vec::new();
+    for p in paths.iter().flat_map(|p| p.split(',')).map(str::trim) {
+        if p.is_empty() || out.iter().any(|q| q.path == p) {
+            continue;
+        }
+        out.push(quantity::check(p, &scv, &resv)?);
+    }
+    Ok(out)
+}
+
 /// What `forcelattice sweep` does (its flags, as clap parses them).
 #[derive(Clone, Debug, clap::Args)]
 pub struct SweepOptions {
@@ -379,6 +716,9 @@ pub struct SweepOptions {
     /// A grid axis: dotted path and comma-separated values (repeatable: the grid is the cartesian product). Example: --param lattice.layers=100,200,400
     #[arg(long = "param", value_name = "PATH=V1,V2,...", required = true)]
     pub params: Vec<String>,
+    /// A number of result.json to record for every run, by dotted path (repeatable, or comma-separated). Example: --quantity base_summary.dip
+    #[arg(long = "quantity", value_name = "PATH")]
+    pub quantities: Vec<String>,
     /// Override a scenario value for every run (repeatable). Example: --set output.profiles=[]
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub overrides: Vec<String>,
@@ -401,14 +741,15 @@ pub struct SweepOptions {
 pub struct SweepOutput {
     /// The sweep table.
     pub doc: SweepDoc,
-    /// The files written (sweep.json, sweep.csv and, with two or more errors, sweep.svg).
+    /// The files written: sweep.json, sweep.csv, the plots (with two or more drawable points),
+    /// then each grid point's directory.
     pub files: Vec<PathBuf>,
     /// One line per run and the files written, for a terminal.
     pub message: String,
 }
 
-/// `forcelattice sweep`: run the grid, write sweep.json, sweep.csv and sweep.svg. Tells `log`
-/// one line per run as it finishes.
+/// `forcelattice sweep`: run the grid, keeping each point's results in its own directory, and
+/// write sweep.json, sweep.csv and the plots. Tells `log` one line per run as it finishes.
 pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutput, SweepError> {
     let axes = opts
         .params
@@ -431,12 +772,21 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
             overwrite: opts.overwrite,
         },
     )?;
-    let doc = run_grid(&opts.scenario, &opts.overrides, &axes, opts.threads, log)?;
+    // the points' results go into the staging directory as they finish
+    let stage = claim.stage()?;
+    let grid = Grid {
+        path: &opts.scenario,
+        overrides: &opts.overrides,
+        axes: &axes,
+        quantities: &opts.quantities,
+        threads: opts.threads,
+    };
+    let doc = run_grid(&grid, Some(stage.path()), log)?;
     let mut message = String::new();
     for r in &doc.rows {
         let p: Vec<String> = r.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
         message += &format!(
-            "{:40} {:>10.3e} s {:>11.3e} updates  error {}\n",
+            "{:40} {:>10.3e} s {:>11.3e} updates  error {}",
             p.join(" "),
             r.seconds,
             r.grain_updates as f64,
@@ -444,9 +794,15 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
                 .map(|e| format!("{e:.3e} ({})", r.error_kind))
                 .unwrap_or_else(|| "(reference)".into())
         );
+        for (k, v) in &r.quantities.0 {
+            message += &format!("  {k} {}", shown(v.as_ref()));
+        }
+        message.push('\n');
     }
-    let stage = claim.stage()?;
-    let files: Vec<PathBuf> = write(stage.path(), &doc)?
+    for n in &doc.notes {
+        message += &format!("warning: {n}\n");
+    }
+    let mut files: Vec<PathBuf> = write(stage.path(), &doc)?
         .iter()
         .filter_map(|p| p.file_name())
         .map(|n| dir.join(n))
@@ -455,6 +811,13 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
     for f in &files {
         message += &format!("wrote {}\n", f.display());
     }
+    message += &format!(
+        "wrote {} point directories ({}/{}, ...), each with its result.json\n",
+        doc.rows.len(),
+        dir.display(),
+        doc.rows.first().map_or("", |r| r.dir.as_str())
+    );
+    files.extend(doc.rows.iter().map(|r| dir.join(&r.dir)));
     Ok(SweepOutput {
         doc,
         files,
@@ -462,75 +825,78 @@ pub fn sweep(opts: &SweepOptions, log: &mut dyn FnMut(&str)) -> Result<SweepOutp
     })
 }
 
-/// Write `sweep.json`, `sweep.csv` and `sweep.svg` into the (staging) directory `dir`; `sweep`
-/// then moves them into place as one transaction.
+/// A recorded number for a terminal: an integer as it is, a float to seven digits, `none`.
+fn shown(v: Option<&serde_json::Number>) -> String {
+    match v {
+        None => "none".into(),
+        Some(n) if n.is_f64() => n.as_f64().map_or(n.to_string(), |x| format!("{x:.6e}")),
+        Some(n) => n.to_string(),
+    }
+}
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(v: &str) -> String {
+    if v.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", v.replace('"', "\"\""))
+    } else {
+        v.to_string()
+    }
+}
+
+/// sweep.csv: a plain header row (no units: sweep.json's `units.tables["sweep.csv"]` names each
+/// column's kind), then one row per run.
+pub fn csv(doc: &SweepDoc) -> String {
+    use crate::units::csv_number;
+    let cols = columns(&doc.axes, &doc.quantities);
+    let mut out = cols
+        .iter()
+        .map(|c| c.0.as_str())
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    for r in &doc.rows {
+        let fields: Vec<String> = cols
+            .iter()
+            .map(|(_, _, c)| match c {
+                Col::Axis(i) => r.params.get(*i).map_or(String::new(), |p| csv_field(&p.1)),
+                Col::Fixed(name) => match *name {
+                    "layers" => r.layers.to_string(),
+                    "samples" => r.samples.to_string(),
+                    "seconds" => csv_number(r.seconds).to_string(),
+                    "grain_updates" => r.grain_updates.to_string(),
+                    "updates_per_second" => {
+                        csv_number(r.grain_updates as f64 / r.seconds.max(1e-12)).to_string()
+                    }
+                    "error" => r.error.map_or(String::new(), |e| csv_number(e).to_string()),
+                    _ => r.error_kind.to_string(),
+                },
+                Col::Quantity(i) => r
+                    .quantities
+                    .0
+                    .get(*i)
+                    .and_then(|(_, v)| v.as_ref())
+                    .map_or(String::new(), |v| v.to_string()),
+                Col::Dir => csv_field(&r.dir),
+            })
+            .collect();
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Write `sweep.json`, `sweep.csv` and the plots ([`plot::write_plots`]) into the (staging)
+/// directory `dir`; `sweep` then moves them into place as one transaction.
 pub fn write(dir: &Path, doc: &SweepDoc) -> Result<Vec<PathBuf>, SweepError> {
     let json = dir.join(SWEEP_JSON);
     write_file(
         &json,
         &serde_json::to_vec_pretty(doc).map_err(WriteError::from)?,
     )?;
-    let mut csv = String::new();
-    for (k, _) in &doc.axes {
-        csv.push_str(k);
-        csv.push(',');
-    }
-    csv.push_str("layers,samples,seconds,grain_updates,updates_per_second,error,error_kind\n");
-    for r in &doc.rows {
-        for (_, v) in &r.params {
-            csv.push_str(&v.replace(',', ";"));
-            csv.push(',');
-        }
-        let e = r.error.map(|e| format!("{e:e}")).unwrap_or_default();
-        csv.push_str(&format!(
-            "{},{},{:.6},{},{:.4e},{},{}\n",
-            r.layers,
-            r.samples,
-            r.seconds,
-            r.grain_updates,
-            r.grain_updates as f64 / r.seconds.max(1e-12),
-            e,
-            r.error_kind
-        ));
-    }
     let csvp = dir.join(SWEEP_CSV);
-    write_file(&csvp, csv.as_bytes())?;
+    write_file(&csvp, csv(doc).as_bytes())?;
     let mut out = vec![json, csvp];
-    let pts: Vec<(f64, f64)> = doc
-        .rows
-        .iter()
-        .filter_map(|r| r.error.map(|e| (r.seconds, e)))
-        .filter(|(t, e)| *t > 0.0 && *e > 0.0 && e.is_finite())
-        .collect();
-    if pts.len() >= 2 {
-        let t: Vec<f64> = pts.iter().map(|p| p.0).collect();
-        let e: Vec<f64> = pts.iter().map(|p| p.1).collect();
-        let kind = doc.rows[0].error_kind;
-        let ylabel = match kind {
-            ErrorKind::MeanStderr => "mean standard error of base σzz (units F/X)",
-            ErrorKind::ContinuumL1 => "L1 error against the continuum",
-            ErrorKind::VsMostResolved => {
-                "relative L1 error of the base profile vs the most resolved run"
-            }
-        };
-        let axes: Vec<&str> = doc.axes.iter().map(|a| a.0.as_str()).collect();
-        // the Monte Carlo law: error ∝ 1/√samples ∝ 1/√time, through the longest run
-        let last = pts.len() - 1;
-        let guide: Vec<f64> = t.iter().map(|ti| e[last] * (t[last] / ti).sqrt()).collect();
-        let mut plot = LinePlot::new(
-            format!("{}: error against time ({})", doc.name, axes.join(", ")),
-            Axis::new("wall time").with_unit("s").logarithmic(),
-            Axis::new(ylabel).logarithmic(),
-        )
-        .with_series(Series::line(kind.name(), &t, &e))
-        .with_series(Series::points(format!("{kind} (runs)"), &t, &e));
-        if kind == ErrorKind::MeanStderr {
-            plot = plot.with_series(Series::line("∝ time^(−1/2)", &t, &guide).dashed());
-        }
-        let svg = dir.join(SWEEP_SVG);
-        line_plot(&svg, &plot)?;
-        out.push(svg);
-    }
+    out.extend(plot::write_plots(dir, doc)?);
     Ok(out)
 }
 

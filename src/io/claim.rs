@@ -105,6 +105,23 @@ fn is_result_file(name: &str) -> bool {
             .any(|ext| name.len() > ext.len() && name.ends_with(ext))
 }
 
+/// Is `dir` a sweep's grid-point directory: not hidden, holding only plain result files (and
+/// the hidden temporaries of a crash)?
+fn is_point_dir(dir: &Path) -> bool {
+    let hidden = dir
+        .file_name()
+        .map_or(true, |n| n.to_string_lossy().starts_with('.'));
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    !hidden
+        && entries.flatten().all(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            e.file_type().map(|t| t.is_file()).unwrap_or(false)
+                && (is_result_file(&name) || is_temp_file(&name))
+        })
+}
+
 /// Is `name` a hidden temporary of [`super::write_temp`] (`.FILE.tmp.PID`)?
 fn is_temp_file(name: &str) -> bool {
     name.starts_with('.')
@@ -308,6 +325,12 @@ impl OutputClaim {
         {
             let name = e.file_name().to_string_lossy().to_string();
             let file = e.file_type().map(|t| t.is_file()).unwrap_or(false);
+            let dir = e.file_type().map(|t| t.is_dir()).unwrap_or(false);
+            if dir && matches!(intent, Intent::Sweep { .. }) && is_point_dir(&e.path()) {
+                // a grid point's results, inside a sweep's directory
+                names.push(name);
+                continue;
+            }
             if !file || !is_result_file(&name) {
                 return Err(WriteError::Foreign {
                     dir: self.dir.clone(),

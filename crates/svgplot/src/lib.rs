@@ -89,6 +89,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod annotate;
 mod axis;
 mod binmap;
 mod chart;

@@ -90,6 +90,7 @@ fn render_line_plot(p: &LinePlot<'_>) -> Result<String, PlotError> {
         for (i, (s, &c)) in p.series.iter().zip(&colors).enumerate() {
             sp.open_group(root, "series", i, &s.name, "")?;
             draw_series_body(&chart, s, c, &tx, &ty, p.y_axis.log)?;
+            crate::annotate::draw_marks(&chart, s, c, &tx, &ty)?;
             sp.close_group(root)?;
         }
         sp.close_group(root)?;

@@ -43,6 +43,10 @@ pub struct Series<'a> {
     pub color: Option<Rgb>,
     /// Dashed line (for `Line` and the centre line of `Band`).
     pub dashed: bool,
+    /// A text beside each point (same length as `x`), e.g. the parameter of a run.
+    pub labels: Option<&'a [String]>,
+    /// A line drawn with a marker at each point too (one legend entry).
+    pub markers: bool,
 }
 
 impl<'a> Series<'a> {
@@ -55,6 +59,8 @@ impl<'a> Series<'a> {
             kind: SeriesKind::Line,
             color: None,
             dashed: false,
+            labels: None,
+            markers: false,
         }
     }
 
@@ -91,6 +97,18 @@ impl<'a> Series<'a> {
         self.dashed = true;
         self
     }
+
+    /// Writes `labels[i]` beside point `i` (above and right of it, in the series colour).
+    pub fn with_labels(mut self, labels: &'a [String]) -> Self {
+        self.labels = Some(labels);
+        self
+    }
+
+    /// Draws a marker at each point of a line too.
+    pub fn with_markers(mut self) -> Self {
+        self.markers = true;
+        self
+    }
 }
 
 /// Validates a series against the axes; returns the (x, y) data extents,
@@ -118,6 +136,9 @@ pub(crate) fn validate_series(
         }
     };
     len_check("y", s.y.len())?;
+    if let Some(l) = s.labels {
+        len_check("labels", l.len())?;
+    }
     check_finite(&format!("series `{name}` x"), s.x)?;
     check_finite(&format!("series `{name}` y"), s.y)?;
     if log_x {
