@@ -15,10 +15,11 @@
 //!   window's vertical force over its width, `Σ force_z / Σ cell_width`;
 //! - `dip_mean = 1 − centre_mean_sigma_zz / max_sigma_zz`: the dip of the averaged centre.
 //!
-//! The single site at the centreline of a poured wedge is a lattice artefact: it carries about
-//! half the continuum's σzz (σzz = 43.3 against 86.6 at 400 layers of `fpa_repose_30`, its
-//! neighbours 83 to 89), so `dip` there measures that site, not the pile; `dip_mean` follows the
-//! continuum's dip (0.41 against 0.40 there). Sweep `base_summary.dip_mean` for the physics.
+//! The single site at the centreline of a poured wedge is a lattice artefact: it carries half
+//! the continuum's σzz (σzz = 43.30 against 86.60 at 400 layers of `fpa_repose_30`, its
+//! neighbours 83 to 89), so `dip` there measures that site, not the pile (0.70 against the
+//! continuum's 0.40); `dip_mean` follows the continuum (0.38; the continuum averaged over the same
+//! window, 0.37). Sweep `base_summary.dip_mean` for the physics (docs/ensembles.md).
 //!
 //! The block is left out when the base has no site or its largest σzz is not positive (nothing
 //! presses on the base, so there is no maximum to compare with).

@@ -209,31 +209,49 @@ fn a_two_axis_grid_is_one_series_per_second_axis_value() {
     for d in &dirs {
         assert!(dir.join(d).join("result.json").exists(), "{d}");
     }
-    for svg in ["sweep.svg", "sweep_base_summary_dip_mean.svg"] {
-        let text = std::fs::read_to_string(dir.join(svg)).unwrap();
-        assert_eq!(
-            svgplot::svg_series_names(&text),
-            ["layers = 20", "layers = 40"],
-            "{svg}"
-        );
-        // each series runs through the first axis's values in order, three points each
-        for n in ["20", "40"] {
-            let start = text.find(&format!("data-name=\"layers = {n}\">")).unwrap();
-            let group = &text[start..];
-            let group = &group[..group.find("</g>").unwrap()];
-            assert_eq!(group.matches("<circle").count(), 3, "{svg} layers = {n}");
-            if svg == "sweep.svg" {
-                // points labelled by the first axis's value, in its order
-                let at = |l: &str| group.find(&format!("\n{l}\n</text>"));
-                let (a, b, c) = (at("55"), at("57.5"), at("60"));
-                assert!(a.is_some() && a < b && b < c, "labels in {group}");
-            }
-        }
-    }
-    let error_plot = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+    // the quantity against the first axis: one series per value of the second, three points each
     let dip = std::fs::read_to_string(dir.join("sweep_base_summary_dip_mean.svg")).unwrap();
+    assert_eq!(
+        svgplot::svg_series_names(&dip),
+        ["layers = 20", "layers = 40"]
+    );
+    for n in ["20", "40"] {
+        assert_eq!(
+            series(&dip, &format!("layers = {n}"))
+                .matches("<circle")
+                .count(),
+            3
+        );
+    }
+    // error against time runs along the cost axis (the layers: θ does not change the cost), one
+    // series per θ, each point labelled by its layers, in order
+    let error_plot = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+    assert_eq!(
+        svgplot::svg_series_names(&error_plot),
+        [
+            "theta_left_deg = 55",
+            "theta_left_deg = 57.5",
+            "theta_left_deg = 60"
+        ]
+    );
+    assert!(error_plot.contains("(points: lattice.layers)"));
+    for t in ["55", "57.5", "60"] {
+        let g = series(&error_plot, &format!("theta_left_deg = {t}"));
+        assert_eq!(g.matches("<circle").count(), 2, "{g}");
+        let at = |l: &str| g.find(&format!("\n{l}\n</text>"));
+        assert!(at("20").is_some() && at("20") < at("40"), "labels in {g}");
+    }
     assert!(dip.contains("pressure dip under the apex"), "human name");
     assert!(!dip.contains("continuum_l1") && !error_plot.contains("continuum_l1"));
+}
+
+/// The SVG group of the series named `name`.
+fn series<'a>(svg: &'a str, name: &str) -> &'a str {
+    let start = svg
+        .find(&format!("data-name=\"{name}\">"))
+        .unwrap_or_else(|| panic!("no series {name}"));
+    let group = &svg[start..];
+    &group[..group.find("</g>").unwrap()]
 }
 
 /// The paths of the `null` leaves of `v` (lists left out).

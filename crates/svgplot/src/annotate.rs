@@ -70,7 +70,7 @@ mod tests {
         let group = &group[..group.find("</g>").unwrap()];
         assert_eq!(group.matches("<circle").count(), 2, "{group}");
         assert!(
-            group.contains(">n=10<") && group.contains(">n=20<"),
+            group.contains("\nn=10\n</text>") && group.contains("\nn=20\n</text>"),
             "{group}"
         );
         assert!(!group.contains("n=40"));

@@ -2,9 +2,10 @@
 //! `sweep_COLUMN.svg` for each `--quantity`, the quantity against the first axis.
 //!
 //! A grid of two or more axes is drawn as one series per value of the other axes (`theta_deg =
-//! 30`, ...), each through the first axis's values in order, so no line zigzags between rows
-//! of the grid. In `sweep.svg` each point is labelled by its first-axis value; the title says
-//! which parameter that is. A quantity plot puts the first axis on x when all its values are
+//! 30`, ...), each through one axis's values in order, so no line zigzags between rows of the
+//! grid. `sweep.svg` runs its series along the cost axis ([`cost_axis`]: the first axis along
+//! which every series' grain updates grow, `lattice.layers` or `samples`, else the first axis)
+//! and labels each point by its value there; the title says which parameter that is. A quantity plot puts the first axis on x when all its values are
 //! numbers (logarithmic when they are positive and span a factor of 16 or more), else the runs in
 //! grid order, labelled by their value. Axes carry the quantity's human name and unit.
 
@@ -19,13 +20,19 @@ fn short(path: &str) -> &str {
     path.rsplit('.').next().unwrap_or(path)
 }
 
-/// The rows of `doc` grouped by the values of every axis but the first, in the order the groups
-/// first appear; each group's rows in grid order (so in the order of the first axis). The name
-/// of a group is `NAME = VALUE, ...` (`None` for a one-axis grid).
-pub fn groups(doc: &SweepDoc) -> Vec<(Option<String>, Vec<usize>)> {
+/// The rows of `doc` grouped by the values of every axis but axis `run`, in the order the groups
+/// first appear; each group's rows in grid order (so in the order of axis `run`). The name of a
+/// group is `NAME = VALUE, ...` (`None` for a one-axis grid).
+pub fn groups(doc: &SweepDoc, run: usize) -> Vec<(Option<String>, Vec<usize>)> {
     let mut out: Vec<(Vec<(String, String)>, Vec<usize>)> = Vec::new();
     for (i, r) in doc.rows.iter().enumerate() {
-        let key: Vec<(String, String)> = r.params.iter().skip(1).cloned().collect();
+        let key: Vec<(String, String)> = r
+            .params
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != run)
+            .map(|(_, p)| p.clone())
+            .collect();
         match out.iter_mut().find(|(k, _)| *k == key) {
             Some((_, rows)) => rows.push(i),
             None => out.push((key, vec![i])),
@@ -62,12 +69,30 @@ pub fn write_plots(dir: &Path, doc: &SweepDoc) -> Result<Vec<PathBuf>, SweepErro
     Ok(out)
 }
 
-/// The first axis's value of row `i`, as its label.
-fn first_value(doc: &SweepDoc, i: usize) -> String {
+/// Axis `k`'s value of row `i`, as its label.
+fn axis_value(doc: &SweepDoc, i: usize, k: usize) -> String {
     doc.rows
         .get(i)
-        .and_then(|r| r.params.first())
+        .and_then(|r| r.params.get(k))
         .map_or(String::new(), |p| p.1.clone())
+}
+
+/// The first axis's value of row `i`, as its label.
+fn first_value(doc: &SweepDoc, i: usize) -> String {
+    axis_value(doc, i, 0)
+}
+
+/// The axis `sweep.svg` runs its series along: the first along which the grain updates grow in
+/// every series (the resolution or sample count: the cost axis), else the first axis.
+pub fn cost_axis(doc: &SweepDoc) -> usize {
+    (0..doc.axes.len())
+        .find(|&k| {
+            groups(doc, k).iter().all(|(_, rows)| {
+                rows.windows(2)
+                    .all(|w| doc.rows[w[0]].grain_updates < doc.rows[w[1]].grain_updates)
+            })
+        })
+        .unwrap_or(0)
 }
 
 /// `sweep.svg`: error against wall time.
@@ -78,7 +103,8 @@ fn error_plot(dir: &Path, doc: &SweepDoc) -> Result<Option<PathBuf>, SweepError>
             .filter(|e| *e > 0.0 && e.is_finite() && r.seconds > 0.0)
             .map(|e| (r.seconds, e))
     };
-    let groups = groups(doc);
+    let run = cost_axis(doc);
+    let groups = groups(doc, run);
     let data: Vec<(Option<String>, Data)> = groups
         .iter()
         .map(|(name, rows)| {
@@ -89,7 +115,7 @@ fn error_plot(dir: &Path, doc: &SweepDoc) -> Result<Option<PathBuf>, SweepError>
             let d: Data = (
                 pts.iter().map(|p| p.1 .0).collect(),
                 pts.iter().map(|p| p.1 .1).collect(),
-                pts.iter().map(|p| first_value(doc, p.0)).collect(),
+                pts.iter().map(|p| axis_value(doc, p.0, run)).collect(),
             );
             (name.clone(), d)
         })
@@ -110,9 +136,9 @@ fn error_plot(dir: &Path, doc: &SweepDoc) -> Result<Option<PathBuf>, SweepError>
             "relative L1 error of the base profile vs the most resolved run"
         }
     };
-    let first = doc.axes.first().map_or("", |a| a.0.as_str());
+    let labels = doc.axes.get(run).map_or("", |a| a.0.as_str());
     let mut plot = LinePlot::new(
-        format!("{}: error against wall time (points: {first})", doc.name),
+        format!("{}: error against wall time (points: {labels})", doc.name),
         Axis::new("wall time").with_unit("s").logarithmic(),
         Axis::new(ylabel).logarithmic(),
     );
@@ -162,7 +188,7 @@ fn quantity_plot(dir: &Path, doc: &SweepDoc, qi: usize) -> Result<Option<PathBuf
         .collect();
     let numeric = xs.iter().all(Option::is_some);
     let value = |i: usize| doc.rows[i].quantities.get(qi);
-    let data: Vec<(Option<String>, Data)> = groups(doc)
+    let data: Vec<(Option<String>, Data)> = groups(doc, 0)
         .into_iter()
         .map(|(name, rows)| {
             let mut d: Data = (Vec::new(), Vec::new(), Vec::new());
