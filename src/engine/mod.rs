@@ -18,6 +18,7 @@
 //! | `error.rs` | [`PropagationError`] |
 //! | `dispatch.rs` | from a scenario to a monomorphised engine: the rule registry hands its kernels to a visitor |
 //! | `step.rs` | the `Engine`: its state and the layer loop (stepping one part of a layer) |
+//! | `blocked.rs` | temporal blocking of wide rows: tiles of columns taken through several layers in L2 |
 //! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing |
 //! | `bulk.rs` | the hot loop: the gather-form bulk of a row, and the vectorised contact folds |
 //! | `boundary.rs` | deposits beyond a row's ends: walls, centreline, periodic wrap |
@@ -32,6 +33,7 @@
 // Hot loops index several parallel arrays at once; iterator chains would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+mod blocked;
 mod boundary;
 mod buffers;
 mod bulk;

@@ -77,6 +77,13 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) fused: Vec<Option<(usize, usize, Smallest)>>,
     /// Whether the last layer checked had pulling contacts (then the bulk counts them too).
     pub(super) tensile: bool,
+    /// Temporal blocking of wide rows (`blocked.rs`): its sizes, or `None` where it does not
+    /// apply (noisy and row-force rules, several parts).
+    pub(super) blocking: Option<super::blocked::BlockSizes>,
+    /// No block starts before this layer (set after a block fell back to layer by layer).
+    pub(super) block_backoff: usize,
+    /// The blocked path's third row buffer and the tiles' scratch, kept across blocks.
+    pub(super) block_bufs: Option<super::blocked::BlockBufs>,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -150,6 +157,10 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             scratch: Box::default(),
             fused: vec![None; np],
             tensile: false,
+            blocking: (!K::ROW && !K::ROW_IN_SUM && np == 1 && !d.aliased)
+                .then(super::blocked::BlockSizes::default),
+            block_backoff: 0,
+            block_bufs: None,
         })
     }
 
@@ -180,28 +191,63 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         let start = if self.light_cone { first_load_layer } else { 0 };
         self.record_above(start, &mut profiles, &mut row_forces);
         let mut rows = rows_of(d, start);
-        for n in start..d.layers {
-            let rows_next = rows_of(d, n + 1);
-            let loads = self.loads_of(n, &mut load_cursor);
-            let row_push = self.step_layer(n, &rows, &rows_next, &loads, rng.as_deref_mut())?;
-            if K::ROW {
-                self.finish_rows(n, &rows, &rows_next, &row_push)?;
+        let mut n = start;
+        while n < d.layers {
+            // deterministic wide rows: several layers per L2-sized tile (`blocked.rs`)
+            if rng.is_none() {
+                if let Some(geo) = self.block_plan(n, load_cursor) {
+                    let t = geo.layers();
+                    if self.step_block(n, &geo)? {
+                        n += t;
+                        rows = rows_of(d, n);
+                        if self.profile_layers.binary_search(&n).is_ok() {
+                            profiles.push(self.profile(n, &rows));
+                        }
+                        continue;
+                    }
+                    // a layer of the block pulled or was not finite: the same layers one by one
+                    self.block_backoff = n + 4 * t;
+                }
             }
-            if self.recording {
-                row_forces.push(self.row_forces(n, &rows, &loads, &row_push));
-            }
-            self.observe_layer(n, &rows, &loads);
-            if self.tension != TensionMode::Unchecked {
-                self.diagnose(n, &rows, &loads)?;
-            }
-            balance_centre(self.d, &mut self.next, &rows_next);
-            std::mem::swap(&mut self.cur, &mut self.next);
-            rows = rows_next;
-            if self.profile_layers.binary_search(&(n + 1)).is_ok() {
-                profiles.push(self.profile(n + 1, &rows));
-            }
+            let mut out = (&mut profiles, &mut row_forces, &mut load_cursor);
+            rows = self.layer(n, rows, &mut out, rng.as_deref_mut())?;
+            n += 1;
         }
         self.finish(&rows, profiles, row_forces)
+    }
+
+    /// Step layer `n` (rows `rows`) onto layer `n + 1`: propagation, row forces, the observer,
+    /// the checks; records the outputs asked for; returns the rows of layer `n + 1`.
+    fn layer(
+        &mut self,
+        n: usize,
+        rows: Vec<Row>,
+        (profiles, row_forces, load_cursor): &mut (
+            &mut Vec<Profile>,
+            &mut Vec<RowForces>,
+            &mut usize,
+        ),
+        rng: Option<&mut BlockRng>,
+    ) -> Result<Vec<Row>, PropagationError> {
+        let rows_next = rows_of(self.d, n + 1);
+        let loads = self.loads_of(n, load_cursor);
+        let row_push = self.step_layer(n, &rows, &rows_next, &loads, rng)?;
+        if K::ROW {
+            self.finish_rows(n, &rows, &rows_next, &row_push)?;
+        }
+        if self.recording {
+            row_forces.push(self.row_forces(n, &rows, &loads, &row_push));
+        }
+        self.observe_layer(n, &rows, &loads);
+        if self.tension != TensionMode::Unchecked {
+            self.diagnose(n, &rows, &loads)?;
+        }
+        balance_centre(self.d, &mut self.next, &rows_next);
+        std::mem::swap(&mut self.cur, &mut self.next);
+        if self.profile_layers.binary_search(&(n + 1)).is_ok() {
+            profiles.push(self.profile(n + 1, &rows_next));
+        }
+        Ok(rows_next)
     }
 
     /// Outputs requested above the first layer stepped (`start`: the first load of a response)
@@ -346,7 +392,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// The profile of the forces arriving on layer `n` (in `cur`, rows `rows`).
-    fn profile(&self, n: usize, rows: &[Row]) -> Profile {
+    pub(super) fn profile(&self, n: usize, rows: &[Row]) -> Profile {
         read_profile(self.d, &self.cur, rows, self.unit, n)
     }
 
@@ -458,7 +504,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// The grains `edge` of part `p`'s row, one by one through the boundary code ([`Sink`]).
-    fn step_edges(
+    pub(super) fn step_edges(
         &mut self,
         p: usize,
         n: usize,
@@ -539,7 +585,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// Hand the incident forces of layer `n` to the observer, if it wants that layer.
-    fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
+    pub(super) fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
         let Some(mut field) = self.observer.take() else {
             return;
         };
@@ -571,6 +617,6 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 }
 
 /// The rows of layer `n`, per part.
-fn rows_of(d: &Domain, n: usize) -> Vec<Row> {
+pub(super) fn rows_of(d: &Domain, n: usize) -> Vec<Row> {
     d.parts.iter().map(|p| p.row(n)).collect()
 }
