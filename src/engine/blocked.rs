@@ -55,10 +55,10 @@ pub(crate) struct BlockSizes {
 
 impl Default for BlockSizes {
     fn default() -> Self {
-        // 16 layers cut the memory traffic 16-fold; a tile of 8192 columns and its halo take
+        // 15 layers (an odd number) cut the memory traffic 15-fold; a tile of 8192 columns and its halo take
         // about 300 KB of the 2 MB L2 (measured: 4096 and 16384 are within a few per cent)
         BlockSizes {
-            layers: 16,
+            layers: 15,
             tile: 8192,
             min_width: 1 << 15,
         }
@@ -72,7 +72,7 @@ thread_local! {
 }
 
 /// Blocks shorter than this are not worth their end strips: the layers run one by one.
-const MIN_LAYERS: usize = 4;
+const MIN_LAYERS: usize = 5;
 
 /// Local padding before a tile's first valid site (at least the rule's spread of offsets).
 const PAD: usize = 4;
@@ -112,15 +112,8 @@ impl Geometry {
     }
 }
 
-/// The blocked path's buffers, kept across blocks: the row the tiles write their last layer
-/// into, and the scratch of a sequential run of tiles.
-pub(crate) struct BlockBufs {
-    out: Buf,
-    scratch: TileScratch,
-}
-
-/// One tile's ping-pong rows and block scratch.
-struct TileScratch {
+/// One tile's ping-pong rows and block scratch (kept across blocks by the engine).
+pub(crate) struct TileScratch {
     a: [Vec<f64>; 2],
     b: [Vec<f64>; 2],
     blk: Box<Block>,
@@ -209,6 +202,10 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         }) {
             t = t.min(m.saturating_sub(n + 1));
         }
+        // an odd number of layers: the last lands in the buffer the tiles write (`step_block`)
+        if t % 2 == 0 {
+            t = t.saturating_sub(1);
+        }
         if t < MIN_LAYERS {
             return None;
         }
@@ -276,22 +273,19 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
     /// Step the block `geo` starting at layer `n`. Returns false (and leaves the engine as it
     /// was) when a layer of the block pulls or holds a non-finite force: the caller then runs
     /// those layers one by one.
+    ///
+    /// The block has an odd number of layers, so its last layer lands in the buffer that is
+    /// `next` now (`B`; `cur` is `A`). First the end strips are stepped layer by layer (they write
+    /// only their own sites of `A` and `B`); then `A`'s strips of the first layer are put back and
+    /// the tiles read `A` and write the interior of the last layer into `B`; then each layer's
+    /// checks are booked, or the block is undone.
     pub(super) fn step_block(&mut self, n: usize, geo: &Geometry) -> Result<bool, PropagationError> {
         let t = geo.layers();
+        debug_assert!(t % 2 == 1);
         let w = geo.wmax;
         let check = self.tension != TensionMode::Unchecked;
         let own: Force = [0.0, self.weight];
         self.next[0].settle();
-        let mut bufs = match self.block_bufs.take() {
-            Some(b) => b,
-            None => BlockBufs {
-                out: Buf::new(self.cur[0].fx.len())?,
-                scratch: TileScratch::new(),
-            },
-        };
-        // the tiles: the interior of the last layer, and each layer's fold of the checks
-        let small = self.tiles(geo, check, &mut bufs);
-        // what falling back restores: the strips of the first layer, the totals, the checks
         let c = &self.cur[0];
         let saved = Saved {
             left: [c.fx[..geo.touch.0].to_vec(), c.fz[..geo.touch.0].to_vec()],
@@ -303,19 +297,47 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             tensile: self.tensile,
             meta: [meta(&self.cur[0]), meta(&self.next[0])],
         };
-        self.next[0].stale = (0, 0);
-        let mut clean = true;
-        let mut swaps = 0;
+        // the end strips, layer by layer, with each layer's fold of their contacts
+        let mut ends = Vec::with_capacity(t);
+        let mut failed = false;
         for (k, g) in geo.geo[..t].iter().enumerate() {
-            let m = n + k;
-            if !self.step_strips(m, *g, own, check, small.get(k).copied())? {
-                clean = false;
-                break;
+            match self.step_strips(n + k, *g, own, check) {
+                Ok(f) => ends.push(f),
+                Err(_) => {
+                    // the sweep finds (and reports) it in its own order
+                    failed = true;
+                    break;
+                }
             }
             std::mem::swap(&mut self.cur, &mut self.next);
-            swaps += 1;
         }
-        if !clean {
+        let swaps = ends.len();
+        if !failed {
+            // `next` is A again: its first layer back, for the tiles
+            let a = &mut self.next[0];
+            a.fx[..geo.touch.0].copy_from_slice(&saved.left[0]);
+            a.fz[..geo.touch.0].copy_from_slice(&saved.left[1]);
+            a.fx[geo.touch.1..w].copy_from_slice(&saved.right[0]);
+            a.fz[geo.touch.1..w].copy_from_slice(&saved.right[1]);
+            let sizes = self.blocking.unwrap_or_default();
+            let scratch = self.block_scratch.get_or_insert_with(TileScratch::new);
+            let folds = tiles(
+                self.isa,
+                &self.kernels[0],
+                own,
+                geo,
+                check,
+                sizes.tile,
+                &self.next[0],
+                &mut self.cur[0],
+                scratch,
+            );
+            for (e, f) in ends.iter_mut().zip(folds) {
+                *e = e.merge(f);
+            }
+            failed = check && ends.iter().any(|f| !(f.check.is_finite() && f.mn >= 0.0));
+        }
+        if failed {
             if swaps % 2 == 1 {
                 std::mem::swap(&mut self.cur, &mut self.next);
             }
@@ -334,41 +356,36 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             self.updates = saved.updates;
             self.diag = saved.diag;
             self.tensile = saved.tensile;
-            self.block_bufs = Some(bufs);
             return Ok(false);
         }
-        // the last layer: the tiles' interior and the strips' ends
-        let last = geo.geo[t];
-        let w = last.w;
-        let c = &self.cur[0];
-        bufs.out.fx[..last.l].copy_from_slice(&c.fx[..last.l]);
-        bufs.out.fz[..last.l].copy_from_slice(&c.fz[..last.l]);
-        bufs.out.fx[last.r..w].copy_from_slice(&c.fx[last.r..w]);
-        bufs.out.fz[last.r..w].copy_from_slice(&c.fz[last.r..w]);
-        std::mem::swap(&mut self.cur[0], &mut bufs.out);
+        if check {
+            // every layer is clean: the sweep's checks book its fold (they read no forces then)
+            for (k, f) in ends.into_iter().enumerate() {
+                let rows = rows_of(self.d, n + k);
+                self.fused[0] = Some((0, geo.geo[k].w, f));
+                self.diagnose(n + k, &rows, &[])?;
+            }
+        }
         for b in [&mut self.cur[0], &mut self.next[0]] {
             b.dirty = (0, b.fx.len());
             b.stale = (0, 0);
             b.fx_zero = false;
         }
-        self.block_bufs = Some(bufs);
         #[cfg(test)]
         KEPT.with(|c| c.set(c.get() + 1));
         Ok(true)
     }
 
-    /// One layer `m` of the end strips (source geometry `g`), with the
-    /// sweep's code: the bulk gather over the strips' bulk grains, the end grains through the
-    /// boundary, the checks. `tiles`: the tiles' fold of this layer's checks. Returns false when
-    /// the layer pulls or is not finite (nothing is booked then).
+    /// One layer `m` of the end strips (source geometry `g`), with the sweep's code: the bulk
+    /// gather over the strips' bulk grains, the end grains through the boundary. Returns the
+    /// fold of the strips' contacts (with `check`).
     fn step_strips(
         &mut self,
         m: usize,
         g: LayerGeo,
         own: Force,
         check: bool,
-        tiles: Option<Smallest>,
-    ) -> Result<bool, PropagationError> {
+    ) -> Result<Smallest, PropagationError> {
         let d = self.d;
         let rows = rows_of(d, m);
         let rows_next = rows_of(d, m + 1);
@@ -388,8 +405,9 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             nb.zero(0, lt);
             nb.zero(rt, wn);
             nb.fx_zero = false;
+            nb.stale = (0, 0);
         }
-        let mut folded = tiles.unwrap_or_default();
+        let mut folded = Smallest::default();
         let k = &self.kernels[0];
         for (s0, s1) in [(g.b0, g.l), (g.r, g.b1)] {
             if s0 >= s1 {
@@ -423,21 +441,13 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             folded = folded.merge(s);
         }
         let mut push = Accumulator::default();
-        self.step_edges(
-            0,
-            m,
-            rows[0],
-            &rows_next,
-            (0..g.b0).chain(g.b1..w),
-            &mut push,
-        )?;
+        self.step_edges(0, m, rows[0], &rows_next, (0..g.b0).chain(g.b1..w), &mut push)?;
         self.next[0].mark(0, wn);
         self.observe_layer(m, &rows, &[]);
         if check {
-            // the sweep's first pass adds the end grains; a pull or a NaN anywhere: fall back
+            // the sweep's first pass: the end grains (outside the bulk)
             let c = &self.cur[0];
             let k = &self.kernels[0];
-            let mut all = folded;
             for (a, b) in [(0, g.b0), (g.b1, w)] {
                 if a < b {
                     let e = contact_extremes(
@@ -449,66 +459,67 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
                         own,
                         f64::NEG_INFINITY,
                     );
-                    all = all.merge(e.small);
+                    folded = folded.merge(e.small);
                 }
             }
-            if !(all.check.is_finite() && all.mn >= 0.0) {
-                return Ok(false);
-            }
-            self.fused[0] = Some((g.b0, g.b1, folded));
-            self.diagnose(m, &rows, &[])?;
         }
         balance_centre(d, &mut self.next, &rows_next);
-        Ok(true)
+        Ok(folded)
     }
+}
 
-    /// Run every tile of the block (on the rayon pool when it has several threads): the
-    /// interior `[e, w − e)` of the last layer into `bufs.out`, and per layer the merged fold of
-    /// the tiles' checks (empty without checks).
-    fn tiles(&self, geo: &Geometry, check: bool, bufs: &mut BlockBufs) -> Vec<Smallest> {
-        let sizes = self.blocking.unwrap_or_default();
-        let tile = sizes.tile.max(1);
-        let (e, w) = (geo.e, geo.geo[geo.layers()].w);
-        let k = &self.kernels[0];
-        let c = &self.cur[0];
-        let w0 = geo.geo[0].w;
-        let (cfx, cfz) = (&c.fx[..w0], &c.fz[..w0]);
-        let own: Force = [0.0, self.weight];
-        let isa = self.isa;
-        let t = geo.layers();
-        let (ofx, ofz) = (&mut bufs.out.fx[e..w - e], &mut bufs.out.fz[e..w - e]);
-        let merge = |acc: &mut Vec<Smallest>, s: Vec<Smallest>| {
-            for (a, b) in acc.iter_mut().zip(s) {
-                *a = a.merge(b);
-            }
-        };
-        let mut acc = vec![Smallest::default(); if check { t } else { 0 }];
-        #[cfg(feature = "parallel")]
-        {
-            if rayon::current_num_threads() > 1 && ofx.len() > tile {
-                use rayon::prelude::*;
-                let folds: Vec<Vec<Smallest>> = ofx
-                    .par_chunks_mut(tile)
-                    .zip(ofz.par_chunks_mut(tile))
-                    .enumerate()
-                    .map_init(TileScratch::new, |s, (j, (x, z))| {
-                        let lo = e + j * tile;
-                        run_tile(isa, k, own, geo, (cfx, cfz), lo, (x, z), check, s)
-                    })
-                    .collect();
-                for f in folds {
-                    merge(&mut acc, f);
-                }
-                return acc;
-            }
+/// Run every tile of the block (on the rayon pool when it has several threads), reading its
+/// first layer from `first`: the interior `[e, w − e)` of the last layer into `last`, and per
+/// layer the merged fold of the tiles' checks (empty without checks).
+#[allow(clippy::too_many_arguments)]
+fn tiles<K: Kernel>(
+    isa: Isa,
+    k: &K,
+    own: Force,
+    geo: &Geometry,
+    check: bool,
+    tile: usize,
+    first: &Buf,
+    last: &mut Buf,
+    scratch: &mut TileScratch,
+) -> Vec<Smallest> {
+    let tile = tile.max(1);
+    let t = geo.layers();
+    let (e, w) = (geo.e, geo.geo[t].w);
+    let w0 = geo.geo[0].w;
+    let (cfx, cfz) = (&first.fx[..w0], &first.fz[..w0]);
+    let (ofx, ofz) = (&mut last.fx[e..w - e], &mut last.fz[e..w - e]);
+    let merge = |acc: &mut Vec<Smallest>, s: Vec<Smallest>| {
+        for (a, b) in acc.iter_mut().zip(s) {
+            *a = a.merge(b);
         }
-        for (j, (x, z)) in ofx.chunks_mut(tile).zip(ofz.chunks_mut(tile)).enumerate() {
-            let lo = e + j * tile;
-            let f = run_tile(isa, k, own, geo, (cfx, cfz), lo, (x, z), check, &mut bufs.scratch);
-            merge(&mut acc, f);
+    };
+    let mut acc = vec![Smallest::default(); t];
+    #[cfg(feature = "parallel")]
+    {
+        if rayon::current_num_threads() > 1 && ofx.len() > tile {
+            use rayon::prelude::*;
+            let folds: Vec<Vec<Smallest>> = ofx
+                .par_chunks_mut(tile)
+                .zip(ofz.par_chunks_mut(tile))
+                .enumerate()
+                .map_init(TileScratch::new, |s, (j, (x, z))| {
+                    let lo = e + j * tile;
+                    run_tile(isa, k, own, geo, (cfx, cfz), lo, (x, z), check, s)
+                })
+                .collect();
+            for f in folds {
+                merge(&mut acc, f);
+            }
+            return acc;
         }
-        acc
     }
+    for (j, (x, z)) in ofx.chunks_mut(tile).zip(ofz.chunks_mut(tile)).enumerate() {
+        let lo = e + j * tile;
+        let f = run_tile(isa, k, own, geo, (cfx, cfz), lo, (x, z), check, scratch);
+        merge(&mut acc, f);
+    }
+    acc
 }
 
 /// Take the tile whose last-layer targets are `[lo, lo + out.0.len())` through every layer of the

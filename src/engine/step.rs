@@ -82,8 +82,8 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) blocking: Option<super::blocked::BlockSizes>,
     /// No block starts before this layer (set after a block fell back to layer by layer).
     pub(super) block_backoff: usize,
-    /// The blocked path's third row buffer and the tiles' scratch, kept across blocks.
-    pub(super) block_bufs: Option<super::blocked::BlockBufs>,
+    /// The tiles' scratch of the blocked path, kept across blocks.
+    pub(super) block_scratch: Option<super::blocked::TileScratch>,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -160,7 +160,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             blocking: (!K::ROW && !K::ROW_IN_SUM && np == 1 && !d.aliased)
                 .then(super::blocked::BlockSizes::default),
             block_backoff: 0,
-            block_bufs: None,
+            block_scratch: None,
         })
     }
 
