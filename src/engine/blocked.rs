@@ -28,8 +28,9 @@
 //! (slabs: periodic or walled), rows of at least [`BlockSizes::min_width`] grains of the same
 //! length, not a weightless point-load response (light cone), and no layer inside the block that
 //! anything needs whole: no loads, no recorded profile (a profile may be the block's last layer),
-//! no layer the stress-field observer samples, not right after a pulling layer. Every other layer
-//! runs the sweep.
+//! no layer the stress-field observer samples (it may be the block's first layer, which the
+//! observer is handed whole before the block starts), not right after a pulling layer. Every other
+//! layer runs the sweep.
 
 use super::boundary::balance_centre;
 use super::buffers::Buf;
@@ -69,6 +70,19 @@ impl Default for BlockSizes {
 thread_local! {
     /// Blocks kept on this thread (tests check that the blocked path ran).
     pub(super) static KEPT: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    /// Make every block fall back (tests of the undo path).
+    pub(super) static FAIL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Layers run one by one after a block of `t` layers fell back, before the next block is tried
+/// (a pulling stretch of layers then costs at most a quarter more; tests that make every block
+/// fall back try again at the next layer).
+pub(super) fn backoff(t: usize) -> usize {
+    #[cfg(test)]
+    if FAIL.with(|f| f.get()) {
+        return 1;
+    }
+    4 * t
 }
 
 /// Blocks shorter than this are not worth their end strips: the layers run one by one.
@@ -192,7 +206,8 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             t = t.min(p - n);
         }
         if let Some(o) = &self.observer {
-            if let Some(m) = (n..n + t).find(|&m| o.wants(m)) {
+            // the observer takes the first layer whole, before the block starts
+            if let Some(m) = (n + 1..n + t).find(|&m| o.wants(m)) {
                 t = m - n;
             }
         }
@@ -231,7 +246,10 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         // the strips and the tiles' cones, from the last layer up
         let e = t * (spread + 2) + 8;
         let w = d.parts[0].row(n + t).len();
-        let wmax = (n..=n + t).map(|m| d.parts[0].row(m).len()).max().unwrap_or(w);
+        let wmax = (n..=n + t)
+            .map(|m| d.parts[0].row(m).len())
+            .max()
+            .unwrap_or(w);
         let (mut l, mut r) = (e as i64, (w - e.min(w)) as i64);
         let (mut lo, mut hi) = (l, r); // the outermost tiles' sources
         let mut last = LayerGeo {
@@ -249,8 +267,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             lo -= g.shift + hi_off;
             hi -= g.shift + lo_off;
             // tiles must read bulk grains only; strips must not cross
-            if lo < g.b0 as i64 || hi > g.b1 as i64 || l > r || l < g.b0 as i64 || r > g.b1 as i64
-            {
+            if lo < g.b0 as i64 || hi > g.b1 as i64 || l > r || l < g.b0 as i64 || r > g.b1 as i64 {
                 return None;
             }
             (g.l, g.r) = (l as usize, r as usize);
@@ -279,12 +296,19 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
     /// only their own sites of `A` and `B`); then `A`'s strips of the first layer are put back and
     /// the tiles read `A` and write the interior of the last layer into `B`; then each layer's
     /// checks are booked, or the block is undone.
-    pub(super) fn step_block(&mut self, n: usize, geo: &Geometry) -> Result<bool, PropagationError> {
+    pub(super) fn step_block(
+        &mut self,
+        n: usize,
+        geo: &Geometry,
+    ) -> Result<bool, PropagationError> {
         let t = geo.layers();
         debug_assert!(t % 2 == 1);
         let w = geo.wmax;
         let check = self.tension != TensionMode::Unchecked;
         let own: Force = [0.0, self.weight];
+        // the observer sees the first layer now (the layer loop hands it over after stepping,
+        // which changes nothing in `cur` for these rules and loads)
+        self.observe_layer(n, &rows_of(self.d, n), &[]);
         self.next[0].settle();
         let c = &self.cur[0];
         let saved = Saved {
@@ -336,6 +360,10 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
                 *e = e.merge(f);
             }
             failed = check && ends.iter().any(|f| !(f.check.is_finite() && f.mn >= 0.0));
+            #[cfg(test)]
+            {
+                failed |= FAIL.with(|f| f.get());
+            }
         }
         if failed {
             if swaps % 2 == 1 {
@@ -356,6 +384,8 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             self.updates = saved.updates;
             self.diag = saved.diag;
             self.tensile = saved.tensile;
+            // the layer loop steps layer n again: the observer has seen it
+            self.observed = Some(n);
             return Ok(false);
         }
         if check {
@@ -441,9 +471,15 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             folded = folded.merge(s);
         }
         let mut push = Accumulator::default();
-        self.step_edges(0, m, rows[0], &rows_next, (0..g.b0).chain(g.b1..w), &mut push)?;
+        self.step_edges(
+            0,
+            m,
+            rows[0],
+            &rows_next,
+            (0..g.b0).chain(g.b1..w),
+            &mut push,
+        )?;
         self.next[0].mark(0, wn);
-        self.observe_layer(m, &rows, &[]);
         if check {
             // the sweep's first pass: the end grains (outside the bulk)
             let c = &self.cur[0];
@@ -587,7 +623,15 @@ fn run_tile<K: Kernel>(
             bx[i] = 0.0;
             bz[i] = 0.0;
         }
-        let f = bulk::gather_targets(isa, k, &src, &mut bx[t0..t1], &mut bz[t0..t1], t0, &mut s.blk);
+        let f = bulk::gather_targets(
+            isa,
+            k,
+            &src,
+            &mut bx[t0..t1],
+            &mut bz[t0..t1],
+            t0,
+            &mut s.blk,
+        );
         if check {
             folds.push(f);
         }
@@ -641,7 +685,11 @@ mod tests {
         }
     }
 
-    fn scenario(lattice: serde_json::Value, rule: serde_json::Value, extra: serde_json::Value) -> Valid {
+    fn scenario(
+        lattice: serde_json::Value,
+        rule: serde_json::Value,
+        extra: serde_json::Value,
+    ) -> Valid {
         let mut v = json!({
             "name": "blocked",
             "lattice": lattice,
@@ -737,10 +785,32 @@ mod tests {
             let (sweep, blocked, _) = both(&sc, SMALL);
             assert_eq!(sweep, blocked, "tension {tension}");
             if tension == "allow" {
-                assert!(sweep.contains("tensile_contacts: ") && !sweep.contains("tensile_contacts: 0"));
+                assert!(
+                    sweep.contains("tensile_contacts: ") && !sweep.contains("tensile_contacts: 0")
+                );
             } else {
                 assert!(sweep.starts_with("Err("), "{sweep}");
             }
+        }
+    }
+
+    #[test]
+    fn undone_blocks_leave_no_trace() {
+        // every block is undone after its tiles ran (as when a layer pulls): the layers then run
+        // one by one, and the observer (the default field sample, some of whose layers start a
+        // block) sees each layer once
+        for sides in ["periodic", "walls"] {
+            let sc = scenario(
+                slab(1003, 70, sides),
+                three(),
+                json!({"output": {"profiles": [30]}}),
+            );
+            FAIL.with(|f| f.set(true));
+            let (sweep, blocked, kept) = both(&sc, SMALL);
+            FAIL.with(|f| f.set(false));
+            assert_eq!(sweep, blocked, "{sides}");
+            assert_eq!(kept, 0);
+            assert!(sweep.contains("field: Some"), "{sweep}");
         }
     }
 

@@ -109,3 +109,80 @@ pub(super) fn zeroed(n: usize) -> Result<Vec<f64>, super::PropagationError> {
     v.resize(n, 0.0);
     Ok(v)
 }
+
+/// Row buffers and kernels kept from one run for the next: an ensemble worker's realisations
+/// reuse them instead of allocating and zero-filling fresh pages each time. A buffer taken back
+/// is zeroed (`cur`) or marked as wholly stale (`next`: the bulk overwrites it without reading),
+/// so a run from the pool gives the bits of a run from fresh buffers.
+#[derive(Default)]
+pub(crate) struct EnginePool {
+    bufs: Vec<Buf>,
+    rows: Vec<Vec<f64>>,
+    kernels: Option<Box<dyn std::any::Any + Send>>,
+}
+
+impl EnginePool {
+    /// A buffer of at least `cap` sites, logically zero: all zero (`zero`, for the forces read
+    /// first) or all stale (the forces written first).
+    pub(super) fn take(&mut self, cap: usize, zero: bool) -> Result<Buf, super::PropagationError> {
+        let Some(mut b) = self.bufs.pop() else {
+            return Buf::new(cap);
+        };
+        if b.fx.len() < cap {
+            let grow = |v: &mut Vec<f64>| {
+                v.try_reserve_exact(cap - v.len())
+                    .map_err(|_| super::PropagationError::OutOfMemory {
+                        what: "the engine's row buffers",
+                        bytes: cap.saturating_mul(8),
+                    })
+                    .map(|()| v.resize(cap, 0.0))
+            };
+            grow(&mut b.fx)?;
+            grow(&mut b.fz)?;
+        }
+        if zero {
+            b.fx.fill(0.0);
+            b.fz.fill(0.0);
+            b.dirty = (0, 0);
+            b.fx_zero = true;
+        } else {
+            // whatever it holds may be non-zero: the first `clear` makes it all stale (`fx_zero`
+            // describes the contents, which do not change)
+            b.dirty = (0, b.fx.len());
+        }
+        b.stale = (0, 0);
+        Ok(b)
+    }
+
+    /// `n` zeros (Trollope's per-grain row forces).
+    pub(super) fn take_row(&mut self, n: usize) -> Result<Vec<f64>, super::PropagationError> {
+        match self.rows.pop() {
+            Some(mut v) if v.len() >= n => {
+                v.truncate(n);
+                v.fill(0.0);
+                Ok(v)
+            }
+            _ => zeroed(n),
+        }
+    }
+
+    /// Keep a run's buffers.
+    pub(super) fn put(&mut self, bufs: impl IntoIterator<Item = Buf>, rows: Vec<Vec<f64>>) {
+        self.bufs.extend(bufs);
+        self.rows.extend(rows);
+    }
+
+    /// The kernels a run of the same rule left (their per-grain arrays already allocated; every
+    /// coefficient a kernel reads is drawn again in `Kernel::begin_layer`), if of type `K`.
+    pub(super) fn take_kernels<K: crate::rules::Kernel>(&mut self) -> Option<[K; 2]> {
+        self.kernels
+            .take()
+            .and_then(|b| b.downcast::<[K; 2]>().ok())
+            .map(|b| *b)
+    }
+
+    /// Keep a run's kernels.
+    pub(super) fn put_kernels<K: crate::rules::Kernel>(&mut self, k: [K; 2]) {
+        self.kernels = Some(Box::new(k));
+    }
+}

@@ -19,7 +19,7 @@
 //! | `dispatch.rs` | from a scenario to a monomorphised engine: the rule registry hands its kernels to a visitor |
 //! | `step.rs` | the `Engine`: its state and the layer loop (stepping one part of a layer) |
 //! | `blocked.rs` | temporal blocking of wide rows: tiles of columns taken through several layers in L2 |
-//! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing |
+//! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing; `EnginePool`: buffers and kernels kept from run to run (ensemble workers) |
 //! | `bulk.rs` | the hot loop: the gather-form bulk of a row, and the vectorised contact folds |
 //! | `boundary.rs` | deposits beyond a row's ends: walls, centreline, periodic wrap |
 //! | `loads.rs` | point loads and overload placed on grains, a grain's own load |
@@ -48,6 +48,7 @@ mod step;
 
 pub use crate::arch::Isa;
 pub use crate::lattice::Domain;
+pub(crate) use buffers::EnginePool;
 pub use bulk::PARALLEL_MIN_WIDTH;
 pub use error::PropagationError;
 pub use loads::force_unit;
@@ -89,6 +90,21 @@ pub fn propagate_without_field<K: Kernel>(
 ) -> Result<Outcome, PropagationError> {
     let engine = Engine::<K, FieldAccumulator>::new(domain, sc, kernels)?;
     Ok(engine.run(rng)?.0)
+}
+
+/// [`propagate_without_field`] with the row buffers and the kernels of the previous run in
+/// `pool` (an ensemble worker's: same scenario, same rule), which keeps this run's for the next.
+/// Same bits as a run from fresh buffers.
+pub(crate) fn propagate_pooled<K: Kernel>(
+    domain: &Domain,
+    sc: &Valid,
+    kernels: [K; 2],
+    rng: Option<&mut BlockRng>,
+    pool: &mut EnginePool,
+) -> Result<Outcome, PropagationError> {
+    let kernels = pool.take_kernels::<K>().unwrap_or(kernels);
+    let engine = Engine::<K, FieldAccumulator>::new_in(domain, sc, kernels, pool)?;
+    Ok(engine.run_in(rng, pool)?.0)
 }
 
 /// Check that every point load falls on the lattice (what [`propagate`] would refuse), without

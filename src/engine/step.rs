@@ -3,7 +3,7 @@
 //! code). Trollope's row forces, the checks, the loads and the observer are in their own files.
 
 use super::boundary::{balance_centre, walls_out, Sink};
-use super::buffers::Buf;
+use super::buffers::{Buf, EnginePool};
 use super::bulk::{self, Smallest, Sources};
 use super::error::PropagationError;
 
@@ -82,6 +82,8 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) blocking: Option<super::blocked::BlockSizes>,
     /// No block starts before this layer (set after a block fell back to layer by layer).
     pub(super) block_backoff: usize,
+    /// A layer the observer has seen already (the first layer of a block that fell back).
+    pub(super) observed: Option<usize>,
     /// The tiles' scratch of the blocked path, kept across blocks.
     pub(super) block_scratch: Option<super::blocked::TileScratch>,
 }
@@ -93,6 +95,16 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         d: &'a Domain,
         sc: &Valid,
         kernels: [K; 2],
+    ) -> Result<Self, PropagationError> {
+        Self::new_in(d, sc, kernels, &mut EnginePool::default())
+    }
+
+    /// [`Engine::new`] with the row buffers taken from `pool` (see [`EnginePool`]).
+    pub(super) fn new_in(
+        d: &'a Domain,
+        sc: &Valid,
+        kernels: [K; 2],
+        pool: &mut EnginePool,
     ) -> Result<Self, PropagationError> {
         let l = d.layers;
         let cap = d
@@ -135,12 +147,16 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             profile_layers,
             row_layers,
             row_r: (0..np)
-                .map(|_| super::buffers::zeroed(row_cap))
+                .map(|_| pool.take_row(row_cap))
                 .collect::<Result<_, _>>()?,
             recording: false,
             store_r: false,
-            cur: (0..np).map(|_| Buf::new(cap)).collect::<Result<_, _>>()?,
-            next: (0..np).map(|_| Buf::new(cap)).collect::<Result<_, _>>()?,
+            cur: (0..np)
+                .map(|_| pool.take(cap, true))
+                .collect::<Result<_, _>>()?,
+            next: (0..np)
+                .map(|_| pool.take(cap, false))
+                .collect::<Result<_, _>>()?,
             walls: vec![[ForceSum::default(); 2]; np],
             total: ForceSum::default(),
             row_balance: RowBalance::default(),
@@ -161,6 +177,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
                 .then(super::blocked::BlockSizes::default),
             block_backoff: 0,
             block_scratch: None,
+            observed: None,
         })
     }
 
@@ -179,7 +196,34 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     /// Run every layer; the outcome (without a field) and the observer, to be finished by the
     /// caller.
     pub(super) fn run(
+        self,
+        rng: Option<&mut BlockRng>,
+    ) -> Result<(Outcome, Option<O>), PropagationError> {
+        self.run_in(rng, &mut EnginePool::default())
+    }
+
+    /// [`Engine::run`], then the row buffers and the kernels go to `pool` for the next run.
+    pub(super) fn run_in(
         mut self,
+        rng: Option<&mut BlockRng>,
+        pool: &mut EnginePool,
+    ) -> Result<(Outcome, Option<O>), PropagationError> {
+        let r = self.steps(rng);
+        let Engine {
+            kernels,
+            cur,
+            next,
+            row_r,
+            ..
+        } = self;
+        pool.put(cur.into_iter().chain(next), row_r);
+        pool.put_kernels(kernels);
+        r
+    }
+
+    /// The layer loop of [`Engine::run`].
+    fn steps(
+        &mut self,
         mut rng: Option<&mut BlockRng>,
     ) -> Result<(Outcome, Option<O>), PropagationError> {
         let d = self.d;
@@ -206,7 +250,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
                         continue;
                     }
                     // a layer of the block pulled or was not finite: the same layers one by one
-                    self.block_backoff = n + 4 * t;
+                    self.block_backoff = n + super::blocked::backoff(t);
                 }
             }
             let mut out = (&mut profiles, &mut row_forces, &mut load_cursor);
@@ -326,7 +370,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 
     /// The outcome after the last layer (`rows`: the base), checked for NaN and infinity.
     fn finish(
-        mut self,
+        &mut self,
         rows: &[Row],
         profiles: Vec<Profile>,
         row_forces: Vec<RowForces>,
@@ -586,6 +630,9 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 
     /// Hand the incident forces of layer `n` to the observer, if it wants that layer.
     pub(super) fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
+        if self.observed.take_if(|m| *m == n).is_some() {
+            return;
+        }
         let Some(mut field) = self.observer.take() else {
             return;
         };

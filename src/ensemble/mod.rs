@@ -30,7 +30,7 @@ pub use exact::{Exact, MomentScales, Scales};
 pub use outcome::{finish, mean_force, EnsembleOutcome};
 pub use sums::{EnsembleSums, HistogramCounts, ProfileSums};
 
-use crate::engine::{Outcome, PropagationError};
+use crate::engine::{EnginePool, Outcome, PropagationError};
 use crate::io::WriteError;
 use crate::lattice::Domain;
 use crate::rules::NoisyPlan;
@@ -117,29 +117,62 @@ pub trait Progress {
 /// No progress reports.
 impl Progress for () {}
 
-/// What every realisation of a scenario shares: the scenario actually propagated, its domain,
-/// the prepared noisy kernels, realisation 0 (the site grids and the total load are the same in
-/// every realisation) and the empty sums of that layout.
-struct Setup {
+/// What every realisation of a scenario shares: the scenario actually propagated, its domain and
+/// the prepared noisy kernels.
+struct Prepared {
     rec_sc: Valid,
     domain: Domain,
     plan: NoisyPlan,
+}
+
+/// What the sums need from realisation 0 (the site grids and the total load are the same in
+/// every realisation): the empty sums of that layout and the recorder.
+struct Setup {
     probe: Outcome,
     empty: EnsembleSums,
     recorder: Recorder,
 }
 
 /// Prepare the realisations of `sc`.
-fn setup(sc: &Valid) -> Result<Setup, EnsembleError> {
+fn prepare(sc: &Valid) -> Result<Prepared, EnsembleError> {
     let rec_sc = recording_scenario(sc);
     let domain = Domain::new(&rec_sc);
     let plan = noisy_plan(sc)?;
-    // A probe realisation fixes the site grids and the total load (both deterministic).
-    let probe =
-        realisation(&rec_sc, &domain, &plan, 0).map_err(|e| EnsembleError::Realisation {
+    Ok(Prepared {
+        rec_sc,
+        domain,
+        plan,
+    })
+}
+
+/// Realisation 0 of `sc` (run by [`run`], and kept for [`finish`] in the same process: a pure
+/// function of the scenario, so the memo changes nothing but the time).
+fn probe(sc: &Valid, p: &Prepared, pool: &mut EnginePool) -> Result<Outcome, EnsembleError> {
+    let key = sc.to_value().to_string();
+    if let Some((k, o)) = PROBE.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+        if *k == key {
+            return Ok(o.clone());
+        }
+    }
+    let o = realisation(&p.rec_sc, &p.domain, &p.plan, 0, pool).map_err(|e| {
+        EnsembleError::Realisation {
             index: 0,
             source: e,
-        })?;
+        }
+    })?;
+    remember_probe(sc, &o);
+    Ok(o)
+}
+
+/// The last probe: the scenario (as JSON text) and its realisation 0.
+static PROBE: std::sync::Mutex<Option<(String, Outcome)>> = std::sync::Mutex::new(None);
+
+fn remember_probe(sc: &Valid, o: &Outcome) {
+    *PROBE.lock().unwrap_or_else(|e| e.into_inner()) = Some((sc.to_value().to_string(), o.clone()));
+}
+
+/// The layout of the sums, from realisation 0.
+fn setup(sc: &Valid, probe: Outcome) -> Result<Setup, EnsembleError> {
     let total = probe.total_load.fx.hypot(probe.total_load.fz);
     let scales = Scales::new(total, sc.samples);
     let layers = recorded_layers(sc);
@@ -176,12 +209,27 @@ fn setup(sc: &Valid) -> Result<Setup, EnsembleError> {
     };
     Ok(Setup {
         empty: EnsembleSums::empty(sc, scales, &sites, moment_scales),
-        rec_sc,
-        domain,
-        plan,
         probe,
         recorder,
     })
+}
+
+/// Realisation 0 and the layout of the sums (for [`finish`] and [`merge`]).
+fn setup_of(sc: &Valid) -> Result<Setup, EnsembleError> {
+    let p = prepare(sc)?;
+    let o = probe(sc, &p, &mut EnginePool::default())?;
+    setup(sc, o)
+}
+
+/// `f` over `ix`, in order (on `pool`'s threads with the `parallel` feature).
+#[cfg(feature = "parallel")]
+fn map_indices<T: Send>(
+    pool: &rayon::ThreadPool,
+    ix: &[u64],
+    f: &(dyn Fn(u64) -> T + Sync),
+) -> Vec<T> {
+    use rayon::prelude::*;
+    pool.install(|| ix.par_iter().map(|&i| f(i)).collect())
 }
 
 /// Run realisations `start..end` (all of them unless sharded), continuing `resume` if given.
@@ -194,24 +242,88 @@ pub fn run(
 }
 
 /// [`run`], telling `progress` how far it has come.
+///
+/// Each worker thread keeps its row buffers and kernels from one realisation to the next
+/// ([`EnginePool`]); realisation `i` still draws from `(seed, i)` alone, and the sums are exact
+/// integers added in index order, so the result is bit-identical for any thread count.
+/// Realisation 0 (the probe, which fixes the layout of the sums) runs alongside the first
+/// realisations of the run, one per thread.
 pub fn run_with_progress(
     sc: &Valid,
     opts: &EnsembleOptions,
     resume: Option<Partial>,
     progress: &dyn Progress,
 ) -> Result<Partial, EnsembleError> {
-    let Setup {
-        rec_sc,
-        domain,
-        plan,
-        probe,
-        empty,
-        recorder,
-    } = setup(sc)?;
+    let prepared = prepare(sc)?;
     let (start, end) = match opts.shard {
         Some((k, n)) => shard_range(sc.samples, k, n),
         None => (0, sc.samples),
     };
+    let threads = if opts.threads == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        opts.threads
+    };
+    #[cfg(feature = "parallel")]
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|_| EnsembleError::Threads(threads))?;
+    // one pool of buffers per worker thread (the calling thread uses the first)
+    let pools: Vec<std::sync::Mutex<EnginePool>> = (0..threads.max(1))
+        .map(|_| std::sync::Mutex::new(EnginePool::default()))
+        .collect();
+    let realise = |i: u64| -> Result<Outcome, EnsembleError> {
+        #[cfg(feature = "parallel")]
+        let slot = rayon::current_thread_index().unwrap_or(0) % pools.len();
+        #[cfg(not(feature = "parallel"))]
+        let slot = 0;
+        let mut p = pools[slot].lock().unwrap_or_else(|e| e.into_inner());
+        let Prepared {
+            rec_sc,
+            domain,
+            plan,
+        } = &prepared;
+        realisation(rec_sc, domain, plan, i, &mut p).map_err(|e| EnsembleError::Realisation {
+            index: i,
+            source: e,
+        })
+    };
+    // the first wave: the probe (realisation 0) and the first realisations of the run, one per
+    // thread
+    let first_todo = resume.as_ref().map_or(start, |p| p.done);
+    let wave: Vec<u64> = std::iter::once(0)
+        .chain((first_todo..end).filter(|&i| i != 0))
+        .take(threads.max(1))
+        .collect();
+    #[cfg(feature = "parallel")]
+    let mut outs = map_indices(&pool, &wave, &realise).into_iter();
+    #[cfg(not(feature = "parallel"))]
+    let mut outs = wave
+        .iter()
+        .map(|&i| realise(i))
+        .collect::<Vec<_>>()
+        .into_iter();
+    let probe = match outs.next() {
+        Some(o) => o?,
+        None => realise(0)?,
+    };
+    remember_probe(sc, &probe);
+    // realisations of the first wave waiting for their batch (a failed one runs again there,
+    // so its error comes in index order)
+    let mut ready: Vec<(u64, Outcome)> = wave
+        .iter()
+        .copied()
+        .skip(1)
+        .zip(outs)
+        .filter_map(|(i, o)| o.ok().map(|o| (i, o)))
+        .collect();
+    ready.push((0, probe.clone()));
+    let Setup {
+        empty, recorder, ..
+    } = setup(sc, probe)?;
     let mut partial = match resume {
         Some(p) => {
             p.check_fits(&empty, sc.samples)?;
@@ -229,18 +341,6 @@ pub fn run_with_progress(
             sums_sha256: String::new(),
         },
     };
-    let threads = if opts.threads == 0 {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    } else {
-        opts.threads
-    };
-    #[cfg(feature = "parallel")]
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|_| EnsembleError::Threads(threads))?;
     progress.start(partial.end - partial.start, partial.done - partial.start);
     let mut last_checkpoint = Instant::now();
     let batch = (8 * threads).max(8) as u64;
@@ -248,28 +348,21 @@ pub fn run_with_progress(
         let lo = partial.done;
         let hi = (lo + batch).min(partial.end);
         let one = |i: u64| -> Result<Contribution, EnsembleError> {
-            if i == 0 {
-                // the probe was realisation 0
-                return recorder.contribution(0, &probe);
+            if let Some((_, o)) = ready.iter().find(|(j, _)| *j == i) {
+                return recorder.contribution(i, o);
             }
-            let o = realisation(&rec_sc, &domain, &plan, i).map_err(|e| {
-                EnsembleError::Realisation {
-                    index: i,
-                    source: e,
-                }
-            })?;
-            recorder.contribution(i, &o)
+            recorder.contribution(i, &realise(i)?)
         };
+        let ix: Vec<u64> = (lo..hi).collect();
         #[cfg(feature = "parallel")]
-        let contributions: Vec<Result<Contribution, EnsembleError>> = pool.install(|| {
-            use rayon::prelude::*;
-            (lo..hi).into_par_iter().map(one).collect()
-        });
+        let contributions = map_indices(&pool, &ix, &one);
         #[cfg(not(feature = "parallel"))]
-        let contributions: Vec<Result<Contribution, EnsembleError>> = (lo..hi).map(one).collect();
+        let contributions: Vec<Result<Contribution, EnsembleError>> =
+            ix.iter().map(|&i| one(i)).collect();
         for c in contributions {
             partial.sums.add(&c?);
         }
+        ready.retain(|(j, _)| *j >= hi);
         partial.done = hi;
         progress.advance(hi - partial.start);
         if let Some((dir, every)) = &opts.checkpoint {

@@ -34,7 +34,7 @@ pub fn finish(sc: &Valid, p: &Partial) -> Result<EnsembleOutcome, EnsembleError>
         probe: mut o,
         empty,
         ..
-    } = super::setup(sc)?;
+    } = super::setup_of(sc)?;
     p.check_fits(&empty, sc.samples)?;
     let n = p.sums.count;
     if n == 0 {
