@@ -3,7 +3,7 @@
 //! code). Trollope's row forces, the checks, the loads and the observer are in their own files.
 
 use super::boundary::{balance_centre, walls_out, Sink};
-use super::buffers::Buf;
+use super::buffers::{Buf, EnginePool};
 use super::bulk::{self, Smallest, Sources};
 use super::error::PropagationError;
 
@@ -77,6 +77,15 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) fused: Vec<Option<(usize, usize, Smallest)>>,
     /// Whether the last layer checked had pulling contacts (then the bulk counts them too).
     pub(super) tensile: bool,
+    /// Temporal blocking of wide rows (`blocked.rs`): its sizes, or `None` where it does not
+    /// apply (noisy and row-force rules, several parts).
+    pub(super) blocking: Option<super::blocked::BlockSizes>,
+    /// No block starts before this layer (set after a block fell back to layer by layer).
+    pub(super) block_backoff: usize,
+    /// A layer the observer has seen already (the first layer of a block that fell back).
+    pub(super) observed: Option<usize>,
+    /// The tiles' scratch of the blocked path, kept across blocks.
+    pub(super) block_scratch: Option<super::blocked::TileScratch>,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -86,6 +95,16 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         d: &'a Domain,
         sc: &Valid,
         kernels: [K; 2],
+    ) -> Result<Self, PropagationError> {
+        Self::new_in(d, sc, kernels, &mut EnginePool::default())
+    }
+
+    /// [`Engine::new`] with the row buffers taken from `pool` (see [`EnginePool`]).
+    pub(super) fn new_in(
+        d: &'a Domain,
+        sc: &Valid,
+        kernels: [K; 2],
+        pool: &mut EnginePool,
     ) -> Result<Self, PropagationError> {
         let l = d.layers;
         let cap = d
@@ -128,12 +147,16 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             profile_layers,
             row_layers,
             row_r: (0..np)
-                .map(|_| super::buffers::zeroed(row_cap))
+                .map(|_| pool.take_row(row_cap))
                 .collect::<Result<_, _>>()?,
             recording: false,
             store_r: false,
-            cur: (0..np).map(|_| Buf::new(cap)).collect::<Result<_, _>>()?,
-            next: (0..np).map(|_| Buf::new(cap)).collect::<Result<_, _>>()?,
+            cur: (0..np)
+                .map(|_| pool.take(cap, true))
+                .collect::<Result<_, _>>()?,
+            next: (0..np)
+                .map(|_| pool.take(cap, false))
+                .collect::<Result<_, _>>()?,
             walls: vec![[ForceSum::default(); 2]; np],
             total: ForceSum::default(),
             row_balance: RowBalance::default(),
@@ -150,6 +173,11 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             scratch: Box::default(),
             fused: vec![None; np],
             tensile: false,
+            blocking: (!K::ROW && !K::ROW_IN_SUM && np == 1 && !d.aliased)
+                .then(super::blocked::BlockSizes::default),
+            block_backoff: 0,
+            block_scratch: None,
+            observed: None,
         })
     }
 
@@ -168,7 +196,34 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     /// Run every layer; the outcome (without a field) and the observer, to be finished by the
     /// caller.
     pub(super) fn run(
+        self,
+        rng: Option<&mut BlockRng>,
+    ) -> Result<(Outcome, Option<O>), PropagationError> {
+        self.run_in(rng, &mut EnginePool::default())
+    }
+
+    /// [`Engine::run`], then the row buffers and the kernels go to `pool` for the next run.
+    pub(super) fn run_in(
         mut self,
+        rng: Option<&mut BlockRng>,
+        pool: &mut EnginePool,
+    ) -> Result<(Outcome, Option<O>), PropagationError> {
+        let r = self.steps(rng);
+        let Engine {
+            kernels,
+            cur,
+            next,
+            row_r,
+            ..
+        } = self;
+        pool.put(cur.into_iter().chain(next), row_r);
+        pool.put_kernels(kernels);
+        r
+    }
+
+    /// The layer loop of [`Engine::run`].
+    fn steps(
+        &mut self,
         mut rng: Option<&mut BlockRng>,
     ) -> Result<(Outcome, Option<O>), PropagationError> {
         let d = self.d;
@@ -180,28 +235,63 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         let start = if self.light_cone { first_load_layer } else { 0 };
         self.record_above(start, &mut profiles, &mut row_forces);
         let mut rows = rows_of(d, start);
-        for n in start..d.layers {
-            let rows_next = rows_of(d, n + 1);
-            let loads = self.loads_of(n, &mut load_cursor);
-            let row_push = self.step_layer(n, &rows, &rows_next, &loads, rng.as_deref_mut())?;
-            if K::ROW {
-                self.finish_rows(n, &rows, &rows_next, &row_push)?;
+        let mut n = start;
+        while n < d.layers {
+            // deterministic wide rows: several layers per L2-sized tile (`blocked.rs`)
+            if rng.is_none() {
+                if let Some(geo) = self.block_plan(n, load_cursor) {
+                    let t = geo.layers();
+                    if self.step_block(n, &geo)? {
+                        n += t;
+                        rows = rows_of(d, n);
+                        if self.profile_layers.binary_search(&n).is_ok() {
+                            profiles.push(self.profile(n, &rows));
+                        }
+                        continue;
+                    }
+                    // a layer of the block pulled or was not finite: the same layers one by one
+                    self.block_backoff = n + super::blocked::backoff(t);
+                }
             }
-            if self.recording {
-                row_forces.push(self.row_forces(n, &rows, &loads, &row_push));
-            }
-            self.observe_layer(n, &rows, &loads);
-            if self.tension != TensionMode::Unchecked {
-                self.diagnose(n, &rows, &loads)?;
-            }
-            balance_centre(self.d, &mut self.next, &rows_next);
-            std::mem::swap(&mut self.cur, &mut self.next);
-            rows = rows_next;
-            if self.profile_layers.binary_search(&(n + 1)).is_ok() {
-                profiles.push(self.profile(n + 1, &rows));
-            }
+            let mut out = (&mut profiles, &mut row_forces, &mut load_cursor);
+            rows = self.layer(n, rows, &mut out, rng.as_deref_mut())?;
+            n += 1;
         }
         self.finish(&rows, profiles, row_forces)
+    }
+
+    /// Step layer `n` (rows `rows`) onto layer `n + 1`: propagation, row forces, the observer,
+    /// the checks; records the outputs asked for; returns the rows of layer `n + 1`.
+    fn layer(
+        &mut self,
+        n: usize,
+        rows: Vec<Row>,
+        (profiles, row_forces, load_cursor): &mut (
+            &mut Vec<Profile>,
+            &mut Vec<RowForces>,
+            &mut usize,
+        ),
+        rng: Option<&mut BlockRng>,
+    ) -> Result<Vec<Row>, PropagationError> {
+        let rows_next = rows_of(self.d, n + 1);
+        let loads = self.loads_of(n, load_cursor);
+        let row_push = self.step_layer(n, &rows, &rows_next, &loads, rng)?;
+        if K::ROW {
+            self.finish_rows(n, &rows, &rows_next, &row_push)?;
+        }
+        if self.recording {
+            row_forces.push(self.row_forces(n, &rows, &loads, &row_push));
+        }
+        self.observe_layer(n, &rows, &loads);
+        if self.tension != TensionMode::Unchecked {
+            self.diagnose(n, &rows, &loads)?;
+        }
+        balance_centre(self.d, &mut self.next, &rows_next);
+        std::mem::swap(&mut self.cur, &mut self.next);
+        if self.profile_layers.binary_search(&(n + 1)).is_ok() {
+            profiles.push(self.profile(n + 1, &rows_next));
+        }
+        Ok(rows_next)
     }
 
     /// Outputs requested above the first layer stepped (`start`: the first load of a response)
@@ -280,7 +370,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 
     /// The outcome after the last layer (`rows`: the base), checked for NaN and infinity.
     fn finish(
-        mut self,
+        &mut self,
         rows: &[Row],
         profiles: Vec<Profile>,
         row_forces: Vec<RowForces>,
@@ -346,7 +436,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// The profile of the forces arriving on layer `n` (in `cur`, rows `rows`).
-    fn profile(&self, n: usize, rows: &[Row]) -> Profile {
+    pub(super) fn profile(&self, n: usize, rows: &[Row]) -> Profile {
         read_profile(self.d, &self.cur, rows, self.unit, n)
     }
 
@@ -458,7 +548,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// The grains `edge` of part `p`'s row, one by one through the boundary code ([`Sink`]).
-    fn step_edges(
+    pub(super) fn step_edges(
         &mut self,
         p: usize,
         n: usize,
@@ -539,7 +629,10 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// Hand the incident forces of layer `n` to the observer, if it wants that layer.
-    fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
+    pub(super) fn observe_layer(&mut self, n: usize, rows: &[Row], loads: &[PlacedLoad]) {
+        if self.observed.take_if(|m| *m == n).is_some() {
+            return;
+        }
         let Some(mut field) = self.observer.take() else {
             return;
         };
@@ -571,6 +664,6 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 }
 
 /// The rows of layer `n`, per part.
-fn rows_of(d: &Domain, n: usize) -> Vec<Row> {
+pub(super) fn rows_of(d: &Domain, n: usize) -> Vec<Row> {
     d.parts.iter().map(|p| p.row(n)).collect()
 }
