@@ -64,6 +64,7 @@ pub mod engine;
 pub mod ensemble;
 pub mod finite;
 pub mod input;
+pub mod interrupt;
 pub mod io;
 pub mod lattice;
 pub mod limits;

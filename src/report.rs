@@ -687,6 +687,12 @@ pub fn write_result(
         .collect())
 }
 
+/// The bytes of result.json for `doc`: what [`write_result_files`] writes, and what a front end
+/// (the Python module's `Result.to_json()`) returns.
+pub fn result_json(doc: &ResultDoc) -> Result<Vec<u8>, serde_json::Error> {
+    serde_json::to_vec_pretty(doc)
+}
+
 /// Write result.json and the CSV tables into the (staging) directory `dir`, result.json last,
 /// and return their paths there. Plain writes: nobody reads a staging directory.
 pub fn write_result_files(dir: &Path, doc: &ResultDoc) -> Result<Vec<PathBuf>, ReportError> {
@@ -705,8 +711,7 @@ pub fn write_result_files(dir: &Path, doc: &ResultDoc) -> Result<Vec<PathBuf>, R
         write_file(&dir.join(FIELD_CSV), f.csv().as_bytes())?;
         written.push(dir.join(FIELD_CSV));
     }
-    let json = serde_json::to_vec_pretty(doc)?;
-    write_file(&dir.join(RESULT), &json)?;
+    write_file(&dir.join(RESULT), &result_json(doc)?)?;
     written.push(dir.join(RESULT));
     Ok(written)
 }

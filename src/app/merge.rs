@@ -5,10 +5,11 @@
 //! hold at least one realisation each and, unless `--partial`, cover `0..samples` exactly.
 //! `--out` may not be one of the shards. The merged result is written as one transaction.
 
-use super::run::{finish, write_claimed};
+use super::run::{finish, write_claimed, Computed};
 use super::{load_scenario, require_noisy, AppError, RunOutput, ScenarioSource};
-use crate::ensemble;
+use crate::ensemble::{self, Partial};
 use crate::io::{Intent, OutputClaim, PARTIAL, RESULT};
+use crate::scenario::Valid;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -76,6 +77,79 @@ fn shard_seconds(dir: &Path) -> Option<f64> {
         .filter(|s| s.is_finite() && *s >= 0.0)
 }
 
+/// A shard's partial result read from `origin`: its scenario valid and noisy, its hashes intact.
+pub fn check_shard(part: &Partial, origin: &str) -> Result<(), AppError> {
+    let sc = load_scenario(ScenarioSource::Recorded {
+        value: &part.scenario,
+        origin,
+    })?;
+    require_noisy(&sc, origin)?;
+    part.verify(origin)?;
+    Ok(())
+}
+
+/// Shards combined in memory: what [`merge_partials`] returns.
+#[derive(Clone, Debug)]
+pub struct Merged {
+    /// The scenario the shards ran.
+    pub scenario: Valid,
+    /// The merged result (means, standard errors, the document), nothing written yet.
+    pub computed: Computed,
+    /// `PARTIAL: ...` and a newline when the shards miss realisations (`allow_partial`), else
+    /// empty.
+    pub note: String,
+}
+
+/// Combine shards' partial results (each already checked, see [`check_shard`]) into one result:
+/// what `merge` does between reading the shards' files and writing, for front ends that hold
+/// the partials in memory (the Python module's `merge`). Shards that do not cover every
+/// realisation are refused unless `allow_partial` (then the result is marked partial).
+/// `seconds` is the shards' propagation time, summed (the result's `timing.seconds`).
+pub fn merge_partials(
+    parts: &[Partial],
+    allow_partial: bool,
+    seconds: f64,
+) -> Result<Merged, AppError> {
+    let merged = ensemble::merge_ranges(parts)?;
+    let origin = "merged partial results";
+    let sc = load_scenario(ScenarioSource::Recorded {
+        value: &merged.scenario,
+        origin,
+    })?;
+    require_noisy(&sc, origin)?;
+    // run's checks; the shards' cost was admitted when they ran, the machine's memory is checked
+    super::preflight(&sc)?.admit(true)?;
+    let covered = merged.covered();
+    let gaps = missing(&covered, sc.samples);
+    if !gaps.is_empty() && !allow_partial {
+        return Err(AppError::Incomplete {
+            covered: ranges_text(&covered),
+            missing: ranges_text(&gaps),
+            samples: sc.samples,
+        });
+    }
+    let mut c = finish(&sc, merged, seconds, 0)?;
+    let note = if gaps.is_empty() {
+        String::new()
+    } else {
+        if let Some(e) = c.doc.ensemble.as_mut() {
+            e.partial_ranges = Some(covered.iter().map(|&(a, b)| [a, b]).collect());
+        }
+        format!(
+            "PARTIAL: {} of {} realisations (covered {}, missing {})\n",
+            c.doc.samples,
+            sc.samples,
+            ranges_text(&covered),
+            ranges_text(&gaps)
+        )
+    };
+    Ok(Merged {
+        scenario: sc,
+        computed: c,
+        note,
+    })
+}
+
 /// Read every shard's partial.json, check they fit together and their scenario, and write the
 /// merged result (means, standard errors, pictures) into `opts.out`.
 pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
@@ -92,55 +166,21 @@ pub fn merge(opts: &MergeOptions) -> Result<RunOutput, AppError> {
         }
         let path = d.join(PARTIAL);
         let part = ensemble::read_partial(&path)?;
-        let origin = path.display().to_string();
-        let sc = load_scenario(ScenarioSource::Recorded {
-            value: &part.scenario,
-            origin: &origin,
-        })?;
-        require_noisy(&sc, &origin)?;
-        part.verify(&origin)?;
+        check_shard(&part, &path.display().to_string())?;
         parts.push(part);
     }
-    let merged = ensemble::merge_ranges(&parts)?;
-    let origin = "merged partial results";
-    let sc = load_scenario(ScenarioSource::Recorded {
-        value: &merged.scenario,
-        origin,
-    })?;
-    require_noisy(&sc, origin)?;
-    // run's checks; the shards' cost was admitted when they ran, the machine's memory is checked
-    super::preflight(&sc)?.admit(true)?;
-    let covered = merged.covered();
-    let gaps = missing(&covered, sc.samples);
-    if !gaps.is_empty() && !opts.partial {
-        return Err(AppError::Incomplete {
-            covered: ranges_text(&covered),
-            missing: ranges_text(&gaps),
-            samples: sc.samples,
-        });
-    }
+    // the result's timing is the shards' propagation time, summed (their runs' own records)
+    let Merged {
+        scenario: sc,
+        computed: c,
+        note,
+    } = merge_partials(&parts, opts.partial, shard_secs)?;
     let claim = OutputClaim::acquire(
         &opts.out,
         Intent::Merge {
             overwrite: opts.overwrite,
         },
     )?;
-    // the result's timing is the shards' propagation time, summed (their runs' own records)
-    let mut c = finish(&sc, merged, shard_secs, 0)?;
-    let note = if gaps.is_empty() {
-        String::new()
-    } else {
-        if let Some(e) = c.doc.ensemble.as_mut() {
-            e.partial_ranges = Some(covered.iter().map(|&(a, b)| [a, b]).collect());
-        }
-        format!(
-            "PARTIAL: {} of {} realisations (covered {}, missing {})\n",
-            c.doc.samples,
-            sc.samples,
-            ranges_text(&covered),
-            ranges_text(&gaps)
-        )
-    };
     let mut out = write_claimed(&sc, &claim, c, !opts.no_plots)?;
     let unknown = if untimed > 0 {
         format!(" ({untimed} without a readable result.json: their time is not counted)")

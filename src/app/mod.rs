@@ -17,10 +17,11 @@ pub mod sweep;
 
 pub use crate::ensemble::Progress;
 pub use inspect::{rules, theory, theory_summary, validate, ValidateOutput};
-pub use merge::{merge, MergeOptions};
+pub use merge::{check_shard, merge, merge_partials, MergeOptions, Merged};
 pub use preflight::{preflight, Preflight};
 pub use progress::TerminalBar;
-pub use run::{compute, finish, resume, run, write, write_claimed, ComputeOptions, Computed};
+pub use run::{check_shard_request, compute, finish, resume, run, write, write_claimed};
+pub use run::{ComputeOptions, Computed};
 pub use run::{ResumeOptions, RunOptions, RunOutput};
 pub use sweep::{sweep, SweepError, SweepOptions, SweepOutput};
 

@@ -258,6 +258,23 @@ fn files_line(files: &[PathBuf]) -> String {
     format!("files ({}): {}\n", names.len(), shown.join(", "))
 }
 
+/// `--shard K/N` for this scenario: refused for a deterministic rule, and when shard K holds no
+/// realisations.
+pub fn check_shard_request(sc: &Valid, k: u64, n: u64) -> Result<(), AppError> {
+    if !sc.rule.is_noisy() {
+        return Err(AppError::ShardDeterministic);
+    }
+    let (lo, hi) = ensemble::shard_range(sc.samples, k, n);
+    if lo == hi {
+        return Err(AppError::EmptyShard {
+            k,
+            n,
+            samples: sc.samples,
+        });
+    }
+    Ok(())
+}
+
 /// `forcelattice run SCENARIO`: load and check the scenario, run it, write the results.
 pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppError> {
     let sc = load_scenario(ScenarioSource::File {
@@ -269,18 +286,8 @@ pub fn run(opts: &RunOptions, progress: &dyn Progress) -> Result<RunOutput, AppE
         .out
         .clone()
         .unwrap_or_else(|| default_dir_for(&sc, Some(&opts.scenario), &opts.overrides));
-    if opts.shard.is_some() && !sc.rule.is_noisy() {
-        return Err(AppError::ShardDeterministic);
-    }
     if let Some((k, n)) = opts.shard {
-        let (lo, hi) = ensemble::shard_range(sc.samples, k, n);
-        if lo == hi {
-            return Err(AppError::EmptyShard {
-                k,
-                n,
-                samples: sc.samples,
-            });
-        }
+        check_shard_request(&sc, k, n)?;
     }
     let claim = OutputClaim::acquire(
         &dir,

@@ -21,6 +21,12 @@ pub enum PropagationError {
     /// The requested stress field cannot be recorded.
     #[error(transparent)]
     Field(#[from] FieldError),
+    /// The front end asked the run to stop ([`crate::interrupt`]: Ctrl-C in Python).
+    #[error("interrupted at layer {layer}: the run was stopped before it finished")]
+    Interrupted {
+        /// The layer about to be stepped.
+        layer: usize,
+    },
     /// A noisy rule was given to the deterministic engine.
     #[error("rule parameters drawn per grain need the ensemble engine (forcelattice::ensemble); propagate() runs fixed rules only")]
     NoisyRule,

@@ -181,6 +181,10 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         self.record_above(start, &mut profiles, &mut row_forces);
         let mut rows = rows_of(d, start);
         for n in start..d.layers {
+            // a front end's stop flag (Ctrl-C in Python), polled every 32 layers
+            if n % 32 == 0 && crate::interrupt::requested() {
+                return Err(PropagationError::Interrupted { layer: n });
+            }
             let rows_next = rows_of(d, n + 1);
             let loads = self.loads_of(n, &mut load_cursor);
             let row_push = self.step_layer(n, &rows, &rows_next, &loads, rng.as_deref_mut())?;

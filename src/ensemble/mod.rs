@@ -86,6 +86,16 @@ pub enum EnsembleError {
     /// The thread pool could not be built.
     #[error("cannot start {0} threads")]
     Threads(usize),
+    /// The front end asked the run to stop ([`crate::interrupt`]: Ctrl-C in Python).
+    #[error(
+        "interrupted after {done} of {total} realisations: the run was stopped before it finished"
+    )]
+    Interrupted {
+        /// Realisations accumulated when it stopped.
+        done: u64,
+        /// Realisations of the run.
+        total: u64,
+    },
 }
 
 /// How to run an ensemble.
@@ -272,6 +282,12 @@ pub fn run_with_progress(
         }
         partial.done = hi;
         progress.advance(hi - partial.start);
+        if partial.done < partial.end && crate::interrupt::requested() {
+            return Err(EnsembleError::Interrupted {
+                done: partial.done - partial.start,
+                total: partial.end - partial.start,
+            });
+        }
         if let Some((dir, every)) = &opts.checkpoint {
             if partial.done < partial.end && last_checkpoint.elapsed() >= *every {
                 write_checkpoint(dir, &partial)?;
