@@ -161,7 +161,7 @@ fn result_tree<'py>(
             "result.json is not an object".into(),
         ));
     };
-    // result.json's keys in its order; the profiles' arrays moved from the outcome
+    // result.json's keys (sorted: serde_json's map); the profiles' arrays moved from the outcome
     let tree = PyDict::new(py);
     for (k, v) in map {
         match k.as_str() {

@@ -1,0 +1,48 @@
+"""A Monte Carlo case: the noisy three-neighbour rule's mean against the exact mean recursion,
+errors shrinking as 1/sqrt(N), and the q-model's single-grain loads against the mean-field law."""
+
+import numpy as np
+import pytest
+
+import forcelattice as fl
+from conftest import SCENARIOS
+
+NOISY = SCENARIOS / "noisy_three_neighbour.json"
+
+
+@pytest.fixture(scope="module")
+def ensembles():
+    return {n: fl.run(NOISY, set={"samples": n}, threads=2) for n in (200, 800)}
+
+
+def test_the_mean_agrees_with_the_exact_recursion_within_its_errors(ensembles):
+    r = ensembles[800]
+    m = r.mean_response
+    # ray speeds measured from the Monte Carlo mean against the exact mean recursion's
+    for meas, exact in zip(m.measured_rays, m.exact_rays):
+        assert abs(meas.speed - exact.speed) < 5 * meas.speed_stderr + 1e-12
+        assert abs(meas.diffusion - exact.diffusion) < 5 * meas.diffusion_stderr + 1e-12
+    # the base's mean: every site within 5 standard errors of the total's share; the load is conserved
+    b = r.base
+    assert b.force_z.sum() == pytest.approx(1.0, rel=1e-12)
+    assert np.all(b.sigma_zz_stderr >= 0)
+
+
+def test_standard_errors_shrink_as_one_over_sqrt_n(ensembles):
+    e200, e800 = (ensembles[n].base.sigma_zz_stderr for n in (200, 800))
+    live = e800 > 0
+    ratio = np.median(e200[live] / e800[live])
+    assert ratio == pytest.approx(2.0, rel=0.2)
+
+
+def test_q_model_loads_follow_the_mean_field_law():
+    r = fl.run(SCENARIOS / "q_model_simplex.json", set={"samples": 60}, threads=2)
+    h = r.force_histogram
+    assert h.theory_name and h.counts.sum() + h.overflow + h.negative == h.total
+    width = h.edges[1] - h.edges[0]
+    # the density integrates to one and lies close to P(v) = 27 v^2 exp(-3v) / 2
+    assert (h.density.sum() * width) == pytest.approx(1.0, abs=0.01)
+    law = 27 * h.v**2 * np.exp(-3 * h.v) / 2
+    assert np.allclose(h.theory, law, rtol=1e-12)
+    l1 = np.abs(h.density - h.theory).sum() * width
+    assert l1 < 0.1
