@@ -56,4 +56,67 @@ mod tests {
         });
         assert!(!requested());
     }
+
+    fn scenario(text: &str) -> crate::scenario::Valid {
+        crate::scenario::Scenario::from_json_str(text)
+            .unwrap()
+            .validate()
+            .unwrap()
+    }
+
+    #[test]
+    fn a_set_flag_stops_a_propagation_which_runs_again_without_it() {
+        let sc = scenario(
+            r#"{"lattice": {"kind": "slab", "width": 31, "layers": 100},
+                "rule": {"kind": "symmetric", "theta_deg": 30}}"#,
+        );
+        let flag = Arc::new(AtomicBool::new(true));
+        let e = stoppable(flag, || crate::engine::propagate(&sc)).unwrap_err();
+        assert!(
+            matches!(e, crate::engine::PropagationError::Interrupted { layer: 0 }),
+            "{e}"
+        );
+        assert!(crate::engine::propagate(&sc).is_ok());
+    }
+
+    /// Sets the flag when the ensemble reports its first batch.
+    struct StopAfterFirstBatch(Arc<AtomicBool>);
+
+    impl crate::ensemble::Progress for StopAfterFirstBatch {
+        fn advance(&self, _done: u64) {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+
+    #[test]
+    fn an_ensemble_stops_after_the_batch_in_which_the_flag_was_set() {
+        let sc = scenario(
+            r#"{"lattice": {"kind": "slab", "width": 21, "layers": 10},
+                "rule": {"kind": "three_neighbour", "theta_deg": 45, "alpha": {"uniform": [0, 2]}},
+                "load": {"grain_weight": 0, "point_loads": [{"x": 0, "layer": 0, "fz": 1}]},
+                "seed": 3, "samples": 100}"#,
+        );
+        let opts = crate::ensemble::EnsembleOptions {
+            threads: 1,
+            shard: None,
+            checkpoint: None,
+        };
+        let flag = Arc::new(AtomicBool::new(false));
+        let progress = StopAfterFirstBatch(flag.clone());
+        let e = stoppable(flag, || {
+            crate::ensemble::run_with_progress(&sc, &opts, None, &progress)
+        })
+        .unwrap_err();
+        // one thread: batches of 8 realisations
+        assert!(
+            matches!(
+                e,
+                crate::ensemble::EnsembleError::Interrupted {
+                    done: 8,
+                    total: 100
+                }
+            ),
+            "{e}"
+        );
+    }
 }

@@ -84,7 +84,9 @@ class Result(Record):
     the arrays ``x``, ``sigma_zz``, ``sigma_xz``, ``force_z``, ``force_x``, ``cell_width`` and, for
     an ensemble, ``sigma_zz_mean``, ``sigma_zz_stderr``, ``sigma_xz_mean``, ``sigma_xz_stderr``.
     A point-load response also carries ``response`` (its heat map: ``x``, ``z`` and ``sigma_zz``
-    of shape (len(z), len(x)), the data of response.svg), which result.json does not hold.
+    of shape (len(z), len(x)), the data of response.svg), which result.json does not hold; a
+    noisy one also ``exact_mean`` (the exact ensemble-mean recursion's ``base`` and ``profiles``:
+    the dashed curves of profiles.svg).
     """
 
     __slots__ = ("_native",)

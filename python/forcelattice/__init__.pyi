@@ -55,6 +55,7 @@ class Result(Record):
     mean_response: Record
     coulomb: Record
     response: Record
+    exact_mean: Record
     samples: int
     seed: int
     def to_json(self) -> str: ...

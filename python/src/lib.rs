@@ -139,6 +139,30 @@ impl NativeResult {
     }
 }
 
+/// What an ensemble's pictures draw from the exact ensemble-mean recursion of a noisy
+/// point-load response (one deterministic run), which result.json does not hold.
+#[derive(Default)]
+struct Mean {
+    /// The exact mean's base and profiles (the dashed curves of profiles.svg).
+    exact: Option<Outcome>,
+    /// The exact mean's heat map (response.svg).
+    field: Option<forcelattice::pictures::ResponseField>,
+}
+
+impl Mean {
+    /// The exact mean of a noisy point-load response (nothing for other scenarios, or when the
+    /// recursion fails: result.json's `mean_response` then says why).
+    fn of(sc: &Valid) -> Mean {
+        if !(sc.rule.is_noisy() && sc.load.is_point_response()) {
+            return Mean::default();
+        }
+        Mean {
+            exact: forcelattice::mean_response::exact_mean(sc).ok(),
+            field: forcelattice::pictures::mean_field(sc),
+        }
+    }
+}
+
 /// A computed run as (the native handle, the result tree: result.json as dicts and NumPy
 /// arrays, the profiles' arrays moved out of the outcome, plus `response` for a point response).
 fn result_tree<'py>(
@@ -146,6 +170,7 @@ fn result_tree<'py>(
     scenario: Valid,
     c: Computed,
     note: String,
+    mean: Mean,
 ) -> PyResult<(Bound<'py, NativeResult>, Bound<'py, PyDict>)> {
     let Computed {
         doc,
@@ -181,7 +206,19 @@ fn result_tree<'py>(
             _ => tree.set_item(k, convert::value(py, &v)?)?,
         }
     }
-    if let Some(f) = &field {
+    if let Some(mut exact) = mean.exact {
+        let d = PyDict::new(py);
+        let base = serde_json::to_value(&exact.base).unwrap_or(Value::Null);
+        d.set_item("base", convert::profile(py, base, &mut exact.base)?)?;
+        let list = PyList::empty(py);
+        for p in exact.profiles.iter_mut() {
+            let v = serde_json::to_value(&*p).unwrap_or(Value::Null);
+            list.append(convert::profile(py, v, p)?)?;
+        }
+        d.set_item("profiles", list)?;
+        tree.set_item("exact_mean", d)?;
+    }
+    if let Some(f) = field.as_ref().or(mean.field.as_ref()) {
         let d = PyDict::new(py);
         d.set_item("x", numpy::PyArray1::from_slice(py, &f.x))?;
         d.set_item("z", numpy::PyArray1::from_slice(py, &f.z))?;
@@ -239,10 +276,13 @@ fn run<'py>(
             pictures: true,
             repeats: 1,
         };
-        app::compute(&work_sc, &opts, None, progress)
+        let c = app::compute(&work_sc, &opts, None, progress)?;
+        let mean = Mean::of(&work_sc);
+        Ok((c, mean))
     })?
     .map_err(|e| errors::to_py(py, &e))?;
-    result_tree(py, sc, computed, String::new())
+    let (computed, mean) = computed;
+    result_tree(py, sc, computed, String::new(), mean)
 }
 
 /// `forcelattice merge` of shards: each item a result of `run(..., shard=...)` or a shard's
@@ -284,10 +324,14 @@ fn merge<'py>(
         seconds += shard_seconds(&dir);
         parts.push(part);
     }
-    let merged = py
-        .detach(|| app::merge_partials(&parts, allow_partial, seconds))
+    let (merged, mean) = py
+        .detach(|| -> Result<_, AppError> {
+            let merged = app::merge_partials(&parts, allow_partial, seconds)?;
+            let mean = Mean::of(&merged.scenario);
+            Ok((merged, mean))
+        })
         .map_err(|e| errors::to_py(py, &e))?;
-    result_tree(py, merged.scenario, merged.computed, merged.note)
+    result_tree(py, merged.scenario, merged.computed, merged.note, mean)
 }
 
 /// The propagation seconds a shard directory's result.json records (0 when unreadable).

@@ -22,10 +22,20 @@ def test_the_mean_agrees_with_the_exact_recursion_within_its_errors(ensembles):
     for meas, exact in zip(m.measured_rays, m.exact_rays):
         assert abs(meas.speed - exact.speed) < 5 * meas.speed_stderr + 1e-12
         assert abs(meas.diffusion - exact.diffusion) < 5 * meas.diffusion_stderr + 1e-12
-    # the base's mean: every site within 5 standard errors of the total's share; the load is conserved
-    b = r.base
+    # the Monte Carlo mean against the exact mean recursion, site by site, at every depth
+    b, exact = r.base, r.exact_mean.base
     assert b.force_z.sum() == pytest.approx(1.0, rel=1e-12)
-    assert np.all(b.sigma_zz_stderr >= 0)
+    assert np.array_equal(b.x, exact.x)
+    z = (b.sigma_zz - exact.sigma_zz) / np.where(b.sigma_zz_stderr > 0, b.sigma_zz_stderr, np.inf)
+    assert np.abs(z).max() < 6
+    assert np.mean(z**2) == pytest.approx(1.0, abs=0.35)  # errors of the right size
+    for p, q in zip(r.profiles, r.exact_mean.profiles):
+        assert p.layer == q.layer
+        live = p.sigma_zz_stderr > 0
+        assert np.abs((p.sigma_zz - q.sigma_zz)[live] / p.sigma_zz_stderr[live]).max() < 6
+    # the heat map of the exact mean (response.svg's data)
+    assert r.response.source == "exact ensemble mean"
+    assert r.response.sigma_zz.shape == (len(r.response.z), len(r.response.x))
 
 
 def test_standard_errors_shrink_as_one_over_sqrt_n(ensembles):
