@@ -66,6 +66,7 @@ pub mod ensemble;
 pub mod export;
 pub mod finite;
 pub mod input;
+pub mod interrupt;
 pub mod io;
 pub mod lattice;
 pub mod limits;

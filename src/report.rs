@@ -713,6 +713,17 @@ pub fn write_result(
         .collect())
 }
 
+/// The bytes of result.json for `doc`, exactly as [`write_run_files`] writes them (the tables
+/// inline only when `doc.arrays.inline`): what a front end (the Python module's
+/// `Result.to_json()`) returns.
+pub fn result_json(doc: &ResultDoc) -> Result<Vec<u8>, serde_json::Error> {
+    if doc.arrays.inline {
+        serde_json::to_vec_pretty(doc)
+    } else {
+        arrays::without_tables(|| serde_json::to_vec_pretty(doc))
+    }
+}
+
 /// Write result.json and its tables into the (staging) directory `dir`, result.json last,
 /// and return their paths there: [`write_run_files`] without a heat map.
 pub fn write_result_files(dir: &Path, doc: &ResultDoc) -> Result<Vec<PathBuf>, ReportError> {
@@ -730,12 +741,7 @@ pub fn write_run_files(
     response: Option<&ResponseTable<'_>>,
 ) -> Result<Vec<PathBuf>, ReportError> {
     let mut written = tables::write_tables(dir, doc, response)?;
-    let json = if doc.arrays.inline {
-        serde_json::to_vec_pretty(doc)?
-    } else {
-        arrays::without_tables(|| serde_json::to_vec_pretty(doc))?
-    };
-    write_file(&dir.join(RESULT), &json)?;
+    write_file(&dir.join(RESULT), &result_json(doc)?)?;
     written.push(dir.join(RESULT));
     Ok(written)
 }

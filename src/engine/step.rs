@@ -236,7 +236,15 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         self.record_above(start, &mut profiles, &mut row_forces);
         let mut rows = rows_of(d, start);
         let mut n = start;
+        let mut poll_at = start;
         while n < d.layers {
+            // a front end's stop flag (Ctrl-C in Python), polled about every 32 layers
+            if n >= poll_at {
+                if crate::interrupt::requested() {
+                    return Err(PropagationError::Interrupted { layer: n });
+                }
+                poll_at = n + 32;
+            }
             // deterministic wide rows: several layers per L2-sized tile (`blocked.rs`)
             if rng.is_none() {
                 if let Some(geo) = self.block_plan(n, load_cursor) {
