@@ -72,6 +72,7 @@
 // The observer indexes several parallel arrays at once, like the engine.
 #![allow(clippy::needless_range_loop)]
 
+use crate::lattice::wall::Dest;
 use crate::lattice::{Domain, Extent, HighEnd, LowEnd, Part, PlacedLoad, Row};
 use crate::rules::{Force, Kernel};
 use crate::scenario::{FieldKernel, Scenario};
@@ -316,10 +317,28 @@ impl FieldAccumulator {
             d.parts.iter().map(|p| p.row(n).len()).sum::<usize>() * if d.aliased { 2 } else { 1 }
         };
         let widest = |_: &Domain| sites(0).max(sites(d.layers));
-        let wedge = matches!(sc.lattice, crate::scenario::LatticeSpec::Wedge { .. });
+        // wedges and silos (slabs with silo keys) get a default field: their Coulomb verdict
+        let wedge = match &sc.lattice {
+            crate::scenario::LatticeSpec::Wedge { .. } => true,
+            crate::scenario::LatticeSpec::Slab { silo, .. } => !silo.is_plain(),
+        };
+        let silo_width = match &sc.lattice {
+            crate::scenario::LatticeSpec::Slab { width, silo, .. } if !silo.is_plain() => {
+                Some(*width)
+            }
+            _ => None,
+        };
         Ok(match &sc.output.field {
             None if wedge => {
-                let (bin_layers, bin_columns) = default_bins(d.layers, spacing);
+                let (bin_layers, bin_columns) = match silo_width {
+                    // a silo: 8 bins across, about square
+                    Some(w) => {
+                        let cols = (w / 8).max(1);
+                        let rows = ((cols as f64 * spacing).round() as usize).clamp(1, d.layers);
+                        (rows, cols)
+                    }
+                    None => default_bins(d.layers, spacing),
+                };
                 let mut acc =
                     FieldAccumulator::new(d, bin_layers, bin_columns, FieldKernel::Box, None, None);
                 acc.out.default_bins = true;
@@ -646,13 +665,20 @@ impl FieldAccumulator {
                     let l = self.periodic_len.expect("periodic");
                     (-0.5 * l, 0.5 * l)
                 }
-                Extent::Box { xmin, xmax, .. } => {
+                Extent::Box {
+                    xmin, xmax, cap, ..
+                } => {
                     let lo = if part.low == LowEnd::Centre {
                         0.0
                     } else {
                         xmin
                     };
-                    (lo, xmax)
+                    match cap {
+                        // a heap's rows end half a spacing beyond their outermost grains
+                        Some(_) if part.low == LowEnd::Centre => (lo, xmax.min(x_hi + 0.5 * s)),
+                        Some(_) => (lo.max(x_lo - 0.5 * s), xmax.min(x_hi + 0.5 * s)),
+                        None => (lo, xmax),
+                    }
                 }
                 Extent::Wedge { .. } => {
                     let hi = if part.high == HighEnd::FreeSurface {
@@ -732,13 +758,51 @@ impl FieldAccumulator {
                 }
                 v
             };
+            // Frictional walls: a wall grain's crossing bond is a wall contact at the friction
+            // angle (crate::lattice::wall), booked with its branch to the wall, ℓ = (d_w, 0)
+            let friction = d.wall_tan.is_some();
+            let rn = part.row(n + 1);
+            let (xmin, xmax) = match part.extent {
+                Extent::Box { xmin, xmax, .. } => (xmin, xmax),
+                _ => (0.0, 0.0),
+            };
+            let grain_v = |ii: usize, mut out: [Force; 3]| -> [f64; 3] {
+                if !friction || (ii >= 2 && ii + 2 < len) {
+                    return sum(out);
+                }
+                let a = row.lo + ii as i64;
+                let dest = crate::lattice::wall::resolve_grain(
+                    d,
+                    p,
+                    n + 1,
+                    rn,
+                    a,
+                    &K::OFFSETS[..K::BONDS],
+                    &dx[..K::BONDS],
+                    &mut out,
+                );
+                let x = part.x_own(n, a);
+                let mut v = [0.0; 3];
+                for b in 0..K::BONDS {
+                    match dest[b] {
+                        Dest::Bond => {
+                            v[0] += out[b][1];
+                            v[1] += out[b][0] * dx[b];
+                            v[2] += out[b][0];
+                        }
+                        Dest::HighWall => v[1] += out[b][0] * (xmax - x),
+                        Dest::LowWall => v[1] += out[b][0] * (xmin - x),
+                    }
+                }
+                v
+            };
             let w1 = w1.min(len);
             let own = [0.0, st.weight];
             let mut i = w0;
             if row.centre && i == 0 && i < w1 {
                 self.grain(
                     0,
-                    sum(kern.split(0, [fx[0], fz[0]], [0.0, 0.5 * st.weight])),
+                    grain_v(0, kern.split(0, [fx[0], fz[0]], [0.0, 0.5 * st.weight])),
                 );
                 i = 1;
             }
@@ -751,7 +815,7 @@ impl FieldAccumulator {
                     let end = (((edge - x0) * inv_s).ceil().max(0.0) as usize).clamp(i + 1, w1);
                     let mut v = [0.0; 3];
                     for ii in i..end {
-                        let g = sum(kern.split(ii, [fx[ii], fz[ii]], own));
+                        let g = grain_v(ii, kern.split(ii, [fx[ii], fz[ii]], own));
                         v[0] += g[0];
                         v[1] += g[1];
                         v[2] += g[2];
@@ -761,7 +825,7 @@ impl FieldAccumulator {
                 }
             } else {
                 for i in i..w1 {
-                    self.grain(i, sum(kern.split(i, [fx[i], fz[i]], own)));
+                    self.grain(i, grain_v(i, kern.split(i, [fx[i], fz[i]], own)));
                 }
             }
             // loads through the contacts (every load of a ROW_IN_SUM rule) are in the incident
@@ -772,7 +836,7 @@ impl FieldAccumulator {
                 .filter(|l| l.part == p && !(l.contacts || K::ROW_IN_SUM))
             {
                 let li = (l.site - row.lo) as usize;
-                self.grain(li, sum(kern.split(li, [0.0, 0.0], l.force)));
+                self.grain(li, grain_v(li, kern.split(li, [0.0, 0.0], l.force)));
             }
             self.end_run();
         }

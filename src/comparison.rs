@@ -48,6 +48,7 @@
 //! ones.
 
 pub mod checks;
+pub mod janssen;
 
 use crate::coarse_graining::StressField;
 use crate::continuum;
@@ -320,6 +321,9 @@ pub struct Comparison {
     pub rays: Option<RayComparison>,
     /// Every fitted or measured constant against its prediction ([`checks`]).
     pub checks: Vec<checks::ConstantCheck>,
+    /// Silos with frictional walls: the lattice against Janssen and the OSL model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub janssen: Option<janssen::JanssenComparison>,
     /// A failing check or an unstable mean response, one sentence each (also printed in the
     /// summary as `warning:` lines).
     pub warnings: Vec<String>,
@@ -458,11 +462,17 @@ pub fn compare_profile(
 /// so the bins holding it do not obey the bulk OSL relation, which holds grain by grain
 /// elsewhere (`rules/trollope/rectified.rs`). Empty for rules without a row force or without an
 /// OSL model (Trollope's own rule: its fit measures how far from OSL the whole field is).
+///
+/// Frictional walls (silos) likewise: a wall grain's contact at the wall friction angle is a
+/// boundary contact, so the bins at the walls are left out for every rule.
 fn row_ends(sc: &Valid) -> Vec<f64> {
+    let d = crate::lattice::Domain::new(sc);
+    if d.wall_tan.is_some() {
+        return vec![-0.5 * wall_width(&d), 0.5 * wall_width(&d)];
+    }
     if sc.rule.row_force_k().is_none() || !matches!(sc.rule.osl_model(), Ok(Some(_))) {
         return Vec::new();
     }
-    let d = crate::lattice::Domain::new(sc);
     let mut ends = Vec::new();
     for p in &d.parts {
         match p.extent {
@@ -478,6 +488,14 @@ fn row_ends(sc: &Valid) -> Vec<f64> {
     ends
 }
 
+/// Distance between the walls of a walled domain (0 for other domains).
+fn wall_width(d: &crate::lattice::Domain) -> f64 {
+    match d.parts.first().map(|p| p.extent) {
+        Some(crate::lattice::Extent::Box { xmin, xmax, .. }) => xmax - xmin,
+        _ => 0.0,
+    }
+}
+
 /// Least-squares fit of `σxx = η σzz + μ s σxz` over the usable bins of a field.
 ///
 /// Solved by modified Gram–Schmidt on the columns `(σzz, s σxz)` (stable when they are nearly
@@ -487,13 +505,10 @@ fn row_ends(sc: &Valid) -> Vec<f64> {
 pub fn fit_osl(sc: &Valid, field: &StressField) -> Option<OslFit> {
     let ends = row_ends(sc);
     let tol = sc.shape().spacing;
-    let poured = matches!(
-        sc.lattice,
-        LatticeSpec::Wedge {
-            construction: Construction::Poured,
-            ..
-        }
-    );
+    let poured = match &sc.lattice {
+        LatticeSpec::Wedge { construction, .. } => *construction == Construction::Poured,
+        LatticeSpec::Slab { silo, .. } => silo.construction() == Construction::Poured,
+    };
     let band = match field.kernel {
         FieldKernel::Gaussian => 5.0 * field.sigma.unwrap_or(0.0),
         FieldKernel::Box => 0.0,
@@ -895,8 +910,14 @@ pub fn compare(sc: &Valid, out: &Outcome, th: &Theory) -> Comparison {
     };
     let rays = compare_rays(out, th);
     let checks = checks::all_checks(osl_fit.as_ref(), out, th, sc.rule.is_noisy());
-    let warnings = checks::warnings(&checks, th);
+    let mut warnings = checks::warnings(&checks, th);
+    let janssen = th.janssen.as_ref().map(|j| {
+        let (c, w) = janssen::compare_janssen(out, j);
+        warnings.extend(w);
+        c
+    });
     Comparison {
+        janssen,
         base,
         profiles,
         osl_fit,

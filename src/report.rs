@@ -485,6 +485,19 @@ impl ResultDoc {
                 "walls: left (fx, fz) = ({:.6e}, {:.6e}), right = ({:.6e}, {:.6e})\n",
                 w.left.fx, w.left.fz, w.right.fx, w.right.fz
             );
+            if let Some(t) = w.wall_friction_tan {
+                s += &format!(
+                    "walls: frictional, fz/|fx| = {:.9} and {:.9} (tan phi_w = {t:.9})\n",
+                    w.left.fz / w.left.fx.abs(),
+                    w.right.fz / w.right.fx.abs()
+                );
+            }
+        }
+        if let Some(j) = self.comparison.as_ref().and_then(|c| c.janssen.as_ref()) {
+            s += &crate::comparison::janssen::summary(
+                j,
+                self.theory.as_ref().and_then(|t| t.janssen.as_ref()),
+            );
         }
         if let Some(c) = &self.comparison {
             s += &comparison_summary(c);

@@ -23,9 +23,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
 
+mod silo;
 mod slope;
 pub mod strict;
 mod valid;
+pub use silo::{HeapSpec, SiloSpec};
 pub use slope::Resolved;
 use slope::{check_surface_reach, ReposeWord, SlopeRepr};
 pub use valid::Valid;
@@ -216,6 +218,8 @@ pub enum LatticeSpec {
         sides: Sides,
         /// Full domain or half domain with a symmetry wall.
         symmetry: Symmetry,
+        /// Silo keys of a walled slab (wall friction, construction, heap); empty by default.
+        silo: SiloSpec,
     },
     /// A two-dimensional pile with its apex at the top.
     Wedge {
@@ -668,11 +672,14 @@ impl Scenario {
             }
         }
         match &self.lattice {
-            LatticeSpec::Slab { width, .. } => {
+            LatticeSpec::Slab {
+                width, sides, silo, ..
+            } => {
                 if *width < 2 {
                     return Err(invalid("lattice.width", width, "must be at least 2 grains"));
                 }
                 self.rule.validate_lattice(&scene)?;
+                silo.check(&self.rule, *sides == Sides::Walls, *width, layers)?;
             }
             LatticeSpec::Wedge {
                 surface_slope,
@@ -748,7 +755,7 @@ impl Scenario {
             LatticeSpec::Wedge { construction, .. } => {
                 *construction == Construction::Poured || self.rule.is_mirror_symmetric()
             }
-            LatticeSpec::Slab { sides, .. } => {
+            LatticeSpec::Slab { sides, silo, .. } => {
                 if *sides == Sides::Periodic {
                     return Err(invalid(
                         "lattice.symmetry",
@@ -756,7 +763,8 @@ impl Scenario {
                         "a half domain needs side walls (sides = \"walls\") or a wedge",
                     ));
                 }
-                self.rule.slab_mirror_symmetric()
+                // a poured silo is mirror-symmetric by construction
+                silo.construction() == Construction::Poured || self.rule.slab_mirror_symmetric()
             }
         };
         if !mirror_ok {
@@ -868,6 +876,12 @@ mod raw {
         pub sides: Sides,
         #[serde(default)]
         pub symmetry: Symmetry,
+        #[serde(default)]
+        pub wall_friction_deg: Option<f64>,
+        #[serde(default)]
+        pub construction: Option<Construction>,
+        #[serde(default)]
+        pub heap: Option<HeapSpec>,
     }
 
     #[derive(Deserialize)]
@@ -905,6 +919,11 @@ impl<'de> Deserialize<'de> for LatticeSpec {
                     layers: r.layers,
                     sides: r.sides,
                     symmetry: r.symmetry,
+                    silo: SiloSpec {
+                        wall_friction_deg: r.wall_friction_deg,
+                        construction: r.construction,
+                        heap: r.heap,
+                    },
                 }
             }
             "wedge" => {

@@ -34,6 +34,9 @@ use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario, ScenarioErro
 use serde::Serialize;
 use thiserror::Error;
 
+mod janssen;
+pub use janssen::JanssenTheory;
+
 /// Why a prediction is not available, or why the scenario cannot be predicted at all.
 #[derive(Debug, Error)]
 pub enum TheoryError {
@@ -173,6 +176,7 @@ fn slab_walls(sc: &Valid) -> Option<(f64, f64)> {
                 xmin,
                 xmax,
                 from_centre: false,
+                ..
             }),
         ) if !d.aliased => Some((xmin, xmax)),
         _ => None,
@@ -233,6 +237,9 @@ pub struct Theory {
     /// (`growth_per_layer`, `stable`); an unstable rule's mean response grows without bound.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_response: Option<crate::mean_response::NoiseStability>,
+    /// Silos with frictional walls: Janssen's law and the OSL model's mean vertical stress.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub janssen: Option<JanssenTheory>,
     /// Why a prediction is missing, and caveats.
     pub notes: Vec<String>,
 }
@@ -320,6 +327,11 @@ fn profile_of(
     let model = sc.rule.continuum()?;
     match &sc.lattice {
         LatticeSpec::Slab { sides, .. } => {
+            if *sides == Sides::Walls && w != 0.0 && sc.load.overload == 0.0 {
+                if let Some(p) = janssen::silo_profile(sc, depth, xs)? {
+                    return Ok(p);
+                }
+            }
             if *sides == Sides::Walls {
                 return Err(TheoryError::NoModel(
                     "a walled slab (the walls' friction law is not modelled)",
@@ -691,6 +703,13 @@ pub fn predict(sc: &Valid, base_x: &[f64]) -> Result<Theory, TheoryError> {
         mean_rays: (sc.rule.is_noisy() && sc.load.is_point_response())
             .then(|| crate::mean_response::mean_rays(sc)),
         mean_response,
+        janssen: match janssen::janssen(sc) {
+            Ok(j) => j,
+            Err(e) => {
+                notes.push(format!("janssen: {e}"));
+                None
+            }
+        },
         notes,
     })
 }

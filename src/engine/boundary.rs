@@ -5,6 +5,7 @@
 use super::buffers::Buf;
 use super::error::PropagationError;
 use super::outcome::{ForceSum, Walls};
+use crate::lattice::wall::{self, Dest};
 use crate::lattice::{mirror, Domain, Extent, HighEnd, LowEnd, Row, SITE_EPS};
 use crate::rules::Force;
 
@@ -33,23 +34,79 @@ impl Sink<'_> {
         }
         if t >= row.hi {
             return match part.high {
-                HighEnd::Wall => {
+                HighEnd::Wall if part.past_wall(self.layer, t, true) => {
                     self.walls[p][1].add(part.to_real(v));
                     Ok(())
                 }
-                HighEnd::FreeSurface => Err(PropagationError::LeftPile {
+                // a free surface, or a heap's surface short of the wall
+                _ => Err(PropagationError::LeftPile {
                     layer: self.layer - 1,
                     x: part.x_real(self.layer, t),
                 }),
             };
         }
         match part.low {
-            LowEnd::Wall => {
+            LowEnd::Wall if part.past_wall(self.layer, t, false) => {
                 self.walls[p][0].add(part.to_real(v));
                 Ok(())
             }
+            LowEnd::Wall => Err(PropagationError::LeftPile {
+                layer: self.layer - 1,
+                x: part.x_real(self.layer, t),
+            }),
             LowEnd::Centre => self.cross(p, t, v),
         }
+    }
+
+    /// Send bond `b`'s force `v` of the grain at site `a` of part `p`: to the grain its bond
+    /// ends on ([`Sink::deposit`]), or, after the frictional-wall resolution
+    /// ([`wall::resolve_grain`]), to a wall as a contact force at the wall friction angle.
+    #[inline]
+    pub(super) fn send(
+        &mut self,
+        p: usize,
+        t: i64,
+        v: Force,
+        dest: Dest,
+    ) -> Result<(), PropagationError> {
+        match dest {
+            Dest::Bond => self.deposit(p, t, v),
+            Dest::LowWall => {
+                self.walls[p][0].add(self.d.parts[p].to_real(v));
+                Ok(())
+            }
+            Dest::HighWall => {
+                self.walls[p][1].add(self.d.parts[p].to_real(v));
+                Ok(())
+            }
+        }
+    }
+
+    /// The frictional-wall resolution of the bond forces `out` of the grain at site `a` of part
+    /// `p` (see [`wall::resolve_grain`]); all [`Dest::Bond`] without frictional walls.
+    #[inline]
+    pub(super) fn resolve<K: crate::rules::Kernel>(
+        &self,
+        p: usize,
+        a: i64,
+        out: &mut [Force],
+    ) -> [Dest; 3] {
+        if self.d.wall_tan.is_none() {
+            return [Dest::Bond; 3];
+        }
+        let part = &self.d.parts[p];
+        let dx: [f64; 3] =
+            std::array::from_fn(|b| part.shape.drift + K::OFFSETS[b] as f64 * part.shape.spacing);
+        wall::resolve_grain(
+            self.d,
+            p,
+            self.layer,
+            self.rows[p],
+            a,
+            &K::OFFSETS[..K::BONDS],
+            &dx[..K::BONDS],
+            out,
+        )
     }
 
     /// A bond of part `p` ends beyond the centreline, at own position x < 0.
@@ -128,20 +185,36 @@ pub(super) fn balance_centre(d: &Domain, next: &mut [Buf], rows: &[Row]) {
 pub(super) fn walls_out(d: &Domain, walls: &[[ForceSum; 2]], unit: f64) -> Option<Walls> {
     let scaled = |f: Force| [unit * f[0], unit * f[1]];
     let part = &d.parts[0];
-    match (part.extent, d.aliased) {
-        (Extent::Box { .. }, false) => Some(Walls {
+    let friction = |w: Walls| match d.wall_tan {
+        Some(t) => Walls {
+            wall_friction_tan: Some(t),
+            ..w
+        },
+        None => w,
+    };
+    let w = match (part.extent, d.aliased, d.parts.len()) {
+        (Extent::Box { .. }, false, 1) => Some(Walls {
             left: scaled(walls[0][0].value()).into(),
             right: scaled(walls[0][1].value()).into(),
+            wall_friction_tan: None,
         }),
-        (Extent::Box { .. }, true) => {
+        // a poured silo: the left half is stored mirrored, its high end is the left wall
+        (Extent::Box { .. }, false, _) => Some(Walls {
+            left: scaled(walls[1][1].value()).into(),
+            right: scaled(walls[0][1].value()).into(),
+            wall_friction_tan: None,
+        }),
+        (Extent::Box { .. }, true, _) => {
             let r = scaled(walls[0][1].value());
             Some(Walls {
                 left: mirror(r).into(),
                 right: r.into(),
+                wall_friction_tan: None,
             })
         }
         _ => None,
-    }
+    };
+    w.map(friction)
 }
 
 #[cfg(test)]

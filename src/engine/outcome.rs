@@ -105,6 +105,10 @@ pub struct Walls {
     pub left: ForceXZ,
     /// Total force on the right wall.
     pub right: ForceXZ,
+    /// Frictional walls (`lattice.wall_friction_deg`): `tan φw`, the ratio `fz/|fx|` of every
+    /// wall contact (and so of each total). Absent for rigid walls.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_friction_tan: Option<f64>,
 }
 
 /// A force with named components, as written to result.json.

@@ -485,9 +485,10 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             } else {
                 own
             };
-            let out = k.split(i, [c.fx[i], c.fz[i]], o);
+            let mut out = k.split(i, [c.fx[i], c.fz[i]], o);
+            let dest = sink.resolve::<K>(p, a, &mut out);
             for b in 0..K::BONDS {
-                sink.deposit(p, a + K::OFFSETS[b], out[b])?;
+                sink.send(p, a + K::OFFSETS[b], out[b], dest[b])?;
             }
             if K::ROW && !K::ROW_IN_SUM {
                 row_push.add(k.row_push(i, o));
@@ -521,9 +522,10 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         for l in loads.iter().filter(|l| l.part == p) {
             if !(l.contacts || K::ROW_IN_SUM) {
                 let li = (l.site - row.lo) as usize;
-                let out = k.split(li, [0.0, 0.0], l.force);
+                let mut out = k.split(li, [0.0, 0.0], l.force);
+                let dest = sink.resolve::<K>(p, l.site, &mut out);
                 for b in 0..K::BONDS {
-                    sink.deposit(p, l.site + K::OFFSETS[b], out[b])?;
+                    sink.send(p, l.site + K::OFFSETS[b], out[b], dest[b])?;
                 }
                 if K::ROW {
                     row_push.add(k.row_push(li, l.force));

@@ -16,6 +16,8 @@ pub struct Domain {
     pub aliased: bool,
     /// Number of grain layers.
     pub layers: usize,
+    /// `tan φw` of frictional side walls (None: rigid walls, or no walls).
+    pub wall_tan: Option<f64>,
 }
 
 fn mirrored_shape(s: LatticeShape) -> LatticeShape {
@@ -52,11 +54,14 @@ impl Domain {
                 width,
                 layers,
                 sides,
+                silo,
                 ..
             } => {
                 let s = shape.spacing;
                 let x_off = -0.5 * (*width as f64 - 1.0) * s;
                 let l = *width as f64 * s;
+                let cap = silo.heap.map(|h| h.surface_slope);
+                let wall_tan = silo.wall_tan();
                 match sides {
                     Sides::Periodic => Domain {
                         parts: vec![Part {
@@ -70,7 +75,38 @@ impl Domain {
                         partner: vec![0],
                         aliased: false,
                         layers: *layers,
+                        wall_tan: None,
                     },
+                    Sides::Walls if silo.construction() == Construction::Poured && !half => {
+                        // poured from a point on the centreline: the rule in the right half,
+                        // its mirror image in the left (stored mirrored), as in a wedge
+                        let right = Part {
+                            shape,
+                            x_off,
+                            mirrored: false,
+                            extent: Extent::Box {
+                                xmin: -0.5 * l,
+                                xmax: 0.5 * l,
+                                from_centre: true,
+                                cap,
+                            },
+                            low: LowEnd::Centre,
+                            high: HighEnd::Wall,
+                        };
+                        Domain {
+                            parts: vec![
+                                right,
+                                Part {
+                                    mirrored: true,
+                                    ..right
+                                },
+                            ],
+                            partner: vec![1, 0],
+                            aliased: false,
+                            layers: *layers,
+                            wall_tan,
+                        }
+                    }
                     Sides::Walls => Domain {
                         parts: vec![Part {
                             shape,
@@ -80,6 +116,7 @@ impl Domain {
                                 xmin: -0.5 * l,
                                 xmax: 0.5 * l,
                                 from_centre: half,
+                                cap,
                             },
                             low: if half { LowEnd::Centre } else { LowEnd::Wall },
                             high: HighEnd::Wall,
@@ -87,6 +124,7 @@ impl Domain {
                         partner: vec![0],
                         aliased: half,
                         layers: *layers,
+                        wall_tan,
                     },
                 }
             }
@@ -112,6 +150,7 @@ impl Domain {
                         partner: vec![0],
                         aliased: true,
                         layers: *layers,
+                        wall_tan: None,
                     };
                 }
                 let left_shape = match construction {
@@ -128,6 +167,7 @@ impl Domain {
                     partner: vec![1, 0],
                     aliased: false,
                     layers: *layers,
+                    wall_tan: None,
                 }
             }
         }

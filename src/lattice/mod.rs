@@ -24,11 +24,13 @@
 //! shrinks as 1/depth.
 //!
 //! Files: `part.rs` (a part's extent, ends and positions), `row.rs` (the sites of one layer of a
-//! part), `domain.rs` (the parts of a scenario's domain, and loads placed on its grains).
+//! part), `domain.rs` (the parts of a scenario's domain, and loads placed on its grains),
+//! `wall.rs` (frictional walls: a wall grain's contact at the wall friction angle).
 
 mod domain;
 mod part;
 mod row;
+pub mod wall;
 
 pub use domain::Domain;
 pub(crate) use domain::PlacedLoad;

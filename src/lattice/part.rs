@@ -41,8 +41,11 @@ pub enum Extent {
         xmin: f64,
         /// Right wall.
         xmax: f64,
-        /// Whether the part starts at the centreline (half domain).
+        /// Whether the part starts at the centreline (half domain, or a half of a poured silo).
         from_centre: bool,
+        /// A heap on top (silos): sites also satisfy `|x| ≤ χ n + spacing/2`, `χ` given here;
+        /// where a row ends inside the box, beyond it lies the heap's free surface.
+        cap: Option<f64>,
     },
 }
 
@@ -108,16 +111,47 @@ impl Part {
                 xmin,
                 xmax,
                 from_centre,
+                cap,
             } => {
-                let (lo, centre) = if from_centre {
+                let (mut lo, centre) = if from_centre {
                     let lo = (v(0.0) - SITE_EPS).ceil() as i64;
                     (lo, self.x_own(n, lo).abs() <= SITE_EPS * s)
                 } else {
                     ((v(xmin) + SITE_EPS).floor() as i64 + 1, false)
                 };
-                let hi = (v(xmax) - SITE_EPS).ceil() as i64;
+                let mut hi = (v(xmax) - SITE_EPS).ceil() as i64;
+                if let Some(chi) = cap {
+                    let edge = chi * n as f64 + 0.5 * s;
+                    hi = hi.min((v(edge) + SITE_EPS).floor() as i64 + 1);
+                    if !from_centre {
+                        lo = lo.max((v(-edge) - SITE_EPS).ceil() as i64);
+                    }
+                }
                 Row { lo, hi, centre }
             }
+        }
+    }
+
+    /// Whether site `t` of layer `n`, beyond one end of that layer's row, lies behind a wall
+    /// (`high`: the high-x end) rather than beyond a heap's free surface. Always true for a box
+    /// without a heap (its rows end at the walls).
+    pub fn past_wall(&self, n: usize, t: i64, high: bool) -> bool {
+        match self.extent {
+            Extent::Box {
+                xmin,
+                xmax,
+                cap: Some(_),
+                ..
+            } => {
+                let x = self.x_own(n, t);
+                let eps = SITE_EPS * self.shape.spacing;
+                if high {
+                    x >= xmax - eps
+                } else {
+                    x <= xmin + eps
+                }
+            }
+            _ => true,
         }
     }
 

@@ -34,6 +34,8 @@ impl Serialize for LatticeSpec {
                 layers: usize,
                 sides: Sides,
                 symmetry: Symmetry,
+                #[serde(flatten)]
+                silo: super::SiloSpec,
             },
             Wedge {
                 layers: usize,
@@ -48,11 +50,13 @@ impl Serialize for LatticeSpec {
                 layers,
                 sides,
                 symmetry,
+                silo,
             } => Repr::Slab {
                 width,
                 layers,
                 sides,
                 symmetry,
+                silo,
             },
             LatticeSpec::Wedge {
                 layers,
