@@ -40,6 +40,8 @@ use svgplot::{
 };
 
 mod coulomb;
+mod silo;
+pub use silo::{silo_fills_svg, silo_theory};
 
 /// Most depths recorded for the response heat map.
 pub const HEATMAP_LAYERS: usize = 200;
