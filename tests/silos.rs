@@ -243,3 +243,33 @@ fn silo_keys_are_refused_where_they_mean_nothing() {
     let e = try_(walls(json!({"heap": {"surface_slope": 0.2}})), symmetric());
     assert!(e.contains("heap"), "{e}");
 }
+
+/// A mirror-symmetric rule poured is the same silo as sieved: the two halves joined at the
+/// centreline carry what the one lattice does (to rounding).
+#[test]
+fn poured_symmetric_silo_equals_the_sieved_one() {
+    for extra in [
+        json!({"wall_friction_deg": 25}),
+        json!({"wall_friction_deg": 25, "heap": {"surface_slope": 1.0}}),
+        json!({}),
+    ] {
+        let mut poured = extra.clone();
+        poured["construction"] = json!("poured");
+        let a = propagate(&silo(41, 300, extra.clone(), symmetric())).unwrap();
+        let b = propagate(&silo(41, 300, poured, symmetric())).unwrap();
+        let scale = a.base.force_z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(a.base.x.len(), b.base.x.len(), "{extra}");
+        for (u, v) in a.base.force_z.iter().zip(&b.base.force_z) {
+            assert!((u - v).abs() < 1e-12 * scale, "{extra}: {u} vs {v}");
+        }
+        let (wa, wb) = (a.walls.unwrap(), b.walls.unwrap());
+        assert!(
+            (wa.left.fz - wb.left.fz).abs() < 1e-12 * scale * 300.0,
+            "{extra}"
+        );
+        assert!(
+            (wa.right.fx - wb.right.fx).abs() < 1e-12 * scale * 300.0,
+            "{extra}"
+        );
+    }
+}

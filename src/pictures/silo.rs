@@ -1,6 +1,6 @@
 //! The base profiles of two silo fills side by side (docs/silo_fills.svg): σzz across the base
 //! in units of Janssen's saturation, against x/W, for a fill poured from a point and one filled
-//! by sieving. Each panel shows the lattice's sites, the lattice averaged over 16 equal bins,
+//! by sieving. Each panel shows the lattice's sites, the lattice averaged over 8 equal bins (10 sites each for the bundled fills: several periods of the poured fill's site ripple),
 //! the deep OSL state of its fill (`(P − μ ρg s x)/η`, `s = sign x` when poured) and, for a
 //! sieved fill, the OSL model's characteristics reflected at the walls at the base's depth.
 //! Drawn by [`silo_fills_svg`]; `cargo run --release --example silo_fills` writes it.
@@ -11,7 +11,7 @@ use std::path::Path;
 use svgplot::{Axis, LinePlot, PlotError, Rgb, Series};
 
 /// Bins of the averaged lattice curve.
-const BINS: usize = 16;
+const BINS: usize = 8;
 
 /// One panel's curves, in units `σ/σ∞` against `x/W`.
 struct Panel {
@@ -98,7 +98,7 @@ fn panel_svg(p: &Panel, y_max: f64) -> Result<String, PlotError> {
         Series::points("lattice (sites)", &p.x, &p.sites).with_color(Rgb(0x99, 0x99, 0x99)),
     )
     .with_series(
-        Series::line("lattice, 16 bins", &p.bx, &p.binned).with_color(Rgb(0x1f, 0x4e, 0x9a)),
+        Series::line("lattice, 8 bins", &p.bx, &p.binned).with_color(Rgb(0x1f, 0x4e, 0x9a)),
     )
     .with_series(
         Series::line("deep OSL state", &p.x, &p.deep)
@@ -111,7 +111,7 @@ fn panel_svg(p: &Panel, y_max: f64) -> Result<String, PlotError> {
                 .with_color(Rgb(0x2e, 0x8b, 0x57)),
         );
     }
-    plot.width = 700;
+    plot.width = 820;
     plot.height = 520;
     plot.to_svg()
 }
@@ -148,7 +148,7 @@ pub fn silo_fills_svg(
     let y_max = (1.15 * top).max(1.2);
     let (sa, sb) = (panel_svg(&a, y_max)?, panel_svg(&b, y_max)?);
     let doc = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1400\" height=\"520\" viewBox=\"0 0 1400 520\">\n<svg x=\"0\" y=\"0\" width=\"700\" height=\"520\">{}</svg>\n<svg x=\"700\" y=\"0\" width=\"700\" height=\"520\">{}</svg>\n</svg>\n",
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1640\" height=\"520\" viewBox=\"0 0 1640 520\">\n<svg x=\"0\" y=\"0\" width=\"820\" height=\"520\">{}</svg>\n<svg x=\"820\" y=\"0\" width=\"820\" height=\"520\">{}</svg>\n</svg>\n",
         body(&sa),
         body(&sb)
     );
