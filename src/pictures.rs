@@ -43,6 +43,8 @@ mod response;
 
 pub use predicted::predicted_rays;
 pub use response::{mean_field, take_field, ResponseField};
+mod silo;
+pub use silo::{silo_fills_svg, silo_theory};
 
 /// Most depths recorded for the response heat map.
 pub const HEATMAP_LAYERS: usize = 200;
