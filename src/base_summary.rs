@@ -78,7 +78,7 @@ impl BaseSummary {
             .filter(|(x, s)| x.is_finite() && s.is_finite())
             .map(|(_, s)| s)
             .fold(f64::NEG_INFINITY, f64::max);
-        if !(max > 0.0) {
+        if max.is_nan() || max <= 0.0 {
             return None;
         }
         let (max_x, _) = pairs()

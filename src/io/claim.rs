@@ -110,7 +110,7 @@ fn is_result_file(name: &str) -> bool {
 fn is_point_dir(dir: &Path) -> bool {
     let hidden = dir
         .file_name()
-        .map_or(true, |n| n.to_string_lossy().starts_with('.'));
+        .is_none_or(|n| n.to_string_lossy().starts_with('.'));
     let Ok(entries) = std::fs::read_dir(dir) else {
         return false;
     };

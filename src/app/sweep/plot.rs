@@ -24,9 +24,9 @@ fn short(path: &str) -> &str {
 /// first appear; each group's rows in grid order (so in the order of axis `run`). The name of a
 /// group is `NAME = VALUE, ...` (`None` for a one-axis grid).
 pub fn groups(doc: &SweepDoc, run: usize) -> Vec<(Option<String>, Vec<usize>)> {
-    let mut out: Vec<(Vec<(String, String)>, Vec<usize>)> = Vec::new();
+    let mut out: Vec<(Params, Vec<usize>)> = Vec::new();
     for (i, r) in doc.rows.iter().enumerate() {
-        let key: Vec<(String, String)> = r
+        let key: Params = r
             .params
             .iter()
             .enumerate()
@@ -50,6 +50,9 @@ pub fn groups(doc: &SweepDoc, run: usize) -> Vec<(Option<String>, Vec<usize>)> {
         })
         .collect()
 }
+
+/// A grid point's `(path, value)` pairs.
+type Params = Vec<(String, String)>;
 
 /// One series' data: x, y and the point labels.
 type Data = (Vec<f64>, Vec<f64>, Vec<String>);
@@ -142,8 +145,13 @@ fn error_plot(dir: &Path, doc: &SweepDoc) -> Result<Option<PathBuf>, SweepError>
         Axis::new("wall time").with_unit("s").logarithmic(),
         Axis::new(ylabel).logarithmic(),
     );
+    let single = match kind {
+        ErrorKind::MeanStderr => "standard error of the mean",
+        ErrorKind::ContinuumL1 => "L1 error against the continuum",
+        ErrorKind::VsMostResolved => "L1 distance to the most resolved run",
+    };
     for (name, d) in &data {
-        let name = name.clone().unwrap_or_else(|| "runs".to_string());
+        let name = name.clone().unwrap_or_else(|| single.to_string());
         plot = plot.with_series(
             Series::line(name, &d.0, &d.1)
                 .with_markers()
