@@ -152,7 +152,9 @@ pub fn write_file_with(
     let f = std::fs::File::create(path).map_err(io_err(path))?;
     fault::op();
     let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-    fill(&mut w).and_then(|()| w.flush()).map_err(io_err(path))?;
+    fill(&mut w)
+        .and_then(|()| w.flush())
+        .map_err(io_err(path))?;
     let f = w.into_inner().map_err(|e| io_err(path)(e.into_error()))?;
     fault::op();
     f.sync_all().map_err(io_err(path))

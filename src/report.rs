@@ -18,9 +18,9 @@ use std::path::{Path, PathBuf};
 
 pub use crate::io::write_atomic;
 pub mod tables;
-pub use tables::{ArraysBlock, ResponseTable, TableRef, CSV_MAX_ROWS, INLINE_MAX_VALUES};
 /// Errors while writing results (the crate's one writer lives in [`crate::io`]).
 pub use crate::io::WriteError as ReportError;
+pub use tables::{ArraysBlock, ResponseTable, TableRef, CSV_MAX_ROWS, INLINE_MAX_VALUES};
 
 /// Lattice facts in result.json.
 #[derive(Clone, Debug, Serialize)]

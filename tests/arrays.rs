@@ -22,7 +22,12 @@ fn read_npy(path: &Path) -> (usize, usize, Vec<f64>) {
     assert_eq!(&b[6..8], &[1, 0], "{}: version 1.0", path.display());
     let len = u16::from_le_bytes([b[8], b[9]]) as usize;
     let start = 10 + len;
-    assert_eq!(start % 64, 0, "{}: data not 64-byte aligned", path.display());
+    assert_eq!(
+        start % 64,
+        0,
+        "{}: data not 64-byte aligned",
+        path.display()
+    );
     let header = std::str::from_utf8(&b[10..start]).unwrap();
     assert!(header.ends_with('\n'));
     let dict = header.trim_end();
@@ -39,7 +44,12 @@ fn read_npy(path: &Path) -> (usize, usize, Vec<f64>) {
         .collect();
     assert_eq!(dims.len(), 2, "{}: 2-D", path.display());
     let data = &b[start..];
-    assert_eq!(data.len(), 8 * dims[0] * dims[1], "{}: size", path.display());
+    assert_eq!(
+        data.len(),
+        8 * dims[0] * dims[1],
+        "{}: size",
+        path.display()
+    );
     let v = data
         .chunks_exact(8)
         .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
@@ -80,8 +90,8 @@ fn run_into(sc: &Valid, dir: &Path, plots: bool) -> (RunOutput, Value) {
     };
     let c = compute(sc, &opts, None, &()).unwrap();
     let out = write(sc, dir, c, false, plots).unwrap();
-    let r = serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap())
-        .unwrap();
+    let r =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
     (out, r)
 }
 
@@ -106,7 +116,10 @@ fn check_profile(dir: &Path, entry: &Value, p: &Profile) {
 fn check_field(dir: &Path, entry: &Value, f: &StressField) {
     for (c, name) in StressField::COLUMNS.iter().enumerate() {
         let col: Vec<f64> = f.column(c).to_vec();
-        assert!(same_bits(&npy_column(dir, entry, name), &col), "field {name}");
+        assert!(
+            same_bits(&npy_column(dir, entry, name), &col),
+            "field {name}"
+        );
     }
 }
 
@@ -164,7 +177,11 @@ fn a_wide_run_writes_its_tables_as_npy_and_a_small_result_json() {
         "{}",
         out.message
     );
-    assert!(out.message.contains("names their .npy files"), "{}", out.message);
+    assert!(
+        out.message.contains("names their .npy files"),
+        "{}",
+        out.message
+    );
     // the units block lists exactly the table files written
     let listed: Vec<&String> = r["units"]["tables"].as_object().unwrap().keys().collect();
     for f in &listed {
@@ -365,14 +382,20 @@ fn field_vti_is_the_field_on_its_grid() {
             let (i, m) = (i as usize, m as usize);
             let px = origin[0] + i as f64 * spacing[0];
             let py = origin[1] + m as f64 * spacing[1];
-            assert!((px - x).abs() <= 1e-9 * x.abs().max(1.0), "bin {b}: x {px} vs {x}");
+            assert!(
+                (px - x).abs() <= 1e-9 * x.abs().max(1.0),
+                "bin {b}: x {px} vs {x}"
+            );
             if z == z_last && partial_last {
                 // the partial last row: the nominal centre kL + L/2, below the bins' own
                 let k = (z / spacing[1]).floor();
                 assert_eq!(-py, k * spacing[1] + 0.5 * spacing[1], "bin {b}");
                 assert!(-py > z);
             } else {
-                assert!((-py - z).abs() <= 1e-9 * z.abs().max(1.0), "bin {b}: z {py} vs {z}");
+                assert!(
+                    (-py - z).abs() <= 1e-9 * z.abs().max(1.0),
+                    "bin {b}: z {py} vs {z}"
+                );
             }
             let p = i + nx * m;
             assert!(!hit[p], "two bins on one point");
@@ -393,7 +416,10 @@ fn field_vti_is_the_field_on_its_grid() {
         }
         if case == 0 {
             assert!(partial_last);
-            assert!(hit.iter().any(|h| !h), "the wedge leaves grid points without a bin");
+            assert!(
+                hit.iter().any(|h| !h),
+                "the wedge leaves grid points without a bin"
+            );
         }
     }
     std::fs::remove_dir_all(&root).ok();

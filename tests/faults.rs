@@ -415,7 +415,10 @@ fn two_runs_into_one_directory_never_mix_their_files() {
         let base = std::fs::read_to_string(dir.join("out/base.csv")).unwrap();
         let rows = base.lines().count() - 1;
         // (a 3000-layer wedge's tables are not inline: the arrays block gives the shape)
-        assert_eq!(rows as u64, v["arrays"]["base"]["shape"][0].as_u64().unwrap());
+        assert_eq!(
+            rows as u64,
+            v["arrays"]["base"]["shape"][0].as_u64().unwrap()
+        );
         assert!(litter(&dir).is_empty(), "{:?}", litter(&dir));
     }
     println!("{busy} of 12 runs found the directory taken");

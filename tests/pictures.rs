@@ -96,9 +96,23 @@ fn run_with_pictures(sc: &Valid, tag: &str) -> (PathBuf, Outcome, Vec<PathBuf>) 
     let dir = tempdir(tag);
     let mut out = propagate(&pictures::recording_scenario(sc)).unwrap();
     let field = pictures::take_field(sc, &mut out);
-    write_result(&dir, &ResultDoc::new(sc, &out, 0.0, 1), false).unwrap();
-    let files =
-        pictures::write_pictures(&dir, sc, &out, field.as_ref(), Default::default()).unwrap();
+    let doc = ResultDoc::new(sc, &out, 0.0, 1);
+    // the heat map's table is one of the result's (written with result.json, listed in it)
+    let mut files = match &field {
+        Some(f) => {
+            let r = forcelattice::report::ResponseTable {
+                z: &f.z,
+                x: &f.x,
+                sigma_zz: f.sigma_zz.as_slice().unwrap(),
+            };
+            std::fs::create_dir_all(&dir).unwrap();
+            forcelattice::report::write_run_files(&dir, &doc.with_response(&r), Some(&r)).unwrap()
+        }
+        None => write_result(&dir, &doc, false).unwrap(),
+    };
+    files.extend(
+        pictures::write_pictures(&dir, sc, &out, field.as_ref(), Default::default()).unwrap(),
+    );
     (dir, out, files)
 }
 

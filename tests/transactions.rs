@@ -105,8 +105,19 @@ fn overwrite_replaces_the_whole_set_and_leaves_no_stale_file() {
     ok(&forcelattice(&again, &dir));
     assert_eq!(
         names(&dir.join("out")),
-        // a wedge always writes its coarse-grained field (the Coulomb verdict's input)
-        ["base.csv", "field.csv", "profile_000005.csv", "result.json"]
+        // a wedge always writes its coarse-grained field (the Coulomb verdict's input); every
+        // table is also a .npy file
+        [
+            "base.csv",
+            "base.npy",
+            "field.csv",
+            "field.npy",
+            "field.vti",
+            "profile_000005.csv",
+            "profile_000005.npy",
+            "result.json",
+            "theory_base_profile.npy"
+        ]
     );
     // nothing beside it either: no lock, no staging directory
     assert_eq!(names(&dir), ["out"]);

@@ -129,7 +129,11 @@ mod tests {
         }
         let (a, b) = ([1.0, -2.5, f64::NAN], [0.1, 1e-300, f64::INFINITY]);
         let mut out = Vec::new();
-        write(&mut out, &Columns(vec![Cow::Borrowed(&a), Cow::Borrowed(&b)])).unwrap();
+        write(
+            &mut out,
+            &Columns(vec![Cow::Borrowed(&a), Cow::Borrowed(&b)]),
+        )
+        .unwrap();
         let data = &out[header(3, 2).len()..];
         let read: Vec<f64> = data
             .chunks(8)

@@ -40,7 +40,7 @@ pub struct FieldGrid {
 
 /// The grid of `f`'s bins; `None` for a field without bins.
 pub fn field_grid(f: &StressField) -> Option<FieldGrid> {
-    if f.is_empty() || !(f.bin_width > 0.0) || f.bin_layers == 0 {
+    if f.is_empty() || f.bin_width.is_nan() || f.bin_width <= 0.0 || f.bin_layers == 0 {
         return None;
     }
     let (w, l) = (f.bin_width, f.bin_layers as f64);
@@ -132,7 +132,11 @@ fn base64<W: Write + ?Sized>(w: &mut W, bytes: &[u8]) -> io::Result<()> {
     for piece in bytes.chunks(3 * 16384) {
         out.clear();
         for c in piece.chunks(3) {
-            let b = [c[0], c.get(1).copied().unwrap_or(0), c.get(2).copied().unwrap_or(0)];
+            let b = [
+                c[0],
+                c.get(1).copied().unwrap_or(0),
+                c.get(2).copied().unwrap_or(0),
+            ];
             let v = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
             for (k, shift) in [18, 12, 6, 0].into_iter().enumerate() {
                 out.push(if k <= c.len() {

@@ -233,7 +233,12 @@ pub(super) fn block(doc: &ResultDoc) -> (ArraysBlock, Vec<(String, Vec<Column>)>
             h.counts.len(),
             Some(FORCE_HISTOGRAM_CSV.into()),
         );
-        note(&t, cols, units::HISTOGRAM_COLUMNS.to_vec(), FORCE_HISTOGRAM_CSV);
+        note(
+            &t,
+            cols,
+            units::HISTOGRAM_COLUMNS.to_vec(),
+            FORCE_HISTOGRAM_CSV,
+        );
         t
     });
     let field = doc.field.as_ref().map(|f| {
@@ -374,7 +379,10 @@ pub(super) fn write_tables(
         csv(t, &|| super::histogram_csv(h))?;
         let n = h.counts.len();
         let edges = crate::arrays::row_major(&h.edges);
-        let (v, density) = (crate::arrays::row_major(&h.v), crate::arrays::row_major(&h.density));
+        let (v, density) = (
+            crate::arrays::row_major(&h.v),
+            crate::arrays::row_major(&h.density),
+        );
         let counts: Vec<f64> = h.counts.iter().map(|&c| c as f64).collect();
         let mut cols: Vec<Cow<'_, [f64]>> = vec![
             Cow::Borrowed(edges.get(..n).unwrap_or(&[])),
