@@ -273,7 +273,8 @@ pub fn header(cols: &[Column]) -> String {
     cols.iter().map(|c| c.name).collect::<Vec<_>>().join(",")
 }
 
-/// A CSV field for a number: its shortest round-trip decimal form, empty when it is NaN or
+/// A CSV field for a number: its shortest round-trip decimal form (in exponent form, `1.5e-150`,
+/// below 1e-5 and from 1e16 on in magnitude), empty when it is NaN or
 /// infinite (every CSV reader takes an empty field as missing; result.json writes `null` there
 /// and lists the path under `non_finite`). Formats in place, without allocating.
 pub fn csv_number(v: f64) -> CsvNumber {
@@ -286,7 +287,11 @@ pub struct CsvNumber(pub f64);
 
 impl std::fmt::Display for CsvNumber {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.0.is_finite() {
+        let a = self.0.abs();
+        if self.0.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
+            // shortest round-trip digits in exponent form: `{}` would spell 1e-150 with 150 zeros
+            write!(f, "{:e}", self.0)
+        } else if self.0.is_finite() {
             write!(f, "{}", self.0)
         } else {
             Ok(())
