@@ -5,7 +5,8 @@
 //! `λ² − μλ − η = 0`, mirrored for `x < 0` in a poured pile), the rule's own facts (its
 //! `Rule::theory`, e.g. ray speeds and spreading, shares, drift and diffusion), the base stress profile on a given x grid (integrated along the straight
 //! characteristics, with the closed form alongside where one exists), the radial stress-field
-//! shape, and the rays of a point-load response.
+//! shape, and the rays of a point-load response; for silos with frictional walls, Janssen's law
+//! and the OSL model's characteristics reflected at the walls (`janssen.rs`).
 //!
 //! # Units and matching
 //! Layer spacing 1, `ρg = grain_weight / column_spacing`, σ = force per unit horizontal length.
@@ -19,7 +20,7 @@
 //! Each rule says (`Rule::continuum`, `Rule::point_rays`; `forcelattice rules` lists them); the
 //! table is in [`crate::rules`].
 //!
-//! Where no model applies (walled slabs, overloads on wedges, rules without a wedge solution,
+//! Where no model applies (slabs with rigid walls, overloads on wedges, rules without a wedge solution,
 //! several point loads, point loads a rule cannot predict, weight together with point loads) the
 //! prediction is
 //! absent and `notes` says why. Rules with noisy parameters are predicted at their nominal
@@ -334,7 +335,7 @@ fn profile_of(
             }
             if *sides == Sides::Walls {
                 return Err(TheoryError::NoModel(
-                    "a walled slab (the walls' friction law is not modelled)",
+                    "a walled slab with rigid walls (give lattice.wall_friction_deg for Janssen's frictional walls)",
                 ));
             }
             if w == 0.0 && sc.load.overload == 0.0 {

@@ -80,6 +80,10 @@ fn strict_csv(text: &str) -> Result<Table, String> {
 /// realisations), keeping every kind of output it asks for.
 fn small(sc: &Value) -> Vec<String> {
     let mut s = vec!["lattice.layers=40".to_string()];
+    if sc["lattice"].get("heap").is_some() {
+        // a silo's heap must reach its walls within the 40 layers
+        s.push("lattice.width=16".into());
+    }
     let out = &sc["output"];
     if out.get("profiles").is_some() {
         s.push("output.profiles=[20]".into());
