@@ -45,6 +45,7 @@ pub fn resolve(v: Force, side: f64, tan_w: f64, dx_in: f64) -> (Force, Force) {
 /// reach per layer is `dx[b]`). Returns where each bond's slot now goes: a wall contact's slot holds the
 /// force the grain pushes the wall with. Rigid walls and grains away from the walls: all
 /// [`Dest::Bond`], `out` untouched.
+#[allow(clippy::too_many_arguments)]
 pub fn resolve_grain(
     d: &Domain,
     p: usize,
