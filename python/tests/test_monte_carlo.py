@@ -26,9 +26,10 @@ def test_the_mean_agrees_with_the_exact_recursion_within_its_errors(ensembles):
     b, exact = r.base, r.exact_mean.base
     assert b.force_z.sum() == pytest.approx(1.0, rel=1e-12)
     assert np.array_equal(b.x, exact.x)
-    z = (b.sigma_zz - exact.sigma_zz) / np.where(b.sigma_zz_stderr > 0, b.sigma_zz_stderr, np.inf)
-    assert np.abs(z).max() < 6
-    assert np.mean(z**2) == pytest.approx(1.0, abs=0.35)  # errors of the right size
+    live = b.sigma_zz_stderr > 0  # sites the rays reach
+    z = (b.sigma_zz - exact.sigma_zz)[live] / b.sigma_zz_stderr[live]
+    assert live.sum() > 100 and np.abs(z).max() < 6
+    assert np.mean(z**2) == pytest.approx(1.0, abs=0.3)  # errors of the right size (1.03 here)
     for p, q in zip(r.profiles, r.exact_mean.profiles):
         assert p.layer == q.layer
         live = p.sigma_zz_stderr > 0
