@@ -9,9 +9,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 t0=$SECONDS
 
+# also builds target/release/forcelattice, the CLI the Python tests compare with (a separate
+# `cargo build --release` would build it again: without the dev-dependencies, its features differ)
 cargo test --release
-# the CLI the Python tests compare with (cargo test built it already: this is a no-op then)
-cargo build --release --bin forcelattice
 t_rust=$((SECONDS - t0))
 
 venv=${FORCELATTICE_VENV:-.venv}

@@ -16,11 +16,11 @@ _TIMING = re.compile(r'\n  "timing": \{[^}]*\},')
 
 
 def cli_binary() -> Path:
-    """The command line built by `cargo test --release` / `cargo build --release` (tests/run_all.sh
-    builds it before the Python tests); FORCELATTICE_BIN overrides."""
+    """The command line that `cargo test --release` builds (tests/run_all.sh runs it before the
+    Python tests); FORCELATTICE_BIN overrides."""
     exe = Path(os.environ.get("FORCELATTICE_BIN", ROOT / "target" / "release" / "forcelattice"))
     if not exe.is_file():
-        pytest.fail(f"{exe} not found: run `cargo build --release` (tests/run_all.sh does)")
+        pytest.fail(f"{exe} not found: run `cargo test --release` first (tests/run_all.sh does)")
     return exe
 
 
