@@ -2,7 +2,8 @@
 //! `cargo bench --bench wide`.
 //!
 //! - `wide/three_neighbour`: the default (checked) three-neighbour slab at width 4096 (cache
-//!   resident) and 2·10⁶ (temporal blocking, `src/engine/blocked.rs`), one thread;
+//!   resident) and 2·10⁶ (temporal blocking, `src/engine/blocked.rs`), on the global rayon pool
+//!   (`RAYON_NUM_THREADS=1 cargo bench --bench wide` for one thread);
 //! - `wide_ensemble/three_neighbour_alpha_1e6x16`: 4 realisations of a noisy three-neighbour slab
 //!   10⁶ wide and 16 layers deep (buffers and kernels reused across a worker's realisations), on 1
 //!   and 2 threads.
@@ -14,14 +15,6 @@ use forcelattice::engine::propagate;
 use forcelattice::ensemble::{self, EnsembleOptions};
 use serde_json::json;
 
-fn one_thread<T>(f: impl FnOnce() -> T) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool")
-        .install(f)
-}
-
 fn wide(c: &mut Criterion) {
     let rule = json!({"kind": "three_neighbour", "theta_deg": 45, "alpha": 0.5});
     let mut g = c.benchmark_group("wide/three_neighbour");
@@ -29,7 +22,7 @@ fn wide(c: &mut Criterion) {
         let sc = slab(&rule, width, layers, false, 1);
         g.throughput(Throughput::Elements((width * layers) as u64));
         g.bench_with_input(BenchmarkId::new("width", width), &sc, |b, sc| {
-            one_thread(|| b.iter(|| propagate(std::hint::black_box(sc)).expect("runs")))
+            b.iter(|| propagate(std::hint::black_box(sc)).expect("runs"))
         });
     }
     g.finish();

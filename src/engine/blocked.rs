@@ -152,14 +152,17 @@ struct Saved {
     updates: u64,
     diag: Diagnostics,
     tensile: bool,
-    meta: [((usize, usize), (usize, usize), bool); 2],
+    meta: [Meta; 2],
 }
 
-fn meta(b: &Buf) -> ((usize, usize), (usize, usize), bool) {
+/// A buffer's bookkeeping: dirty range, stale range, `fx_zero`.
+type Meta = ((usize, usize), (usize, usize), bool);
+
+fn meta(b: &Buf) -> Meta {
     (b.dirty, b.stale, b.fx_zero)
 }
 
-fn set_meta(b: &mut Buf, m: ((usize, usize), (usize, usize), bool)) {
+fn set_meta(b: &mut Buf, m: Meta) {
     (b.dirty, b.stale, b.fx_zero) = m;
 }
 
@@ -709,12 +712,9 @@ mod tests {
     /// Sweep and blocked outcomes (Debug text: every float to the bit) and the blocks kept.
     fn both(sc: &Valid, sizes: BlockSizes) -> (String, String, usize) {
         let d = Domain::new(sc);
-        let run = || {
-            sc.rule
-                .with_kernel(false, Both { d: &d, sc, sizes })
-                .expect("kernel")
-        };
-        run()
+        sc.rule
+            .with_kernel(false, Both { d: &d, sc, sizes })
+            .expect("kernel")
     }
 
     fn three() -> serde_json::Value {

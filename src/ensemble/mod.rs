@@ -160,15 +160,15 @@ fn probe(sc: &Valid, p: &Prepared, pool: &mut EnginePool) -> Result<Outcome, Ens
             source: e,
         }
     })?;
-    remember_probe(sc, &o);
+    remember_probe(sc, o.clone());
     Ok(o)
 }
 
 /// The last probe: the scenario (as JSON text) and its realisation 0.
 static PROBE: std::sync::Mutex<Option<(String, Outcome)>> = std::sync::Mutex::new(None);
 
-fn remember_probe(sc: &Valid, o: &Outcome) {
-    *PROBE.lock().unwrap_or_else(|e| e.into_inner()) = Some((sc.to_value().to_string(), o.clone()));
+fn remember_probe(sc: &Valid, o: Outcome) {
+    *PROBE.lock().unwrap_or_else(|e| e.into_inner()) = Some((sc.to_value().to_string(), o));
 }
 
 /// The layout of the sums, from realisation 0.
@@ -310,7 +310,6 @@ pub fn run_with_progress(
         Some(o) => o?,
         None => realise(0)?,
     };
-    remember_probe(sc, &probe);
     // realisations of the first wave waiting for their batch (a failed one runs again there,
     // so its error comes in index order)
     let mut ready: Vec<(u64, Outcome)> = wave
@@ -320,9 +319,10 @@ pub fn run_with_progress(
         .zip(outs)
         .filter_map(|(i, o)| o.ok().map(|o| (i, o)))
         .collect();
-    ready.push((0, probe.clone()));
     let Setup {
-        empty, recorder, ..
+        empty,
+        recorder,
+        probe,
     } = setup(sc, probe)?;
     let mut partial = match resume {
         Some(p) => {
@@ -348,6 +348,9 @@ pub fn run_with_progress(
         let lo = partial.done;
         let hi = (lo + batch).min(partial.end);
         let one = |i: u64| -> Result<Contribution, EnsembleError> {
+            if i == 0 {
+                return recorder.contribution(0, &probe);
+            }
             if let Some((_, o)) = ready.iter().find(|(j, _)| *j == i) {
                 return recorder.contribution(i, o);
             }
@@ -373,6 +376,7 @@ pub fn run_with_progress(
         }
     }
     progress.finish();
+    remember_probe(sc, probe);
     Ok(partial)
 }
 
