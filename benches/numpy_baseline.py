@@ -60,6 +60,90 @@ def symmetric(width, layers, theta_deg=30.0, w=1.0):
     return fz
 
 
+def asymmetric(width, layers, theta_left_deg=40.0, theta_right_deg=20.0, w=1.0):
+    tl, tr = math.radians(theta_left_deg), math.radians(theta_right_deg)
+    sl, cl, sr, cr = math.sin(tl), math.cos(tl), math.sin(tr), math.cos(tr)
+    inv = 1.0 / math.sin(tl + tr)
+    fx = np.zeros(width)
+    fz = np.zeros(width)
+    for _ in range(layers):
+        fzw = fz + w
+        # fl along (-sl, cl), fr along (sr, cr), summing to (fx, fz + w)
+        fl = (fzw * sr - fx * cr) * inv
+        fr = (fx * cl + fzw * sl) * inv
+        fx = np.roll(-fl * sl, -1) + fr * sr
+        fz = np.roll(fl * cl, -1) + fr * cr
+    return fz
+
+
+def q_model2(width, layers, q=0.3, w=1.0):
+    fz = np.zeros(width)
+    for _ in range(layers):
+        f = fz + w
+        a = q * f
+        fz = np.roll(a, -1) + (f - a)
+    return fz
+
+
+def q_model3(width, layers, q=(0.2, 0.5, 0.3), w=1.0):
+    fz = np.zeros(width)
+    for _ in range(layers):
+        f = fz + w
+        fz = np.roll(q[0] * f, -1) + q[1] * f + np.roll(q[2] * f, 1)
+    return fz
+
+
+def trollope(width, layers, theta_deg=30.0, k=0.5, w=1.0):
+    t = math.radians(theta_deg)
+    s, c = math.sin(t), math.cos(t)
+    p_share, q_share = 1.0 / (c * (1.0 + k)), k / (c * (1.0 + k))
+    r_share = (1.0 - k) * math.tan(t) / (1.0 + k)
+    fx = np.zeros(width)
+    fz = np.zeros(width)
+    thrust = 0.0
+    for _ in range(layers):
+        # the diagonals p (down-right) and q (down-left) carried straight on, plus the shares of w
+        p = 0.5 * (fz / c + fx / s) + w * p_share
+        q = 0.5 * (fz / c - fx / s) + w * q_share
+        # the row force grows by w r_share per grain toward the left wall
+        thrust += width * w * r_share
+        fx = np.roll(-q * s, -1) + p * s
+        fz = np.roll(q * c, -1) + p * c
+    return fz, thrust
+
+
+def trollope_rectified(width, layers, theta_deg=30.0, k=0.5, w=1.0):
+    t = math.radians(theta_deg)
+    s, c, tt = math.sin(t), math.cos(t), math.tan(t)
+    beta, g = (1.0 - k) * tt / (1.0 + k), (1.0 - k) / (1.0 + k)
+    # r_out(j) = beta (Fz − Fx/t)(j) + g r_out(j + 1): a geometric filter from the right end,
+    # truncated where g^L is below rounding (NumPy has no linear recurrence)
+    taps = g ** np.arange(max(1, math.ceil(-53 * math.log(2) / math.log(g))))
+    fx = np.zeros(width)
+    fz = np.zeros(width)
+    for _ in range(layers):
+        fzw = fz + w
+        a = beta * (fzw - fx / tt)
+        r_out = np.convolve(a[::-1], taps)[:width][::-1]
+        r_in = np.concatenate((r_out[1:], [0.0]))
+        fxs = fx + (r_out - r_in)
+        p = 0.5 * (fzw / c + fxs / s)
+        q = 0.5 * (fzw / c - fxs / s)
+        fx = np.roll(-q * s, -1) + p * s
+        fz = np.roll(q * c, -1) + p * c
+    return fz
+
+
+def noisy_q_model3(width, layers, rng, w=1.0):
+    fz = np.zeros(width)
+    ones = np.ones(3)
+    for _ in range(layers):
+        q = rng.dirichlet(ones, width)
+        f = fz + w
+        fz = np.roll(q[:, 0] * f, -1) + q[:, 1] * f + np.roll(q[:, 2] * f, 1)
+    return fz
+
+
 def noisy_q_model(width, layers, rng, w=1.0):
     fz = np.zeros(width)
     for _ in range(layers):
@@ -93,6 +177,10 @@ CASES = [
     ("symmetric", symmetric, {"kind": "symmetric", "theta_deg": 30}, 2000, False),
     ("noisy q_model (q ~ U[0,1])", noisy_q_model,
      {"kind": "q_model", "neighbours": 2, "q": {"uniform": [0, 1]}}, 1000, True),
+    ("noisy q_model N=2 uniform_simplex (NumPy: rng.random)", noisy_q_model,
+     {"kind": "q_model", "neighbours": 2, "q": "uniform_simplex"}, 1000, True),
+    ("noisy q_model N=3 uniform_simplex (NumPy: rng.dirichlet)", noisy_q_model3,
+     {"kind": "q_model", "neighbours": 3, "q": "uniform_simplex"}, 1000, True),
     ("noisy three_neighbour (alpha ~ U[0,1.4])", noisy_three_neighbour,
      {"kind": "three_neighbour", "theta_deg": 35, "alpha": {"uniform": [0, 1.4]}}, 1000, True),
 ]
@@ -171,10 +259,10 @@ def main():
     print(f"numpy {np.__version__}, BLAS {blas}, width {WIDTH}, periodic slab, one thread")
     print("rust: tension = unchecked (propagation alone, like the NumPy code); "
           "checked: the default, every contact checked each layer")
-    print(f"{'case':44s} {'numpy/s':>10s} {'rust/s':>10s} {'speedup':>8s} "
+    print(f"{'case':58s} {'numpy/s':>10s} {'rust/s':>10s} {'speedup':>8s} "
           f"{'checked/s':>10s} {'speedup':>8s}")
     for r in rows:
-        print(f"{r['case']:44s} {r['numpy_updates_per_s']:10.3e} {r['rust_updates_per_s']:10.3e}"
+        print(f"{r['case']:58s} {r['numpy_updates_per_s']:10.3e} {r['rust_updates_per_s']:10.3e}"
               f" {r['speedup']:7.1f}x {r['rust_checked_updates_per_s']:10.3e}"
               f" {r['speedup_checked']:7.1f}x")
 

@@ -1229,7 +1229,9 @@ fn check_blocks<K: forcelattice::rules::Kernel>(
                 let c = k.contact_forces(i0 + j, [fx[j], fz[j]], own);
                 let c = &c[..K::BONDS];
                 let lo = c.iter().fold(0.5f64, |a, &v| if v < a { v } else { a });
-                let hi = c.iter().fold(2.0f64, |a, &v| a.max(v.abs()));
+                // `Checks::mx` keeps the largest signed contact (the largest magnitude is the larger
+                // of it and −mn, taken when the positions are reduced)
+                let hi = c.iter().fold(2.0f64, |a, &v| a.max(v));
                 let sum: f64 = c.iter().sum();
                 let neg = c.iter().filter(|&&v| v < 0.0).count() as f64;
                 let nmax = c

@@ -211,16 +211,20 @@ fn noisy_rule_values_are_stable() {
             3.598795820005822,
         ],
     );
+    // Re-pinned when "uniform_simplex" changed sampler (normalised exponentials → spacings of
+    // sorted uniforms, the same Dirichlet(1, 1, 1) law; see docs/performance.md): the old pin was
+    // [1.6909823334009078, 7.40455152972288, 4.518277017436375, 6.617713131003433,
+    //  4.123433450811397, 2.741045896265382, 2.748355831779989].
     pin_noisy(
         json!({"kind": "q_model", "neighbours": 3, "q": "uniform_simplex"}),
         &[
-            1.6909823334009078,
-            7.40455152972288,
-            4.518277017436375,
-            6.617713131003433,
-            4.123433450811397,
-            2.741045896265382,
-            2.748355831779989,
+            3.5749626201494054,
+            1.8948566365763855,
+            5.581552024707754,
+            4.8251779643729,
+            8.46281851285576,
+            2.4111014534502737,
+            2.6229937917959902,
         ],
     );
     pin_noisy(

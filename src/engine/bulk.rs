@@ -216,7 +216,7 @@ fn gather_body<K: Kernel>(
     // accumulator positions the blocks touch (a block's sources)
     let used = BLOCK_CAP.min(nfx.len() + 2);
     if src.check {
-        blk.checks.reset(used);
+        blk.checks.reset_some(used, src.count);
     }
     let len = nfx.len();
     assert_eq!(nfz.len(), len);
@@ -334,10 +334,7 @@ fn gather_body<K: Kernel>(
         c0 = c1;
     }
     if src.check {
-        Smallest {
-            counted: src.count,
-            ..reduce_smallest(&blk.checks, used)
-        }
+        reduce_folds(&blk.checks, used, src.count)
     } else {
         Smallest::default()
     }
@@ -375,7 +372,7 @@ fn extremes_body<K: Kernel>(
     own: Force,
     limit: f64,
 ) -> Extremes {
-    // The contacts of each block fold into per-position accumulators ([`Checks`]): every update
+    // The contacts of each block fold into per-position accumulators ([`Checks::fold_block`]): every update
     // is element-wise (no loop-carried dependency), so the loops vectorise; the accumulators are
     // reduced once at the end.
     let n = fx.len();
@@ -400,23 +397,25 @@ fn extremes_body<K: Kernel>(
     while c0 < n {
         let m = (n - c0).min(BLOCK);
         let (bx, bz) = (&fx[c0..c0 + m], &fz[c0..c0 + m]);
+        let counting = limit > f64::NEG_INFINITY;
         if K::CONTACT_BLOCK {
             k.contact_block(i0 + c0, bx, bz, own, &mut q);
-            for j in 0..m {
-                let c = [q[0][j], q[1][j], q[2][j]];
-                acc.fold::<true>(j, &c[..K::BONDS], true);
-            }
-        } else {
-            // closed-form contacts computed in the fold itself (no scratch round trip)
-            for j in 0..m {
+            acc.fold_block::<true>(m, 0, K::BONDS, |j| [q[0][j], q[1][j], q[2][j]]);
+        } else if counting {
+            // closed-form contacts computed in the fold itself, kept for the count
+            acc.fold_block::<true>(m, 0, K::BONDS, |j| {
                 let c = k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own);
-                acc.fold::<true>(j, &c[..K::BONDS], true);
                 for b in 0..K::BONDS {
                     q[b][j] = c[b];
                 }
-            }
+                c
+            });
+        } else {
+            acc.fold_block::<true>(m, 0, K::BONDS, |j| {
+                k.contact_forces(i0 + c0 + j, [bx[j], bz[j]], own)
+            });
         }
-        if limit > f64::NEG_INFINITY {
+        if counting {
             // the counting pass (only for layers where a pulling contact is near the limit)
             for qb in &q[..K::BONDS] {
                 cnt += qb[..m].iter().filter(|&&v| v < limit).count() as u64;
@@ -436,8 +435,14 @@ pub(super) fn reduce_checks(c: &Checks, used: usize) -> Smallest {
 }
 
 /// Reduce the per-position accumulators of [`Kernel::split_block_checked`] (in eight lanes, so
-/// it vectorises).
+/// it vectorises), the pulls counted too.
 fn reduce_smallest(c: &Checks, used: usize) -> Smallest {
+    reduce_folds(c, used, true)
+}
+
+/// [`reduce_smallest`]; without `count` the counting fields are neither read nor trusted
+/// (`counted: false`).
+fn reduce_folds(c: &Checks, used: usize, count: bool) -> Smallest {
     const L: usize = 8;
     let used = used.min(BLOCK_CAP);
     let mut lo = [f64::INFINITY; L];
@@ -452,12 +457,19 @@ fn reduce_smallest(c: &Checks, used: usize) -> Smallest {
             lo[l] = if c.mn[j] < lo[l] { c.mn[j] } else { lo[l] };
             hi[l] = if c.mx[j] > hi[l] { c.mx[j] } else { hi[l] };
             sum[l] += c.chk[j];
-            neg[l] += c.neg[j];
-            nmax[l] = if c.nmax[j] > nmax[l] {
-                c.nmax[j]
-            } else {
-                nmax[l]
-            };
+        }
+    }
+    if count {
+        for b in (0..full).step_by(L) {
+            for l in 0..L {
+                let j = b + l;
+                neg[l] += c.neg[j];
+                nmax[l] = if c.nmax[j] > nmax[l] {
+                    c.nmax[j]
+                } else {
+                    nmax[l]
+                };
+            }
         }
     }
     let mut r = Smallest::default();
@@ -466,8 +478,10 @@ fn reduce_smallest(c: &Checks, used: usize) -> Smallest {
         r.mn = r.mn.min(c.mn[j]);
         r.mx = r.mx.max(c.mx[j]);
         r.check += c.chk[j];
-        negatives += c.neg[j];
-        r.neg_max = r.neg_max.max(c.nmax[j]);
+        if count {
+            negatives += c.neg[j];
+            r.neg_max = r.neg_max.max(c.nmax[j]);
+        }
     }
     for l in 0..L {
         r.mn = r.mn.min(lo[l]);
@@ -476,8 +490,12 @@ fn reduce_smallest(c: &Checks, used: usize) -> Smallest {
         negatives += neg[l];
         r.neg_max = r.neg_max.max(nmax[l]);
     }
+    // the accumulators keep the largest signed contact: the largest magnitude is the larger of
+    // it and minus the smallest (exact; −∞ when nothing was folded gives the 0 it starts from)
+    r.mx = r.mx.max(-r.mn);
     // exact: counts are integers far below 2^53
     r.negatives = negatives as u64;
+    r.counted = count;
     r
 }
 

@@ -8,6 +8,7 @@ use super::error::PropagationError;
 use super::loads::own_load;
 use super::observer::LayerObserver;
 use super::outcome::{ContactAt, TENSION_RTOL};
+use super::row_run::uniform_row;
 use super::step::Engine;
 use crate::lattice::{Extent, PlacedLoad, Row};
 use crate::rules::{Force, Kernel};
@@ -149,25 +150,27 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             // bulk grains lo..hi (from the high end for a row-force kernel, whose row force runs that way)
             let (fx, fz) = (&cur.fx[lo..hi.max(lo)], &cur.fz[lo..hi.max(lo)]);
             if K::ROW {
-                // the row force r runs grain by grain; the folds go to per-position
-                // accumulators, so they do not form one long dependency chain
-                let mut acc = crate::rules::Checks::new();
-                let mut count = 0u64;
-                for j in (0..fx.len()).rev() {
-                    let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
-                    r += k.row_push(lo + j, own);
-                    let mut c = [0.0; 4];
-                    c[..K::BONDS].copy_from_slice(&m[..K::BONDS]);
-                    c[K::BONDS] = r;
-                    let c = &c[..=K::BONDS];
-                    acc.fold::<true>(j % crate::rules::BLOCK_CAP, c, true);
-                    count += c.iter().filter(|&&q| q < limit).count() as u64;
+                let m = fx.len();
+                let run = if K::UNIFORM_ROW_PUSH && m > 0 {
+                    uniform_row(r, k.row_push(lo, own), m)
+                } else {
+                    None
+                };
+                match run {
+                    // every grain adds the same push: the diagonals in one vectorised pass, the
+                    // row forces in closed form (non-decreasing and positive, so their extremes
+                    // are the ends and none pulls; the first and the last are finite iff all are)
+                    Some(run) if run.first >= limit => {
+                        let e = contact_extremes(self.isa, k, lo, fx, fz, own, limit);
+                        let ends = Smallest::of(run.first).merge(Smallest::of(run.last));
+                        sc.merge(Scan {
+                            small: e.small.merge(ends),
+                            count: e.count,
+                        });
+                        r = run.last;
+                    }
+                    _ => sc.merge(self.row_grains(p, lo, fx, fz, &mut r, limit)),
                 }
-                let used = fx.len().min(crate::rules::BLOCK_CAP);
-                sc.merge(Scan {
-                    small: reduce_checks(&acc, used),
-                    count,
-                });
             } else {
                 // the bulk already folded its sources into `fused` (first pass only)
                 let skip = match self.fused[p] {
@@ -198,6 +201,40 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             }
         }
         sc
+    }
+
+    /// The checks of bulk grains `lo .. lo + fx.len()` of part `p` of a row-force kernel, grain by
+    /// grain from the high end (the row force `r` runs that way and is passed on).
+    fn row_grains(
+        &self,
+        p: usize,
+        lo: usize,
+        fx: &[f64],
+        fz: &[f64],
+        r: &mut f64,
+        limit: f64,
+    ) -> Scan {
+        let k = &self.kernels[p.min(1)];
+        let own = [0.0, self.weight];
+        // the folds go to per-position accumulators, so they do not form one long dependency
+        // chain
+        let mut acc = crate::rules::Checks::new();
+        let mut count = 0u64;
+        for j in (0..fx.len()).rev() {
+            let m = k.contact_forces(lo + j, [fx[j], fz[j]], own);
+            *r += k.row_push(lo + j, own);
+            let mut c = [0.0; 4];
+            c[..K::BONDS].copy_from_slice(&m[..K::BONDS]);
+            c[K::BONDS] = *r;
+            let c = &c[..=K::BONDS];
+            acc.fold::<true>(j % crate::rules::BLOCK_CAP, c, true);
+            count += c.iter().filter(|&&q| q < limit).count() as u64;
+        }
+        let used = fx.len().min(crate::rules::BLOCK_CAP);
+        Scan {
+            small: reduce_checks(&acc, used),
+            count,
+        }
     }
 
     /// Per-layer checks on the grains of layer `n` (incident forces in `self.cur`): every contact

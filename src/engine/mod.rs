@@ -41,6 +41,7 @@ mod error;
 mod loads;
 mod observer;
 mod outcome;
+mod row_run;
 mod rows;
 mod step;
 

@@ -3,7 +3,7 @@
 //! Dirichlet) and its prepared sampler ([`FractionSampler`]) with exact first and second moments.
 
 use rand::distr::Uniform;
-use rand_distr::{Distribution, Exp1, Gamma};
+use rand_distr::{Distribution, Gamma};
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
@@ -26,7 +26,7 @@ pub const Q_RANGE: ValidRange = ValidRange::closed(0.0, 1.0);
 /// | --- | --- | --- |
 /// | scalar (n = 2) | `0.3` or any [`Param`] form | q_0 = q (to the lower-left neighbour), q_1 = 1 − q; q drawn per grain, valid range \[0, 1\] |
 /// | explicit | `[0.2, 0.5, 0.3]` | the same fractions for every grain (each in \[0, 1\], sum 1 within 1e-12) |
-/// | uniform on the simplex | `"uniform_simplex"` | normalised i.i.d. unit exponentials (= Dirichlet(1, …, 1)) |
+/// | uniform on the simplex | `"uniform_simplex"` | Dirichlet(1, …, 1): the spacings of n − 1 sorted uniforms (n = 2: q ~ U\[0, 1\], the draws of `{"uniform": [0, 1]}`) |
 /// | singular | `"singular"` | all load to one neighbour chosen uniformly: q ∈ {0, 1} |
 /// | symmetric Dirichlet | `{"dirichlet": a}` | normalised i.i.d. Gamma(a, 1), a > 0 |
 #[derive(Debug, Clone, PartialEq)]
@@ -107,10 +107,12 @@ impl QParam {
                 }
                 FKind::Explicit(q.clone())
             }
-            QParam::UniformSimplex => {
-                probe_normalisable("uniform_simplex", n, |r| Exp1.sample(r))?;
-                FKind::UniformSimplex
-            }
+            QParam::UniformSimplex => FKind::UniformSimplex(if n == 2 {
+                // the same law as q ~ U[0, 1]: the same sampler, so the same draws
+                Some(Param::Uniform { lo: 0.0, hi: 1.0 }.sampler("q", Q_RANGE)?)
+            } else {
+                None
+            }),
             QParam::Singular => {
                 let n32 =
                     u32::try_from(n).map_err(|_| err(format!("{n} neighbours is too many")))?;
@@ -223,7 +225,8 @@ impl<'de> Deserialize<'de> for QParam {
 enum FKind {
     Scalar(Sampler),
     Explicit(Vec<f64>),
-    UniformSimplex,
+    /// With the scalar sampler of q ~ U[0, 1] for two neighbours.
+    UniformSimplex(Option<Sampler>),
     Singular(Uniform<u32>),
     Dirichlet(Gamma<f64>, f64),
 }
@@ -329,9 +332,16 @@ impl FractionSampler {
                     chunk.copy_from_slice(q);
                 }
             }
-            FKind::UniformSimplex => {
+            FKind::UniformSimplex(Some(s)) => {
+                for pair in out.chunks_exact_mut(2) {
+                    let q = s.sample(rng);
+                    pair[0] = q;
+                    pair[1] = 1.0 - q;
+                }
+            }
+            FKind::UniformSimplex(None) => {
                 for chunk in out.chunks_exact_mut(n) {
-                    normalised(chunk, || Exp1.sample(rng));
+                    simplex_spacings(chunk, || unit_interval(rng.next_u64()));
                 }
             }
             FKind::Dirichlet(gamma, _) => {
@@ -348,10 +358,17 @@ impl FractionSampler {
         }
     }
 
+    /// Whether the law is uniform on the simplex with three neighbours: the kernel then draws the
+    /// fractions with [`fill_simplex3`], struct-of-arrays.
+    pub fn is_simplex3(&self) -> bool {
+        self.n == 3 && matches!(self.kind, FKind::UniformSimplex(None))
+    }
+
     /// The sampler of `q` when the law is a scalar `q` for two neighbours (fractions `q`, `1 − q`).
+    /// Two neighbours uniform on the simplex give the sampler of q ~ U\[0, 1\] (the same law).
     pub fn scalar(&self) -> Option<&Sampler> {
         match &self.kind {
-            FKind::Scalar(s) => Some(s),
+            FKind::Scalar(s) | FKind::UniformSimplex(Some(s)) => Some(s),
             _ => None,
         }
     }
@@ -389,11 +406,57 @@ impl FractionSampler {
                 vec![m2, m - m2, m - m2, 1.0 - 2.0 * m + m2]
             }
             FKind::Explicit(q) => (0..n * n).map(|k| q[k / n] * q[k % n]).collect(),
-            FKind::UniformSimplex => symmetric_dirichlet(1.0),
+            FKind::UniformSimplex(_) => symmetric_dirichlet(1.0),
             FKind::Dirichlet(_, a) => symmetric_dirichlet(*a),
             FKind::Singular(_) => (0..n * n)
                 .map(|k| if k / n == k % n { 1.0 / nf } else { 0.0 })
                 .collect(),
         }
+    }
+}
+
+/// A uniform draw on \[0, 1) from the 52 high bits of `u`: `k · 2⁻⁵²` for an integer `k`, so
+/// the difference of two draws and `1 − draw` are exact.
+#[inline(always)]
+pub fn unit_interval(u: u64) -> f64 {
+    f64::from_bits((u >> 12) | 0x3FF0_0000_0000_0000) - 1.0
+}
+
+/// Uniform on the simplex (Dirichlet(1, …, 1)) by spacings: `n − 1` uniforms from `draw`, in
+/// draw order, sorted; the fractions are the gaps between 0, the sorted draws and 1. Every draw
+/// lies on the grid of 2⁻⁵², so every gap is exact and the fractions sum to 1 exactly.
+#[inline(always)]
+fn simplex_spacings(chunk: &mut [f64], mut draw: impl FnMut() -> f64) {
+    let n = chunk.len();
+    if n == 0 {
+        return;
+    }
+    for v in chunk[..n - 1].iter_mut() {
+        *v = draw();
+    }
+    chunk[..n - 1].sort_unstable_by(f64::total_cmp);
+    chunk[n - 1] = 1.0 - if n > 1 { chunk[n - 2] } else { 0.0 };
+    for j in (1..n - 1).rev() {
+        chunk[j] -= chunk[j - 1];
+    }
+}
+
+/// Three fractions uniform on the simplex for grains `0..q0.len()`, struct-of-arrays: `q0[g]` and
+/// `q2[g]` are grain `g`'s first and last fractions, the middle one is `1 − q0 − q2` (exactly).
+/// The values of [`FractionSampler::fill_fractions`] (two draws per grain, in grain order), drawn
+/// in one vectorised pass into `scratch` (two values per grain).
+///
+/// # Panics
+/// If `q2` is shorter than `q0` or `scratch` holds fewer than two values per grain.
+#[inline(always)]
+pub fn fill_simplex3<R: Draws>(rng: &mut R, scratch: &mut [f64], q0: &mut [f64], q2: &mut [f64]) {
+    let n = q0.len();
+    let (scratch, q2) = (&mut scratch[..2 * n], &mut q2[..n]);
+    rng.fill_map(scratch, unit_interval);
+    for g in 0..n {
+        let (a, b) = (scratch[2 * g], scratch[2 * g + 1]);
+        let (lo, hi) = if b < a { (b, a) } else { (a, b) };
+        q0[g] = lo;
+        q2[g] = 1.0 - hi;
     }
 }

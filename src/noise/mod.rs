@@ -42,7 +42,9 @@ mod sampler;
 
 pub use bounded::{MAX_DRAWS, PROBE_DRAWS, PROBE_MIN_ACCEPTED};
 pub use error::NoiseError;
-pub use fractions::{FractionSampler, QParam, Q_RANGE, SUM_TOLERANCE};
+pub use fractions::{
+    fill_simplex3, unit_interval, FractionSampler, QParam, Q_RANGE, SUM_TOLERANCE,
+};
 pub use param::Param;
 pub use range::ValidRange;
 pub use sampler::{Sampler, UniformF64, MIN_ACCEPTANCE};

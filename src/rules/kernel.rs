@@ -24,6 +24,10 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// any grain is split; see [`Kernel::row_out`]. Loads are then always added to the incident
     /// force (for such a rule, extra weight and pushes through the contacts are the same).
     const ROW_IN_SUM: bool = false;
+    /// Whether [`Kernel::row_push`] is the same for every grain with the same own load (it does
+    /// not read `i`). The per-layer checks then take the row forces of a run of grains in closed
+    /// form instead of grain by grain (the same bits).
+    const UNIFORM_ROW_PUSH: bool = false;
     /// Which bonds can carry a horizontal force component. A bond marked `false` must always
     /// return an `fx` of zero: the bulk loop then neither stores nor adds it.
     const X_BONDS: [bool; 3] = [true; 3];
@@ -100,7 +104,7 @@ pub trait Kernel: Clone + Send + Sync + 'static {
 
     /// [`Kernel::split_block`] that also folds each grain's contact forces
     /// ([`Kernel::contact_forces`]) into the per-position accumulators `out.checks` (position `j`
-    /// for grain `i0 + j`, see [`Checks::fold`]; with `COUNT` the pulling contacts are counted too,
+    /// for grain `i0 + j`, see [`Checks::fold_block`]; with `COUNT` the pulling contacts are counted too,
     /// except those of grains before `from`, which another block folds as well): the first pass of
     /// the per-layer checks, fused into the bulk.
     /// The default computes both in one loop (the compiler shares their common arithmetic); the
@@ -118,7 +122,7 @@ pub trait Kernel: Clone + Send + Sync + 'static {
         let n = fx.len().min(BLOCK_CAP);
         let (fx, fz) = (&fx[..n], &fz[..n]);
         let Block { x, z, checks, .. } = out;
-        for j in 0..n {
+        checks.fold_block::<COUNT>(n, from, Self::BONDS, |j| {
             let o = self.split(i0 + j, [fx[j], fz[j]], own);
             let m = self.along(i0 + j, [fx[j], fz[j]], own);
             for b in 0..Self::BONDS {
@@ -131,9 +135,8 @@ pub trait Kernel: Clone + Send + Sync + 'static {
                 }
                 z[b][j] = o[b][1];
             }
-            let c = self.contact_forces(i0 + j, [fx[j], fz[j]], own);
-            checks.fold::<COUNT>(j, &c[..Self::BONDS], j >= from);
-        }
+            self.contact_forces(i0 + j, [fx[j], fz[j]], own)
+        });
     }
 
     /// [`Kernel::contact_forces`] for the consecutive grains `i0 .. i0 + fx.len()` with the same
@@ -221,7 +224,8 @@ impl Block {
 pub struct Checks {
     /// Smallest signed contact magnitude.
     pub mn: [f64; BLOCK_CAP],
-    /// Largest absolute contact magnitude.
+    /// Largest signed contact magnitude (at least 0): the largest absolute one is the larger of
+    /// it and `−mn`, which the reduction takes.
     pub mx: [f64; BLOCK_CAP],
     /// Sum of the contacts: finite exactly when every contact is (unless it overflows).
     pub chk: [f64; BLOCK_CAP],
@@ -245,32 +249,29 @@ impl Checks {
 
     /// Empty the first `used` positions.
     pub fn reset(&mut self, used: usize) {
+        self.reset_some(used, true);
+    }
+
+    /// Empty the first `used` positions; the counting fields (`neg`, `nmax`) only with `count`
+    /// (folds without `COUNT` leave them alone, and a reduction that does not count ignores them).
+    pub fn reset_some(&mut self, used: usize, count: bool) {
         let u = used.min(BLOCK_CAP);
         self.mn[..u].fill(f64::INFINITY);
         self.mx[..u].fill(0.0);
         self.chk[..u].fill(0.0);
-        self.neg[..u].fill(0.0);
-        self.nmax[..u].fill(f64::NEG_INFINITY);
+        if count {
+            self.neg[..u].fill(0.0);
+            self.nmax[..u].fill(f64::NEG_INFINITY);
+        }
     }
 
-    /// Fold the contact magnitudes `c` of one grain into position `j`: the extremes and the
-    /// finiteness sum, and with `COUNT` the pulling contacts (`neg`, `nmax`). A grain that is not
+    /// Fold the contact magnitudes `c` of one grain into position `j`: the extremes (smallest and
+    /// largest signed) and the finiteness sum, and with `COUNT` the pulling contacts (`neg`, `nmax`). A grain that is not
     /// `owned` is folded by another block too: that changes neither the extremes nor the
     /// finiteness of the sum, but its pulling contacts are not counted here.
     #[inline(always)]
     pub fn fold<const COUNT: bool>(&mut self, j: usize, c: &[f64], owned: bool) {
-        let mut lo = c[0];
-        let mut hi = lo.abs();
-        let mut sum = lo;
-        let mut neg = if lo < 0.0 { 1.0 } else { 0.0 };
-        let mut nmax = if lo < 0.0 { lo } else { f64::NEG_INFINITY };
-        for &v in &c[1..] {
-            lo = if v < lo { v } else { lo };
-            hi = if v.abs() > hi { v.abs() } else { hi };
-            sum += v;
-            neg += if v < 0.0 { 1.0 } else { 0.0 };
-            nmax = if v < 0.0 && v > nmax { v } else { nmax };
-        }
+        let (lo, hi, sum, neg, nmax) = grain_folds(c);
         self.mn[j] = if lo < self.mn[j] { lo } else { self.mn[j] };
         self.mx[j] = if hi > self.mx[j] { hi } else { self.mx[j] };
         self.chk[j] += sum;
@@ -283,6 +284,45 @@ impl Checks {
             };
         }
     }
+}
+
+impl Checks {
+    /// Visit grains `0..n` in order through `grain` (which writes grain `j`'s bond outputs and
+    /// returns its first `bonds` contact magnitudes) and fold grain `j`'s contacts into position
+    /// `j` ([`Checks::fold`]; with `COUNT` the pulls of grains before `from` are not counted).
+    /// Every update is element-wise, so the loop vectorises.
+    #[inline(always)]
+    pub fn fold_block<const COUNT: bool>(
+        &mut self,
+        n: usize,
+        from: usize,
+        bonds: usize,
+        mut grain: impl FnMut(usize) -> [f64; 3],
+    ) {
+        for j in 0..n.min(BLOCK_CAP) {
+            let c = grain(j);
+            self.fold::<COUNT>(j, &c[..bonds], j >= from);
+        }
+    }
+}
+
+/// One grain's folds: its smallest and largest contact, their sum, the number of pulling
+/// contacts and the weakest pull (−∞ if none).
+#[inline(always)]
+fn grain_folds(c: &[f64]) -> (f64, f64, f64, f64, f64) {
+    let mut lo = c[0];
+    let mut hi = lo;
+    let mut sum = lo;
+    let mut neg = if lo < 0.0 { 1.0 } else { 0.0 };
+    let mut nmax = if lo < 0.0 { lo } else { f64::NEG_INFINITY };
+    for &v in &c[1..] {
+        lo = if v < lo { v } else { lo };
+        hi = if v > hi { v } else { hi };
+        sum += v;
+        neg += if v < 0.0 { 1.0 } else { 0.0 };
+        nmax = if v < 0.0 && v > nmax { v } else { nmax };
+    }
+    (lo, hi, sum, neg, nmax)
 }
 
 impl Default for Checks {

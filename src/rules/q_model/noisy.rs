@@ -3,7 +3,7 @@
 // Per-grain loops index several parallel arrays at once.
 #![allow(clippy::needless_range_loop)]
 
-use crate::noise::FractionSampler;
+use crate::noise::{fill_simplex3, FractionSampler};
 use crate::rng::BlockRng;
 use crate::rules::{ensure, Block, Force, Kernel, BLOCK_CAP};
 
@@ -12,7 +12,8 @@ use crate::rules::{ensure, Block, Force, Kernel, BLOCK_CAP};
 /// The fractions of the grains of a row are kept struct-of-arrays (`q[j][i]`: grain `i` to
 /// neighbour `j`). A scalar law for two neighbours is drawn straight into `q[0]` (one vectorised
 /// fill, the same draws as [`FractionSampler::fill_fractions`]); the second fraction `1 − q` is
-/// computed where it is used.
+/// computed where it is used. Three fractions uniform on the simplex are drawn straight into
+/// `q[0]` and `q[2]` ([`fill_simplex3`]); the middle one is the remainder.
 #[derive(Clone, Debug)]
 pub struct NoisyQModel<const N: usize> {
     q: FractionSampler,
@@ -93,6 +94,19 @@ impl<const N: usize> Kernel for NoisyQModel<N> {
             return;
         }
         ensure(&mut self.buf, w1 * N);
+        if N == 3 && self.q.is_simplex3() {
+            // uniform on the simplex: the first and last fractions straight into their columns
+            // (the middle one is the remainder in `split`), from one vectorised fill
+            let [c0, _, c2] = &mut self.cols;
+            let (first, last) = if self.mirrored { (c2, c0) } else { (c0, c2) };
+            fill_simplex3(
+                rng,
+                &mut self.buf[2 * w0..2 * w1],
+                &mut first[w0..w1],
+                &mut last[w0..w1],
+            );
+            return;
+        }
         self.q.fill_fractions(rng, &mut self.buf[w0 * N..w1 * N]);
         for i in w0..w1 {
             for j in 0..N {
@@ -167,12 +181,12 @@ impl<const N: usize> Kernel for NoisyQModel<N> {
         self.shares(i0, fz, own, &mut out.z);
         let n = fz.len().min(BLOCK_CAP);
         let Block { z, checks, .. } = out;
-        for j in 0..n {
+        checks.fold_block::<COUNT>(n, from, N, |j| {
             if N > 2 {
-                checks.fold::<COUNT>(j, &[z[0][j], z[1][j], z[2][j]], j >= from);
+                [z[0][j], z[1][j], z[2][j]]
             } else {
-                checks.fold::<COUNT>(j, &[z[0][j], z[1][j]], j >= from);
+                [z[0][j], z[1][j], 0.0]
             }
-        }
+        });
     }
 }

@@ -18,7 +18,7 @@
 
 use crate::noise::Sampler;
 use crate::rng::BlockRng;
-use crate::rules::{ensure, Block, Force, Kernel, BLOCK_CAP};
+use crate::rules::{ensure, Block, Checks, Force, Kernel, BLOCK_CAP};
 
 /// Three-neighbour rule with per-grain random angle and/or vertical share `α`.
 ///
@@ -119,30 +119,48 @@ impl NoisyThreeNeighbour {
             z1[j] = o[2];
             x2[j] = o[3];
             z2[j] = o[4];
-            if CHECK {
-                checks.fold::<COUNT>(j, &c, j >= from);
-            }
+            c
         };
         match self.fixed {
             Some((sin, cos, inv_sin)) => {
-                for j in 0..n {
+                let grain = |j: usize| {
                     let g = [fx[j] + own[0], fz[j] + own[1]];
                     // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
                     let inv_sum = 1.0 / (cos + a[j]);
-                    put(j, three_grain(g, inv_sum, inv_sin, sin, cos, a[j]));
-                }
+                    put(j, three_grain(g, inv_sum, inv_sin, sin, cos, a[j]))
+                };
+                run_block::<CHECK, COUNT>(checks, n, from, grain);
             }
             None => {
                 let (sin, cos) = (&self.sin[i0..i0 + n], &self.cos[i0..i0 + n]);
                 let (inv_sin, inv_sum) = (&self.inv_sin[i0..i0 + n], &self.inv_sum[i0..i0 + n]);
-                for j in 0..n {
+                let grain = |j: usize| {
                     let g = [fx[j] + own[0], fz[j] + own[1]];
                     put(
                         j,
                         three_grain(g, inv_sum[j], inv_sin[j], sin[j], cos[j], a[j]),
-                    );
-                }
+                    )
+                };
+                run_block::<CHECK, COUNT>(checks, n, from, grain);
             }
+        }
+    }
+}
+
+/// Grains `0..n` of a block through `grain`; with `CHECK` their contacts folded into `checks`
+/// ([`Checks::fold_block`]).
+#[inline(always)]
+fn run_block<const CHECK: bool, const COUNT: bool>(
+    checks: &mut Checks,
+    n: usize,
+    from: usize,
+    mut grain: impl FnMut(usize) -> [f64; 3],
+) {
+    if CHECK {
+        checks.fold_block::<COUNT>(n, from, 3, grain);
+    } else {
+        for j in 0..n {
+            grain(j);
         }
     }
 }
@@ -299,7 +317,7 @@ impl NoisyAlphaThreeNeighbour {
         let (sin, cos, inv_sin) = (self.sin, self.cos, self.inv_sin);
         let Block { x, z, checks, .. } = out;
         let ([_, _, x2], [z0, z1, z2]) = (x, z);
-        for j in 0..n {
+        let grain = |j: usize| {
             let g = [fx[j] + own[0], fz[j] + own[1]];
             // 1/(cos θ + α) here: the division overlaps the rest of the arithmetic
             let (o, c) = three_grain(g, 1.0 / (cos + a[j]), inv_sin, sin, cos, a[j]);
@@ -307,10 +325,9 @@ impl NoisyAlphaThreeNeighbour {
             z1[j] = o[2];
             x2[j] = o[3];
             z2[j] = o[4];
-            if CHECK {
-                checks.fold::<COUNT>(j, &c, j >= from);
-            }
-        }
+            c
+        };
+        run_block::<CHECK, COUNT>(checks, n, from, grain);
     }
 
     /// A rule with a fixed angle (the sampler `theta` must be a fixed value, degrees) drawing `α`

@@ -138,6 +138,7 @@ impl Kernel for Trollope {
     const BONDS: usize = 2;
     const OFFSETS: [i64; 3] = [-1, 0, 0];
     const ROW: bool = true;
+    const UNIFORM_ROW_PUSH: bool = true;
 
     #[inline(always)]
     fn split(&self, _i: usize, inc: Force, own: Force) -> [Force; 3] {

@@ -155,6 +155,8 @@ impl Kernel for TrollopeRectified {
     const OFFSETS: [i64; 3] = [-1, 0, 0];
     const ROW: bool = true;
     const ROW_IN_SUM: bool = true;
+    // no row push: the row force is in the incident force
+    const UNIFORM_ROW_PUSH: bool = true;
 
     /// Splits `inc + own` along the two diagonals; the engine has already added the row terms
     /// `(r_out − r_in, 0)` to `inc` (see [`Kernel::ROW_IN_SUM`]).
