@@ -71,7 +71,7 @@ fn stretch(r: f64, c: f64) -> Option<(u64, u64, u64)> {
     }
     let scale = f64::from_bits((1075 + 1023 - e) << MANT_BITS); // 2^(1075 − e) = 1 / ulp(r)
     let cu = c * scale; // exact: a power-of-two scaling that neither overflows nor underflows here
-    if !(cu < (HIDDEN as f64)) {
+    if !cu.is_finite() || cu >= HIDDEN as f64 {
         return None;
     }
     let k = cu.floor();

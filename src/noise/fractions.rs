@@ -453,10 +453,10 @@ pub fn fill_simplex3<R: Draws>(rng: &mut R, scratch: &mut [f64], q0: &mut [f64],
     let n = q0.len();
     let (scratch, q2) = (&mut scratch[..2 * n], &mut q2[..n]);
     rng.fill_map(scratch, unit_interval);
-    for g in 0..n {
-        let (a, b) = (scratch[2 * g], scratch[2 * g + 1]);
+    for ((pair, first), last) in scratch.chunks_exact(2).zip(q0.iter_mut()).zip(q2) {
+        let (a, b) = (pair[0], pair[1]);
         let (lo, hi) = if b < a { (b, a) } else { (a, b) };
-        q0[g] = lo;
-        q2[g] = 1.0 - hi;
+        *first = lo;
+        *last = 1.0 - hi;
     }
 }
