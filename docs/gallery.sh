@@ -6,8 +6,8 @@
 #   docs/gallery.sh [OUT_DIR]          # OUT_DIR defaults to docs/
 #   FORCELATTICE_BIN=path/to/forcelattice docs/gallery.sh /tmp/pictures
 #
-# FORCELATTICE_BIN defaults to target/release/forcelattice (build it with
-# `cargo build --release`). tests/gallery.rs runs this script and checks that it writes every
+# FORCELATTICE_BIN defaults to target/release/forcelattice and FORCELATTICE_SILO_FILLS to
+# target/release/examples/silo_fills (build both with `cargo build --release --examples`). tests/gallery.rs runs this script and checks that it writes every
 # picture the README and docs/*.md show.
 set -euo pipefail
 
@@ -73,5 +73,21 @@ pic poured_wedge_sweep sweep.svg sweep_poured_wedge.svg
 fl sweep scenarios/noisy_three_neighbour.json --set 'output.profiles=[]' \
     --param samples=50,100,200,400,800,1600 --threads 2 --out "$work/noisy_three_neighbour_sweep"
 pic noisy_three_neighbour_sweep sweep.svg sweep_noisy_three_neighbour.svg
+
+# the two silo fills side by side (docs/silos.md): a library example, built with the CLI by
+# `cargo build --release --examples` (and by `cargo test --release`)
+silo=$(abs "${FORCELATTICE_SILO_FILLS:-$root/target/release/examples/silo_fills}")
+if [ ! -x "$silo" ]; then
+    echo "gallery.sh: no silo_fills example at $silo: run \`cargo build --release --examples\` or set FORCELATTICE_SILO_FILLS" >&2
+    exit 1
+fi
+n=$((n + 1))
+echo "cargo run --release --example silo_fills $out/silo_fills.svg"
+if ! "$silo" "$out/silo_fills.svg" >"$work/log-$n.txt" 2>&1; then
+    cat "$work/log-$n.txt" >&2
+    echo "gallery.sh: the silo_fills example failed" >&2
+    exit 1
+fi
+echo "  -> silo_fills.svg"
 
 echo "gallery: $n runs, pictures in $out"

@@ -91,6 +91,7 @@ fn gallery_script_regenerates_every_picture_in_docs() {
         .arg(repo().join("docs/gallery.sh"))
         .arg(&out)
         .env("FORCELATTICE_BIN", env!("CARGO_BIN_EXE_forcelattice"))
+        .env("FORCELATTICE_SILO_FILLS", silo_fills_example())
         .current_dir(std::env::temp_dir())
         .status()
         .expect("bash runs docs/gallery.sh");
@@ -119,4 +120,12 @@ fn gallery_script_regenerates_every_picture_in_docs() {
         );
     }
     std::fs::remove_dir_all(&out).ok();
+}
+
+/// The `silo_fills` example beside the CLI binary (`cargo test` builds the examples into
+/// `target/<profile>/examples/`).
+fn silo_fills_example() -> std::path::PathBuf {
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_forcelattice"));
+    let dir = bin.parent().unwrap_or(std::path::Path::new("."));
+    dir.join("examples").join("silo_fills")
 }

@@ -285,7 +285,12 @@ mod tests {
         let mut old = String::from("z,x,sigma_zz\n");
         for (k, z) in f.z.iter().enumerate() {
             for (i, x) in f.x.iter().enumerate() {
-                old += &format!("{z},{x},{}\n", flat[k * nx + i]);
+                old += &format!(
+                    "{},{},{}\n",
+                    crate::units::csv_number(*z),
+                    crate::units::csv_number(*x),
+                    crate::units::csv_number(flat[k * nx + i])
+                );
             }
         }
         assert_eq!(csv, old);
