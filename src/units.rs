@@ -438,7 +438,11 @@ mod tests {
         assert_eq!(csv_number(2.5e17).to_string(), "2.5e17");
         assert_eq!(csv_number(1e-5).to_string(), "0.00001");
         for v in [1.7763568394002505e-15, 3.0e-300, 1.0e300, 0.1 + 0.2] {
-            assert_eq!(csv_number(v).to_string().parse::<f64>().unwrap(), v, "round trip");
+            assert_eq!(
+                csv_number(v).to_string().parse::<f64>().unwrap(),
+                v,
+                "round trip"
+            );
         }
     }
 }
