@@ -91,6 +91,8 @@ struct NativeResult {
     partial: Option<Partial>,
     /// `PARTIAL: ...` of a merge that misses realisations.
     note: String,
+    /// The `set` overrides as `PATH=VALUE` (the pictures' titles name them, as the CLI's do).
+    overrides: Vec<String>,
 }
 
 #[pymethods]
@@ -122,6 +124,7 @@ impl NativeResult {
             },
             field: self.field.clone(),
             partial: self.partial.clone(),
+            overrides: self.overrides.clone(),
         };
         let sc = self.scenario.clone();
         let out = py.detach(move || app::write(&sc, &dir, c, overwrite, plots));
@@ -177,6 +180,7 @@ fn result_tree<'py>(
         mut outcome,
         field,
         partial,
+        overrides,
     } = c;
     let json = serde_json::to_value(&doc).map_err(|e| errors::to_py(py, &e.into()))?;
     let Value::Object(map) = json else {
@@ -233,6 +237,7 @@ fn result_tree<'py>(
         field,
         partial,
         note,
+        overrides,
     };
     Ok((Bound::new(py, native)?, tree))
 }
@@ -264,6 +269,7 @@ fn run<'py>(
         })
         .map_err(|e| errors::to_py(py, &e))?;
     let work_sc = sc.clone();
+    let work_overrides = overrides.clone();
     let computed = worker::run(py, threads, progress.as_ref(), move |progress| {
         let opts = ComputeOptions {
             ensemble: EnsembleOptions {
@@ -276,7 +282,8 @@ fn run<'py>(
             pictures: true,
             repeats: 1,
         };
-        let c = app::compute(&work_sc, &opts, None, progress)?;
+        let mut c = app::compute(&work_sc, &opts, None, progress)?;
+        c.overrides = work_overrides;
         let mean = Mean::of(&work_sc);
         Ok((c, mean))
     })?
