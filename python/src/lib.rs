@@ -95,11 +95,31 @@ struct NativeResult {
     overrides: Vec<String>,
 }
 
+impl NativeResult {
+    /// The run as the library's writer takes it (the profiles' arrays from the document's
+    /// copies: the outcome's were moved into NumPy).
+    fn computed(&self) -> Computed {
+        Computed {
+            doc: self.doc.clone(),
+            outcome: Outcome {
+                base: self.doc.base.clone(),
+                profiles: self.doc.profiles.clone(),
+                ..self.outcome.clone()
+            },
+            field: self.field.clone(),
+            partial: self.partial.clone(),
+            overrides: self.overrides.clone(),
+        }
+    }
+}
+
 #[pymethods]
 impl NativeResult {
     /// The bytes of result.json, as the command line writes them (`forcelattice::report::result_json`).
     fn to_json(&self, py: Python<'_>) -> PyResult<String> {
-        let bytes = forcelattice::report::result_json(&self.doc)
+        // as `forcelattice run` writes it (with pictures: a response's heat-map table listed)
+        let (doc, _) = app::written_doc(&self.scenario, &self.computed(), true);
+        let bytes = forcelattice::report::result_json(&doc)
             .map_err(|e| errors::to_py(py, &AppError::Json(e)))?;
         String::from_utf8(bytes).map_err(|e| errors::raise(py, "RunError", e.to_string()))
     }
@@ -115,17 +135,7 @@ impl NativeResult {
         overwrite: bool,
         plots: bool,
     ) -> PyResult<Vec<PathBuf>> {
-        let c = Computed {
-            doc: self.doc.clone(),
-            outcome: Outcome {
-                base: self.doc.base.clone(),
-                profiles: self.doc.profiles.clone(),
-                ..self.outcome.clone()
-            },
-            field: self.field.clone(),
-            partial: self.partial.clone(),
-            overrides: self.overrides.clone(),
-        };
+        let c = self.computed();
         let sc = self.scenario.clone();
         let out = py.detach(move || app::write(&sc, &dir, c, overwrite, plots));
         out.map(|o| o.files).map_err(|e| errors::to_py(py, &e))

@@ -52,11 +52,11 @@ def test_write_gives_the_clis_files(tmp_path):
     cli_names = sorted(p.name for p in out.iterdir())
     assert sorted(Path(f).name for f in files) == cli_names
     for name in cli_names:
-        a, b = (mine / name).read_text(), (out / name).read_text()
+        a, b = (mine / name).read_bytes(), (out / name).read_bytes()
         if name == "result.json":
-            assert_same_result(a, b)
+            assert_same_result(a.decode(), b.decode())
         else:
-            assert a == b, name
+            assert a == b, name  # .npy and .vti byte for byte, like the CSVs and SVGs
 
 
 def test_shards_merge_to_one_run_from_python_and_with_the_cli(tmp_path):
@@ -71,7 +71,8 @@ def test_shards_merge_to_one_run_from_python_and_with_the_cli(tmp_path):
     for k, s in enumerate(shards):
         dirs.append(tmp_path / f"s{k}")
         s.write(dirs[-1], plots=False)
-    cli("merge", *map(str, dirs), "--out", str(tmp_path / "m"), "--no-plots")
+    # the CLI's defaults (pictures on: a response's heat-map table is listed in result.json)
+    cli("merge", *map(str, dirs), "--out", str(tmp_path / "m"))
     assert_same_result((tmp_path / "m" / "result.json").read_text(), merged.to_json())
     cli_dirs = []
     for k in range(3):

@@ -20,7 +20,9 @@ pub use inspect::{rules, theory, theory_summary, validate, ValidateOutput};
 pub use merge::{check_shard, merge, merge_partials, MergeOptions, Merged};
 pub use preflight::{preflight, Preflight};
 pub use progress::TerminalBar;
-pub use run::{check_shard_request, compute, finish, resume, run, write, write_claimed};
+pub use run::{
+    check_shard_request, compute, finish, resume, run, write, write_claimed, written_doc,
+};
 pub use run::{ComputeOptions, Computed};
 pub use run::{ResumeOptions, RunOptions, RunOutput};
 pub use sweep::{sweep, SweepError, SweepOptions, SweepOutput};

@@ -194,24 +194,15 @@ pub fn write_claimed(
         write_file(&path, &partial.to_json()?)?;
         names.push(path);
     }
-    // the heat map of a point response (with the pictures): a table of the result, listed in
-    // result.json, written with the other tables
-    let (field, samples) = match (&c.partial, plots) {
-        (_, false) => (None, 0),
-        (Some(_), true) => (pictures::mean_field(sc), c.doc.samples),
-        (None, true) => (c.field.clone(), 0),
+    let samples = if c.partial.is_some() && plots {
+        c.doc.samples
+    } else {
+        0
     };
-    let response = field.as_ref().and_then(|f| {
-        Some(ResponseTable {
-            z: &f.z,
-            x: &f.x,
-            sigma_zz: f.sigma_zz.as_slice()?,
-        })
-    });
+    let (doc, field) = written_doc(sc, &c, plots);
+    let response = field.as_ref().and_then(response_table);
     let mut c = c;
-    if let Some(r) = &response {
-        c.doc = c.doc.with_response(r);
-    }
+    c.doc = doc;
     names.extend(
         write_run_files(stage.path(), &c.doc, response.as_ref()).map_err(|source| {
             AppError::WriteResults {
@@ -384,4 +375,30 @@ pub fn resume(opts: &ResumeOptions, progress: &dyn Progress) -> Result<RunOutput
     };
     let c = compute(&sc, &copts, Some(partial), progress)?;
     write_claimed(&sc, &claim, c, opts.plots).map_err(|e| saved(&opts.dir, e))
+}
+
+/// The heat map of a point response as a result table (its grid in row-major order).
+fn response_table(f: &ResponseField) -> Option<ResponseTable<'_>> {
+    Some(ResponseTable {
+        z: &f.z,
+        x: &f.x,
+        sigma_zz: f.sigma_zz.as_slice()?,
+    })
+}
+
+/// The result document as `run` writes it, and the heat map it draws: with `plots`, a point
+/// response's heat map (an ensemble's from the exact mean recursion) is a table of the result,
+/// listed in result.json and written with the other tables. A front end's `to_json()` calls
+/// this, so its bytes are the CLI's result.json.
+pub fn written_doc(sc: &Valid, c: &Computed, plots: bool) -> (ResultDoc, Option<ResponseField>) {
+    let field = match (&c.partial, plots) {
+        (_, false) => None,
+        (Some(_), true) => pictures::mean_field(sc),
+        (None, true) => c.field.clone(),
+    };
+    let doc = match field.as_ref().and_then(response_table) {
+        Some(r) => c.doc.clone().with_response(&r),
+        None => c.doc.clone(),
+    };
+    (doc, field)
 }
