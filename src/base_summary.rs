@@ -25,7 +25,6 @@
 //! presses on the base, so there is no maximum to compare with).
 
 use crate::engine::Profile;
-use crate::units::Kind;
 use serde::Serialize;
 
 /// Half-width of the centre window, as a fraction of the largest |x| of a base site.
@@ -55,16 +54,9 @@ pub struct BaseSummary {
     pub dip_mean: f64,
 }
 
-/// The quantities of the block and their kinds, for result.json's `units.quantities`.
-pub const QUANTITIES: [(&str, Kind); 7] = [
-    ("base_summary.centre_x", Kind::Length),
-    ("base_summary.centre_sigma_zz", Kind::Stress),
-    ("base_summary.max_sigma_zz", Kind::Stress),
-    ("base_summary.max_x", Kind::Length),
-    ("base_summary.dip", Kind::Dimensionless),
-    ("base_summary.centre_mean_sigma_zz", Kind::Stress),
-    ("base_summary.dip_mean", Kind::Dimensionless),
-];
+/// The quantities of the block and their kinds, for result.json's `units.quantities` (listed
+/// in [`crate::units`], which imports nothing of the engine).
+pub use crate::units::BASE_SUMMARY_QUANTITIES as QUANTITIES;
 
 impl BaseSummary {
     /// The summary of `base`, or `None` when it has no site or no positive σzz.

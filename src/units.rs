@@ -336,6 +336,17 @@ impl<V: Serialize> Serialize for Pairs<'_, V> {
     }
 }
 
+/// The quantities of result.json's `base_summary` block (`crate::base_summary`) and their kinds, for result.json's `units.quantities`.
+pub const BASE_SUMMARY_QUANTITIES: [(&str, Kind); 7] = [
+    ("base_summary.centre_x", Kind::Length),
+    ("base_summary.centre_sigma_zz", Kind::Stress),
+    ("base_summary.max_sigma_zz", Kind::Stress),
+    ("base_summary.max_x", Kind::Length),
+    ("base_summary.dip", Kind::Dimensionless),
+    ("base_summary.centre_mean_sigma_zz", Kind::Stress),
+    ("base_summary.dip_mean", Kind::Dimensionless),
+];
+
 impl Serialize for Units {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let mut m = s.serialize_map(None)?;
@@ -346,7 +357,7 @@ impl Serialize for Units {
         m.serialize_entry("conventions", CONVENTIONS)?;
         let quantities: Vec<(&str, &str)> = QUANTITIES
             .iter()
-            .chain(&crate::base_summary::QUANTITIES)
+            .chain(&BASE_SUMMARY_QUANTITIES)
             .map(|(p, k)| (*p, k.name()))
             .collect();
         m.serialize_entry("quantities", &Pairs(&quantities))?;

@@ -2,7 +2,9 @@
 //! pixel-space lines it shares with the rays of heat maps.
 
 use crate::chart::Area;
-use crate::style::{color, font, px, render_err, text_width, Rgb, FONT_LEGEND, SERIES_DASH};
+use crate::style::{
+    color, font, px, render_err, text_width, Rgb, FONT_LEGEND, MARK_DASH, SERIES_DASH,
+};
 use crate::tags::Splices;
 use crate::text::{plain_text, xml_escape};
 use crate::PlotError;
@@ -135,7 +137,7 @@ pub(crate) fn draw_legend(
                 draw_ray_line(root, (sx0, cy), (sx1, cy), c, dash)?;
             }
             Sample::Mark { color: c } => {
-                crate::marks::mark_sample(root, (sx0, cy), (sx1, cy), c)?;
+                mark_sample(root, (sx0, cy), (sx1, cy), c)?;
             }
         }
         root.draw(&Text::new(
@@ -161,4 +163,14 @@ pub(crate) fn draw_ray_line(
 ) -> Result<(), PlotError> {
     pixel_line(root, a, b, BLACK.mix(0.45).stroke_width(3), Some(dash))?;
     pixel_line(root, a, b, color(c).stroke_width(1), Some(dash))
+}
+
+/// The dotted line of a mark's legend sample, from `a` to `b`.
+pub(crate) fn mark_sample(
+    root: &Area<'_>,
+    a: (i32, i32),
+    b: (i32, i32),
+    c: Rgb,
+) -> Result<(), PlotError> {
+    pixel_line(root, a, b, color(c).stroke_width(2), Some(MARK_DASH))
 }

@@ -4,16 +4,13 @@
 
 use crate::chart::{Area, Chart};
 use crate::legend::{pixel_line, Sample};
-use crate::style::{color, font, px, render_err, Rgb, FONT_TICK};
+use crate::style::{color, font, px, render_err, Rgb, FONT_TICK, MARK_DASH};
 use crate::tags::Splices;
 use crate::text::{plain_text, xml_escape};
 use crate::PlotError;
 use plotters::element::Text;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::Color;
-
-/// Dash and gap of marks, pixels.
-const MARK_DASH: (u32, u32) = (3, 3);
 
 /// A vertical line at `x` across a [`LinePlot`](crate::LinePlot), with `label` written at its
 /// top. Marks of one `name` share one legend entry; marks outside the x range are not drawn
@@ -115,14 +112,4 @@ pub(crate) fn draw_marks(
         sp.close_group(root)?;
     }
     sp.close_group(root)
-}
-
-/// The dotted line of a mark's legend sample, from `a` to `b`.
-pub(crate) fn mark_sample(
-    root: &Area<'_>,
-    a: (i32, i32),
-    b: (i32, i32),
-    c: Rgb,
-) -> Result<(), PlotError> {
-    pixel_line(root, a, b, color(c).stroke_width(2), Some(MARK_DASH))
 }

@@ -92,3 +92,6 @@ mod tests {
         assert_eq!(text_width(10, 12.0), 72.0);
     }
 }
+
+/// Dash and gap of marks, pixels.
+pub(crate) const MARK_DASH: (u32, u32) = (3, 3);
