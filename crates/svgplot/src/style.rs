@@ -38,6 +38,9 @@ pub const PALETTE: [Rgb; 10] = [
 /// Dash and gap of dashed series, pixels.
 pub(crate) const SERIES_DASH: (u32, u32) = (7, 4);
 
+/// Dash and gap of marks, pixels.
+pub(crate) const MARK_DASH: (u32, u32) = (3, 3);
+
 /// Tick-label font size, SVG pixels.
 pub(crate) const FONT_TICK: f64 = 12.0;
 /// Axis-title font size, SVG pixels.
@@ -92,6 +95,3 @@ mod tests {
         assert_eq!(text_width(10, 12.0), 72.0);
     }
 }
-
-/// Dash and gap of marks, pixels.
-pub(crate) const MARK_DASH: (u32, u32) = (3, 3);
