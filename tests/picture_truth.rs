@@ -10,7 +10,6 @@ use forcelattice::engine::{propagate, Outcome, Profile};
 use forcelattice::pictures::{self, predicted::profile_prediction, EnsembleInfo};
 use forcelattice::scenario::{Scenario, Valid};
 use serde_json::{json, Value};
-use std::path::PathBuf;
 
 fn response(name: &str, rule: Value, width: usize, layers: usize) -> Valid {
     Scenario::from_value(
@@ -33,7 +32,7 @@ fn pictures_of(
     sc: &Valid,
     tag: &str,
     overrides: &[String],
-) -> (PathBuf, Outcome, pictures::ResponseField) {
+) -> (TempDir, Outcome, pictures::ResponseField) {
     let dir = tempdir(tag);
     let mut out = propagate(&pictures::recording_scenario(sc)).unwrap();
     let rec = out.clone();

@@ -92,7 +92,7 @@ fn slab() -> Value {
 }
 
 /// Run as `forcelattice run` does: record the heat-map layers, take them out, write everything.
-fn run_with_pictures(sc: &Valid, tag: &str) -> (PathBuf, Outcome, Vec<PathBuf>) {
+fn run_with_pictures(sc: &Valid, tag: &str) -> (TempDir, Outcome, Vec<PathBuf>) {
     let dir = tempdir(tag);
     let mut out = propagate(&pictures::recording_scenario(sc)).unwrap();
     let field = pictures::take_field(sc, &mut out);

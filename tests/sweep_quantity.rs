@@ -35,7 +35,8 @@ fn lookup<'a>(v: &'a Value, path: &str) -> &'a Value {
 
 #[test]
 fn quantities_are_the_points_own_result_values_and_each_point_is_kept() {
-    let dir = tempdir("sweepq-any").join("sw");
+    let root = tempdir("sweepq-any");
+    let dir = root.join("sw");
     let paths = [
         "comparison.base.sigma_zz.l1_rel",
         "base_summary.dip_mean",
@@ -143,7 +144,8 @@ fn bad_paths_are_refused_before_any_point_runs() {
         ("scenario.name", &["is a text"]),
     ];
     for (k, (path, expect)) in cases.iter().enumerate() {
-        let dir = tempdir(&format!("sweepq-bad{k}")).join("sw");
+        let root = tempdir(&format!("sweepq-bad{k}"));
+        let dir = root.join("sw");
         let out = sweep_cmd(
             &dir,
             &["--param", "lattice.layers=20,40", "--quantity", path],
@@ -162,7 +164,8 @@ fn bad_paths_are_refused_before_any_point_runs() {
         assert!(!dir.exists(), "{path}: the sweep wrote {}", dir.display());
     }
     // a part of result.json this scenario does not write stops the sweep at its first point
-    let dir = tempdir("sweepq-bad-walls").join("sw");
+    let root = tempdir("sweepq-bad-walls");
+    let dir = root.join("sw");
     let out = sweep_cmd(
         &dir,
         &[
@@ -184,7 +187,8 @@ fn bad_paths_are_refused_before_any_point_runs() {
 
 #[test]
 fn a_two_axis_grid_is_one_series_per_second_axis_value() {
-    let dir = tempdir("sweepq-grid").join("sw");
+    let root = tempdir("sweepq-grid");
+    let dir = root.join("sw");
     let out = sweep_cmd(
         &dir,
         &[

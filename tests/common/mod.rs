@@ -58,9 +58,15 @@ pub fn bin() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_BIN_EXE_forcelattice"))
 }
 
-/// A fresh temporary directory for one test.
-pub fn tempdir(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
+/// A fresh temporary directory for one test, removed when dropped.
+///
+/// It lives under cargo's `CARGO_TARGET_TMPDIR` (inside `target/`), so even a
+/// test killed before its drop leaves nothing outside the build directory, and
+/// the guard deletes it on every normal or panicking exit: some tests write a
+/// gigabyte, and leaking that on every run once filled the CI machine's disk.
+/// Dereferences to the directory's `Path`.
+pub fn tempdir(tag: &str) -> TempDir {
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
         "forcelattice-test-{tag}-{}-{}",
         std::process::id(),
         std::time::SystemTime::now()
@@ -68,6 +74,37 @@ pub fn tempdir(tag: &str) -> std::path::PathBuf {
             .unwrap()
             .as_nanos()
     ));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    std::fs::create_dir_all(&path).unwrap();
+    TempDir { path }
+}
+
+/// A test's temporary directory; deleted with everything in it on drop.
+pub struct TempDir {
+    path: std::path::PathBuf,
+}
+
+impl std::ops::Deref for TempDir {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
+impl AsRef<std::path::Path> for TempDir {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TempDir {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.path.as_os_str()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        // Best effort: a directory a test already removed is not an error.
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
 }
