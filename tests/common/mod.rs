@@ -1,6 +1,9 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
+pub mod osl;
+pub mod trollope;
+
 use forcelattice::engine::{propagate, Outcome};
 use forcelattice::scenario::{Scenario, Valid};
 use serde_json::{json, Value};
