@@ -87,7 +87,8 @@ pub struct CostEstimate {
     pub widest_row: f64,
     /// Peak memory, bytes.
     pub memory_bytes: f64,
-    /// Size of result.json and the CSVs, bytes.
+    /// Size of the files a run writes (result.json, the `.npy` tables and their CSV twins,
+    /// field.vti, partial.json, the pictures), bytes.
     pub output_bytes: f64,
     /// Seconds at [`ASSUMED_UPDATES_PER_SECOND`], with [`LAYER_OVERHEAD`] per layer.
     pub seconds: f64,
@@ -117,15 +118,63 @@ pub const ENSEMBLE_SITE_BYTES: f64 = 4.0 * 16.0;
 /// Bytes per recorded site of an ensemble while its sums are turned into text (each exact sum
 /// becomes a `String` before partial.json or checkpoint.json is written).
 pub const ENSEMBLE_TEXT_SITE_BYTES: f64 = 300.0;
-/// Bytes written per recorded site: result.json (pretty JSON, ~ 140 bytes), the CSV (~ 100), and
-/// for an ensemble partial.json's decimal sums (~ 200); the text is built in memory first.
-pub const OUTPUT_SITE_BYTES: f64 = 240.0;
-/// Extra bytes written per recorded site of an ensemble (partial.json, checkpoint.json).
-pub const OUTPUT_ENSEMBLE_SITE_BYTES: f64 = 240.0;
-/// Bytes per field bin: six `f64` held, and ~ 150 bytes of JSON and ~ 120 of CSV written.
+/// Bytes held in memory per recorded site while small outputs are built as text (result.json's
+/// inline lists, the CSV twins; for an ensemble partial.json's decimal sums).
+pub const TEXT_SITE_BYTES: f64 = 240.0;
+/// Extra bytes held per recorded site of an ensemble while partial.json and checkpoint.json are
+/// built.
+pub const TEXT_ENSEMBLE_SITE_BYTES: f64 = 240.0;
+/// Most numbers the document's tables may hold together for result.json to hold them inline
+/// too (a 400-layer poured wedge holds 18,300: a 485 kB result.json).
+pub const INLINE_MAX_VALUES: usize = 25_000;
+/// Most rows a table may have for its CSV twin to be written (the `.npy` file is always).
+pub const CSV_MAX_ROWS: usize = 200_000;
+/// Bytes of a number in result.json's inline lists (pretty JSON, 17 significant digits).
+const INLINE_NUMBER_BYTES: f64 = 22.0;
+/// Bytes of the fixed part of result.json (scenario, theory constants, summary blocks).
+const RESULT_JSON_BYTES: f64 = 16.0 * 1024.0;
+/// Bytes per row of a profile's CSV twin (six columns; measured 57 B on a 1000-wide slab).
+const CSV_PROFILE_ROW_BYTES: f64 = 64.0;
+/// Bytes per row of an ensemble profile's CSV twin (means and standard errors; measured 140 B).
+const CSV_ENSEMBLE_ROW_BYTES: f64 = 150.0;
+/// Bytes per recorded site in an ensemble's partial.json (exact sums as decimals; measured 118 B).
+const PARTIAL_SITE_BYTES: f64 = 130.0;
+/// Columns of a profile table (`.npy`): x, σzz, σxz and the forces; an ensemble's adds errors.
+const PROFILE_COLUMNS: f64 = 6.0;
+/// Columns of an ensemble's profile table.
+const ENSEMBLE_PROFILE_COLUMNS: f64 = 8.0;
+/// Bytes per site a base or profile picture draws (measured 7-24 B on slabs, ~100 B on wedges,
+/// whose pictures add the theory and the binned curve), and per picture.
+const PICTURE_SITE_BYTES: f64 = 40.0;
+/// Bytes of a picture's frame, axes, legend and theory curves (measured 12 kB for a small
+/// slab's base.svg, 60 kB for a wedge's coulomb.svg, 150 kB for a response heat map).
+const PICTURE_BYTES: f64 = 20.0 * 1024.0;
+/// Bytes per field bin in `.npy` (seven columns), field.vti (base64) and its CSV twin.
+const FIELD_NPY_BIN_BYTES: f64 = 56.0;
+/// Bytes per field bin in field.vti (measured 54 B).
+const FIELD_VTI_BIN_BYTES: f64 = 60.0;
+/// Bytes per row of field.csv (measured 80 B).
+const FIELD_CSV_ROW_BYTES: f64 = 90.0;
+/// Bytes per cell of the point response's heat map: `.npy` and its CSV twin (measured 8 + 8.3).
+const HEATMAP_CELL_BYTES: f64 = 18.0;
+/// Bytes per base site of a wedge's `theory_base_profile.npy` (four columns).
+const THEORY_SITE_BYTES: f64 = 32.0;
+/// Bytes per row of Trollope's row-force tables (`.npy`, two columns, and the CSV twin).
+const ROW_FORCE_SITE_BYTES: f64 = 16.0 + 40.0;
+
+/// Bytes of one table of `rows` rows and `columns` columns on disk: its `.npy` file and, while
+/// it has at most [`CSV_MAX_ROWS`] rows, its CSV twin of `csv_row` bytes a row.
+fn table_bytes(rows: f64, columns: f64, csv_row: f64) -> f64 {
+    let csv = if rows <= CSV_MAX_ROWS as f64 {
+        rows * csv_row
+    } else {
+        0.0
+    };
+    128.0 + rows * columns * 8.0 + csv
+}
+
+/// Bytes per field bin held: six `f64`.
 pub const FIELD_BIN_BYTES: f64 = 48.0;
-/// Bytes written per field bin.
-pub const OUTPUT_FIELD_BIN_BYTES: f64 = 300.0;
 /// Grain updates a Gaussian field kernel costs per weight it books (per grain and tap).
 pub const FIELD_TAP_UPDATES: f64 = 0.5;
 /// Bytes per site of a point-load response's heat-map layers: the recorded profile (five `f64`)
@@ -182,42 +231,84 @@ pub fn estimate_with_threads(sc: &Valid, threads: usize) -> CostEstimate {
     // Recorded profiles: the base, `output.profiles`, and the heat map's layers of a point-load
     // response (pictures). Ensembles hold exact sums per worker, for the total and a checkpoint.
     let mut sites = row(layers);
+    let mut profile_rows = vec![row(layers)];
     for &p in &sc.output.profiles {
         sites += row(p as f64);
+        profile_rows.push(row(p as f64));
     }
     let heat = if sc.is_point_response() {
         HEATMAP_ROWS.min(layers) * widest_row
     } else {
         0.0
     };
-    let mut output_bytes = sites * OUTPUT_SITE_BYTES;
     let mut memory = engine + sites * PROFILE_SITE_BYTES + heat * HEATMAP_SITE_BYTES;
+    // what is built as text in memory before it is written (CSV twins, inline lists)
+    let mut text = sites.min(CSV_MAX_ROWS as f64 * profile_rows.len() as f64) * TEXT_SITE_BYTES;
+    // On disk: one table per profile (.npy, the CSV twin while small), its pictures, an
+    // ensemble's partial.json; result.json's inline lists while every table is small.
+    let (columns, csv_row) = if noisy {
+        (ENSEMBLE_PROFILE_COLUMNS, CSV_ENSEMBLE_ROW_BYTES)
+    } else {
+        (PROFILE_COLUMNS, CSV_PROFILE_ROW_BYTES)
+    };
+    // pictures: the base, the profiles if any, the Coulomb map with a field, the heat map
+    let pictures = 1.0
+        + f64::from(u8::from(!sc.output.profiles.is_empty()))
+        + f64::from(u8::from(sc.output.field.is_some()))
+        + f64::from(u8::from(heat > 0.0)) * 7.0;
+    let mut output_bytes =
+        RESULT_JSON_BYTES + pictures * PICTURE_BYTES + sites * PICTURE_SITE_BYTES;
+    let mut numbers = 0.0;
+    for &rows in &profile_rows {
+        output_bytes += table_bytes(rows, columns, csv_row);
+        numbers += rows * columns;
+    }
     if noisy {
         memory += sites * (ENSEMBLE_SITE_BYTES * (workers + 2.0) + ENSEMBLE_TEXT_SITE_BYTES);
-        output_bytes += sites * OUTPUT_ENSEMBLE_SITE_BYTES;
+        text += sites * TEXT_ENSEMBLE_SITE_BYTES;
+        output_bytes += sites * PARTIAL_SITE_BYTES;
+    }
+    if matches!(sc.lattice, LatticeSpec::Wedge { .. }) {
+        output_bytes += row(layers) * THEORY_SITE_BYTES;
+    }
+    if heat > 0.0 {
+        output_bytes += heat * HEATMAP_CELL_BYTES;
+        numbers += heat;
     }
     // Trollope's row forces: x and r per grain of each requested layer, held and written.
     let row_sites: f64 = sc.output.row_forces.iter().map(|&n| row(n as f64)).sum();
     memory += row_sites * 16.0 * (workers + 2.0);
-    output_bytes += row_sites * OUTPUT_SITE_BYTES;
+    output_bytes += row_sites * ROW_FORCE_SITE_BYTES;
+    numbers += row_sites * 2.0;
     // Force histogram: counts per worker and in the total; a line of text per bin.
     if let Some(h) = &sc.output.force_histogram {
         memory += h.bins as f64 * 8.0 * (workers + 2.0);
         output_bytes += h.bins as f64 * 60.0;
     }
     // Coarse-grained field: its bins, one row of sums per worker, the Gaussian weight table,
-    // and the Gaussian kernel's taps per grain.
+    // and the Gaussian kernel's taps per grain; written as .npy, field.vti and the CSV twin.
     if let Some(f) = &sc.output.field {
         let fs = FieldSize::of(f, sc.lattice.layers(), sat(row(0.0)), sat(widest_row));
         memory += fs.bins * FIELD_BIN_BYTES * (workers + 1.0)
             + (fs.row_bins * 32.0 + fs.table * 8.0) * workers;
-        output_bytes += fs.bins * OUTPUT_FIELD_BIN_BYTES;
+        output_bytes += table_bytes(fs.bins, 0.0, FIELD_CSV_ROW_BYTES)
+            + fs.bins * (FIELD_NPY_BIN_BYTES + FIELD_VTI_BIN_BYTES);
+        numbers += fs.bins * 7.0;
+        // field.vti's base64 text and the `.npy` columns are built whole before they are
+        // written (measured: 200 MB peak for 1e6 bins)
+        text += fs.bins * (FIELD_NPY_BIN_BYTES + FIELD_VTI_BIN_BYTES);
+        if fs.bins <= CSV_MAX_ROWS as f64 {
+            text += fs.bins * FIELD_CSV_ROW_BYTES;
+        }
         if fs.taps > 1.0 {
             work += grains * share * runs * fs.taps * FIELD_TAP_UPDATES;
         }
     }
-    // the text of every output is built in memory before it is written
-    let memory_bytes = PROCESS_BYTES + memory + output_bytes;
+    if numbers <= INLINE_MAX_VALUES as f64 {
+        output_bytes += numbers * INLINE_NUMBER_BYTES;
+    }
+    // the small outputs' text is built in memory before it is written
+    let memory_bytes = PROCESS_BYTES + memory + text;
     CostEstimate {
         grains,
         grain_updates,

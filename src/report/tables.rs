@@ -40,12 +40,7 @@ use serde::Serialize;
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
-/// Most numbers the document's tables may hold together for result.json to hold them inline
-/// too (a 400-layer poured wedge holds 18,300: a 485 kB result.json).
-pub const INLINE_MAX_VALUES: usize = 25_000;
-
-/// Most rows a table may have for its CSV twin to be written (the `.npy` file is always).
-pub const CSV_MAX_ROWS: usize = 200_000;
+pub use crate::limits::{CSV_MAX_ROWS, INLINE_MAX_VALUES};
 
 /// How the files' arrays are laid out, for the `arrays` block.
 pub const NPY_FORMAT: &str = "NumPy .npy v1.0: one 2-D array of little-endian float64 (<f8) \
