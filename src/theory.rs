@@ -35,6 +35,7 @@ use crate::scenario::{Construction, LatticeSpec, LoadVia, Scenario, ScenarioErro
 use serde::Serialize;
 use thiserror::Error;
 
+pub mod cone;
 mod janssen;
 pub use janssen::JanssenTheory;
 

@@ -57,6 +57,7 @@
 //! centreline before the opposite surface and `|λ−| < χ` is **not** needed (FPA at φ > 30°
 //! has `|λ−| > χ = cot φ` and is a valid poured wedge).
 
+pub mod cone;
 pub mod janssen;
 mod osl;
 mod point;

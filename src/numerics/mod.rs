@@ -3,6 +3,7 @@
 //! eigen-solver ([`eigen`]). The noise module uses them for the exact statistics of its laws.
 
 pub mod eigen;
+pub mod ode;
 pub mod quadrature;
 pub mod special;
 
