@@ -45,15 +45,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let red = Rgb(0xc0, 0x39, 0x2b);
     let mut plot = LinePlot::new(
         format!(
-            "Cones and wedges at repose, φ = {PHI_DEG}° (χ = cot φ = {chi:.3}): poured centre/peak {:.3} (cone), {:.3} (wedge)",
+            "Base of a pile at repose, φ = {PHI_DEG}°: centre/peak {:.3} (poured cone), {:.3} (poured wedge)",
             poured.centre_over_peak,
             wp[n / 2] / wp.iter().cloned().fold(0.0, f64::max)
         ),
         Axis::new("r / h (cone), x / h (wedge)").with_range(-chi, chi),
-        Axis::new("base σzz / (ρ g h)").with_range(0.0, 0.85),
+        Axis::new("base σzz / (ρ g h)").with_range(-0.2, 0.9),
     )
     .with_series(Series::line("poured cone: FPA, η = 1, μ = −2 tan φ, σφφ = σrr", &r, &poured.sigma_zz).with_color(red).with_width(3))
-    .with_series(Series::line("poured cone, σφφ = η σzz", &r, &poured_nos.sigma_zz).with_color(Rgb(0xe6, 0x7e, 0x22)))
+    .with_series(Series::line("poured cone, σφφ = η σzz (pulls at the axis)", &r, &poured_nos.sigma_zz).with_color(Rgb(0xe6, 0x7e, 0x22)))
     .with_series(Series::line("sieved cone: η = 1, μ = 0", &r, &sieved.sigma_zz).with_color(blue).with_width(3))
     .with_series(Series::line("poured wedge (FPA)", &r, &wp).with_color(red).dashed())
     .with_series(Series::line("sieved wedge (η = 1, μ = 0)", &r, &ws).with_color(blue).dashed());

@@ -377,7 +377,7 @@ impl ConeSolution {
             }
         }
         if best == 0 {
-            return Ok((0.0, prof[0].szz));
+            return Ok((0.0, self.centre()));
         }
         let f = |u: f64| -> Result<f64, ConeError> {
             Ok(self.shape(&[u])?.first().map_or(0.0, |s| s.szz))
@@ -402,12 +402,41 @@ impl ConeSolution {
         let u = 0.5 * (a + b);
         let best_sampled = prof[best].szz;
         let refined = f(u)?;
-        Ok(if refined >= best_sampled {
+        let (u, top) = if refined >= best_sampled {
             (u, refined)
         } else {
             (us[best], best_sampled)
+        };
+        // A flat top (the sieved cone's, exactly flat for u < λ+) peaks on the axis.
+        Ok(if top <= prof[0].szz + 1e-10 * top.abs() {
+            (0.0, self.centre())
+        } else {
+            (u, top)
         })
     }
+
+    /// The least principal stress (over `ρg z`) anywhere in the pile, with the `u` where it
+    /// lies: the smaller of the meridional principal stresses and `σφφ`, sampled at 801 points of
+    /// `[0, χ)`. Negative: the solution pulls somewhere, which a cohesionless pile cannot.
+    pub fn least_principal(&self) -> Result<(f64, f64), ConeError> {
+        let n = PEAK_SAMPLES;
+        let us: Vec<f64> = (0..n - 1).map(|i| self.chi * i as f64 / (n - 1) as f64).collect();
+        let mut worst = (0.0, f64::INFINITY);
+        for (&u, s) in us.iter().zip(self.shape(&us)?) {
+            let v = least_principal(&s);
+            if v < worst.1 {
+                worst = (u, v);
+            }
+        }
+        Ok(worst)
+    }
+}
+
+/// The least of the meridional principal stresses and `σφφ` of `s`.
+pub fn least_principal(s: &ConeStress) -> f64 {
+    let mean = 0.5 * (s.srr + s.szz);
+    let radius = (0.25 * (s.srr - s.szz).powi(2) + s.srz * s.srz).sqrt();
+    (mean - radius).min(s.sphiphi)
 }
 
 #[cfg(test)]
@@ -446,6 +475,25 @@ mod tests {
                 assert!(rel < 1e-11, "{hoop:?} {m:?}: {rel:e}");
             }
         }
+    }
+
+    #[test]
+    fn sieved_cone_is_flat_inside_the_apex_rays() {
+        // μ = 0, σφφ = σrr: S_zz = A, S_rz = B u with A + 2B = 1 solves the inner equations
+        // exactly (docs/cone-theory.md), so the top is flat for r < c0 h.
+        let (c0, chi) = (0.8, 1.4);
+        let m = OslModel::new(c0 * c0, 0.0);
+        let sol = solve_cone(&m, Hoop::EqualsRadial, chi, Geometry::Axisymmetric).unwrap();
+        let us = linspace(0.0, 0.999 * c0, 41);
+        let a = sol.centre();
+        for (u, s) in us.iter().zip(sol.shape(&us).unwrap()) {
+            assert!((s.szz - a).abs() < 1e-10, "u {u}: {} vs {a}", s.szz);
+            assert!((s.srz - 0.5 * (1.0 - a) * u).abs() < 1e-10);
+        }
+        assert_eq!(sol.peak().unwrap(), (0.0, a));
+        let outside = sol.shape(&[1.05 * c0]).unwrap()[0].szz;
+        assert!(outside < a - 1e-3);
+        assert!(sol.least_principal().unwrap().1 >= 0.0);
     }
 
     #[test]

@@ -62,6 +62,14 @@ pub struct ConeBaseProfile {
     pub centre_over_peak: f64,
     /// Whether the axis is a local minimum with a higher ring around it (a dip).
     pub dip: bool,
+    /// The least principal stress over `ρg h` on the base (meridional principal stresses and
+    /// `σφφ`; the solution is self-similar, so the base holds every value of the pile).
+    pub least_principal: f64,
+    /// Where it lies, `r/h`.
+    pub least_principal_r_over_h: f64,
+    /// `least_principal < 0`: the solution needs tension somewhere, which a cohesionless pile
+    /// cannot carry (the note says so).
+    pub tensile: bool,
     /// The weight over `ρg h³`: `π χ²/3`.
     pub weight: f64,
     /// `2π ∫ σzz r dr / (ρg h³)` from the solution: equals `weight` (global equilibrium).
@@ -119,6 +127,8 @@ pub fn cone_base_profile(
         .map(|(s, &r)| sign(r) * s.srz)
         .collect();
     let dip = peak_r > 0.0 && peak > centre * (1.0 + 1e-9);
+    let (least_r, least) = sol.least_principal()?;
+    let tensile = least < -1e-12;
     Ok(ConeBaseProfile {
         construction: match construction {
             Construction::Sieved => "sieved",
@@ -139,19 +149,35 @@ pub fn cone_base_profile(
         peak_r_over_h: peak_r,
         centre_over_peak: centre / peak,
         dip,
+        least_principal: least,
+        least_principal_r_over_h: least_r,
+        tensile,
         weight: sol.weight(),
         base_force: sol.base_force,
-        note: note(&sol, hoop, construction),
+        note: note(&sol, hoop, construction, tensile.then_some((least, least_r))),
     })
 }
 
-fn note(sol: &ConeSolution, hoop: Hoop, c: Construction) -> String {
+fn note(
+    sol: &ConeSolution,
+    hoop: Hoop,
+    c: Construction,
+    tension: Option<(f64, f64)>,
+) -> String {
     let texture = match c {
         Construction::Poured => "the texture oriented by the azimuth (r outward on every meridian, the wedge's mirrored halves turned about the axis)",
         Construction::Sieved => "mu = 0, mirror-symmetric about every vertical plane",
     };
+    let warning = match tension {
+        Some((v, r)) => format!(
+            "WARNING: this solution needs tension (least principal stress {v:.4} rho g h at \
+             r/h = {r:.4}), which a cohesionless pile cannot carry: the closure pair is not \
+             admissible for this cone (try the hoop closure sigma_phiphi = sigma_rr). "
+        ),
+        None => String::new(),
+    };
     format!(
-        "OSL continuum of an axisymmetric cone (docs/cone-theory.md): radial self-similarity \
+        "{warning}OSL continuum of an axisymmetric cone (docs/cone-theory.md): radial self-similarity \
          sigma = rho g h s(r/h); meridional closure sigma_rr = {:.6} sigma_zz + {:.6} sigma_rz, {texture}; \
          hoop closure {}; traction-free surface r = {:.6} z; sigma_rz = 0 and no 1/r mode on the axis; \
          stress continuous across the apex characteristic r = {:.6} z; the pile is not checked \
