@@ -7,7 +7,7 @@
 #   FORCELATTICE_BIN=path/to/forcelattice docs/gallery.sh /tmp/pictures
 #
 # FORCELATTICE_BIN defaults to target/release/forcelattice and FORCELATTICE_SILO_FILLS to
-# target/release/examples/silo_fills (build both with `cargo build --release --examples`). tests/gallery.rs runs this script and checks that it writes every
+# target/release/examples/silo_fills (FORCELATTICE_CONE_PROFILES to cone_profiles beside it) (build both with `cargo build --release --examples`). tests/gallery.rs runs this script and checks that it writes every
 # picture the README and docs/*.md show.
 set -euo pipefail
 
@@ -89,5 +89,16 @@ if ! "$silo" "$out/silo_fills.svg" >"$work/log-$n.txt" 2>&1; then
     exit 1
 fi
 echo "  -> silo_fills.svg"
+
+# cone base profiles by the OSL theory (docs/cone-theory.md): a library example beside silo_fills
+cone=$(abs "${FORCELATTICE_CONE_PROFILES:-$(dirname "$silo")/cone_profiles}")
+n=$((n + 1))
+echo "cargo run --release --example cone_profiles $out/cone_base_profiles.svg"
+if ! "$cone" "$out/cone_base_profiles.svg" >"$work/log-$n.txt" 2>&1; then
+    cat "$work/log-$n.txt" >&2
+    echo "gallery.sh: the cone_profiles example failed (at $cone: \`cargo build --release --examples\` or set FORCELATTICE_CONE_PROFILES)" >&2
+    exit 1
+fi
+echo "  -> cone_base_profiles.svg"
 
 echo "gallery: $n runs, pictures in $out"

@@ -70,9 +70,18 @@ fn table() -> Result<(), Box<dyn std::error::Error>> {
     for phi_deg in [30.0, 31.0, 32.0, 33.0, 34.0, 35.0] {
         let phi = phi_deg * DEG;
         let chi = 1.0 / phi.tan();
-        for (name, hoop) in [("s_ff = s_rr", Hoop::EqualsRadial), ("s_ff = eta s_zz", Hoop::NoShear)] {
+        for (name, hoop) in [
+            ("s_ff = s_rr", Hoop::EqualsRadial),
+            ("s_ff = eta s_zz", Hoop::NoShear),
+        ] {
             let p = cone_base_profile(&fpa_closure(phi), hoop, chi, Construction::Poured, &[])?;
-            let s = cone_base_profile(&OslModel::new(1.0, 0.0), hoop, chi, Construction::Sieved, &[])?;
+            let s = cone_base_profile(
+                &OslModel::new(1.0, 0.0),
+                hoop,
+                chi,
+                Construction::Sieved,
+                &[],
+            )?;
             let w = solve_cone(&fpa_closure(phi), hoop, chi, Geometry::Planar)?;
             let (wu, wpk) = w.peak()?;
             let err = ((p.base_force - p.weight) / p.weight)

@@ -25,8 +25,16 @@ fn cones() -> Vec<(OslModel, Construction, f64)> {
         out.push((fpa_closure(phi_deg * DEG), Construction::Poured, chi));
         out.push((OslModel::new(1.0, 0.0), Construction::Sieved, chi));
     }
-    out.push((triangular_symmetric_closure(35.0 * DEG), Construction::Sieved, 1.2));
-    out.push((OslModel::asymmetric(35.0 * DEG, 20.0 * DEG), Construction::Poured, 1.3));
+    out.push((
+        triangular_symmetric_closure(35.0 * DEG),
+        Construction::Sieved,
+        1.2,
+    ));
+    out.push((
+        OslModel::asymmetric(35.0 * DEG, 20.0 * DEG),
+        Construction::Poured,
+        1.3,
+    ));
     out
 }
 
@@ -82,7 +90,13 @@ fn cone_base_carries_the_weight_by_independent_quadrature() {
     }
     // The brief's form: at repose, π h³ cot²φ ρg/3.
     let phi = 33.0 * DEG;
-    let p = profile(&fpa_closure(phi), Hoop::EqualsRadial, Construction::Poured, 1.0 / phi.tan(), &[]);
+    let p = profile(
+        &fpa_closure(phi),
+        Hoop::EqualsRadial,
+        Construction::Poured,
+        1.0 / phi.tan(),
+        &[],
+    );
     assert!((p.weight - PI / (3.0 * phi.tan().powi(2))).abs() < 1e-14);
 }
 
@@ -121,7 +135,11 @@ fn cone_satisfies_the_equilibrium_equations_and_closures() {
         for hoop in HOOPS {
             for geometry in [Geometry::Axisymmetric, Geometry::Planar] {
                 let sol = solve_cone(&m, hoop, chi, geometry).unwrap();
-                let g = if geometry == Geometry::Planar { 0.0 } else { 1.0 };
+                let g = if geometry == Geometry::Planar {
+                    0.0
+                } else {
+                    1.0
+                };
                 let lp = sol.slopes.0;
                 let e = 5e-5;
                 let mut checked = 0;
@@ -157,15 +175,25 @@ fn planar_geometry_reproduces_the_wedge_solutions() {
     for phi_deg in [25.0, 30.0, 33.0, 35.0] {
         let phi = phi_deg * DEG;
         let chi = 1.0 / phi.tan();
-        for m in [fpa_closure(phi), OslModel::asymmetric(40.0 * DEG, 20.0 * DEG), OslModel::asymmetric(15.0 * DEG, 30.0 * DEG)] {
+        for m in [
+            fpa_closure(phi),
+            OslModel::asymmetric(40.0 * DEG, 20.0 * DEG),
+            OslModel::asymmetric(15.0 * DEG, 30.0 * DEG),
+        ] {
             if m.check_wedge(Construction::Poured, chi).is_err() {
                 continue;
             }
             let sol = solve_cone(&m, Hoop::EqualsRadial, chi, Geometry::Planar).unwrap();
-            let xs: Vec<f64> = (0..=200).map(|i| -1.01 * chi + 2.02 * chi * i as f64 / 200.0).collect();
+            let xs: Vec<f64> = (0..=200)
+                .map(|i| -1.01 * chi + 2.02 * chi * i as f64 / 200.0)
+                .collect();
             for (x, s) in xs.iter().zip(sol.shape(&xs).unwrap()) {
                 let want = poured_osl_wedge_szz(&m, chi, 1.0, *x, 1.0).unwrap();
-                assert!((s.szz - want).abs() < 1e-9, "{m:?} x {x}: {} vs {want}", s.szz);
+                assert!(
+                    (s.szz - want).abs() < 1e-9,
+                    "{m:?} x {x}: {} vs {want}",
+                    s.szz
+                );
                 let w = wedge_stress(&m, Construction::Poured, chi, 1.0, x.abs(), 1.0).unwrap();
                 assert!((s.srz - w.sxz).abs() < 1e-9 && (s.srr - w.sxx).abs() < 1e-9);
             }
@@ -177,7 +205,13 @@ fn planar_geometry_reproduces_the_wedge_solutions() {
             if c0 >= chi {
                 continue;
             }
-            let sol = solve_cone(&OslModel::new(c0 * c0, 0.0), Hoop::EqualsRadial, chi, Geometry::Planar).unwrap();
+            let sol = solve_cone(
+                &OslModel::new(c0 * c0, 0.0),
+                Hoop::EqualsRadial,
+                chi,
+                Geometry::Planar,
+            )
+            .unwrap();
             let xs: Vec<f64> = (0..=100).map(|i| chi * i as f64 / 100.0).collect();
             for (x, s) in xs.iter().zip(sol.shape(&xs).unwrap()) {
                 let want = symmetric_wedge_szz(c0, chi, 1.0, *x, 1.0).unwrap();
@@ -193,16 +227,29 @@ fn poured_cone_has_a_dip_and_sieved_cone_none() {
         let phi = phi_deg * DEG;
         let chi = 1.0 / phi.tan();
         let r: Vec<f64> = (0..=200).map(|i| chi * i as f64 / 200.0).collect();
-        let p = profile(&fpa_closure(phi), Hoop::EqualsRadial, Construction::Poured, chi, &r);
+        let p = profile(
+            &fpa_closure(phi),
+            Hoop::EqualsRadial,
+            Construction::Poured,
+            chi,
+            &r,
+        );
         assert!(p.dip && !p.tensile, "phi {phi_deg}");
-        assert!(p.centre_over_peak < 0.7 && p.centre_over_peak > 0.5, "{}", p.centre_over_peak);
+        assert!(
+            p.centre_over_peak < 0.7 && p.centre_over_peak > 0.5,
+            "{}",
+            p.centre_over_peak
+        );
         // The ring of maximum lies beyond the apex characteristic (the wedge's peak is on it).
         assert!(p.peak_r_over_h > p.slopes[0] && p.peak_r_over_h < chi);
         for s in &p.sigma_zz {
             assert!(*s <= p.peak + 1e-12);
         }
         // Sieved, the same η and μ = 0: no dip, σzz never rises outward.
-        for m in [OslModel::new(1.0, 0.0), triangular_symmetric_closure(40.0 * DEG)] {
+        for m in [
+            OslModel::new(1.0, 0.0),
+            triangular_symmetric_closure(40.0 * DEG),
+        ] {
             let s = profile(&m, Hoop::EqualsRadial, Construction::Sieved, chi, &r);
             assert!(!s.dip && !s.tensile && s.peak_r_over_h == 0.0);
             assert_eq!(s.centre_over_peak, 1.0);
@@ -219,10 +266,22 @@ fn the_hoop_closure_without_shear_pulls_under_a_poured_cone() {
     for phi_deg in [30.0, 35.0] {
         let phi = phi_deg * DEG;
         let chi = 1.0 / phi.tan();
-        let p = profile(&fpa_closure(phi), Hoop::NoShear, Construction::Poured, chi, &[0.0]);
+        let p = profile(
+            &fpa_closure(phi),
+            Hoop::NoShear,
+            Construction::Poured,
+            chi,
+            &[0.0],
+        );
         assert!(p.centre < 0.0 && p.tensile, "{}", p.centre);
         assert!(p.note.starts_with("WARNING"));
-        let ok = profile(&fpa_closure(phi), Hoop::EqualsRadial, Construction::Poured, chi, &[0.0]);
+        let ok = profile(
+            &fpa_closure(phi),
+            Hoop::EqualsRadial,
+            Construction::Poured,
+            chi,
+            &[0.0],
+        );
         assert!(!ok.note.contains("WARNING"));
     }
 }

@@ -368,7 +368,9 @@ impl ConeSolution {
     /// the axis is the maximum).
     pub fn peak(&self) -> Result<(f64, f64), ConeError> {
         let n = PEAK_SAMPLES;
-        let us: Vec<f64> = (0..n).map(|i| self.chi * i as f64 / (n - 1) as f64).collect();
+        let us: Vec<f64> = (0..n)
+            .map(|i| self.chi * i as f64 / (n - 1) as f64)
+            .collect();
         let prof = self.shape(&us)?;
         let mut best = 0;
         for (i, s) in prof.iter().enumerate() {
@@ -420,7 +422,9 @@ impl ConeSolution {
     /// `[0, χ)`. Negative: the solution pulls somewhere, which a cohesionless pile cannot.
     pub fn least_principal(&self) -> Result<(f64, f64), ConeError> {
         let n = PEAK_SAMPLES;
-        let us: Vec<f64> = (0..n - 1).map(|i| self.chi * i as f64 / (n - 1) as f64).collect();
+        let us: Vec<f64> = (0..n - 1)
+            .map(|i| self.chi * i as f64 / (n - 1) as f64)
+            .collect();
         let mut worst = (0.0, f64::INFINITY);
         for (&u, s) in us.iter().zip(self.shape(&us)?) {
             let v = least_principal(&s);
@@ -451,7 +455,11 @@ mod tests {
 
     #[test]
     fn planar_solver_reproduces_the_poured_wedge() {
-        for (m, chi) in [fpa(30.0), fpa(35.0), (OslModel::asymmetric(30.0 * DEG, 15.0 * DEG), 1.1)] {
+        for (m, chi) in [
+            fpa(30.0),
+            fpa(35.0),
+            (OslModel::asymmetric(30.0 * DEG, 15.0 * DEG), 1.1),
+        ] {
             let sol = solve_cone(&m, Hoop::EqualsRadial, chi, Geometry::Planar).unwrap();
             assert!(sol.matching_residual < 1e-11, "{}", sol.matching_residual);
             assert!((sol.base_force - chi).abs() < 1e-11 * chi);
@@ -470,7 +478,11 @@ mod tests {
         for hoop in [Hoop::EqualsRadial, Hoop::NoShear, Hoop::Linear(0.3)] {
             for (m, chi) in [fpa(30.0), fpa(33.0), (OslModel::symmetric(30.0 * DEG), 1.2)] {
                 let sol = solve_cone(&m, hoop, chi, Geometry::Axisymmetric).unwrap();
-                assert!(sol.matching_residual < 1e-10, "{hoop:?}: {}", sol.matching_residual);
+                assert!(
+                    sol.matching_residual < 1e-10,
+                    "{hoop:?}: {}",
+                    sol.matching_residual
+                );
                 let rel = (sol.base_force - sol.weight()).abs() / sol.weight();
                 assert!(rel < 1e-11, "{hoop:?} {m:?}: {rel:e}");
             }
@@ -507,7 +519,12 @@ mod tests {
         let s = solve_cone(&m, Hoop::EqualsRadial, 1.0, Geometry::Axisymmetric).unwrap();
         assert!(s.shape(&[f64::NAN]).is_err());
         assert!(matches!(
-            solve_cone(&OslModel::fpa(0.5), Hoop::Linear(1e3), 2.0, Geometry::Axisymmetric),
+            solve_cone(
+                &OslModel::fpa(0.5),
+                Hoop::Linear(1e3),
+                2.0,
+                Geometry::Axisymmetric
+            ),
             Err(ConeError::IrregularHoop { .. })
         ));
     }

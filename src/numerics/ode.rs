@@ -290,7 +290,14 @@ mod tests {
     #[test]
     fn exponential_decay_and_growth_to_tolerance() {
         for (k, t1) in [(-1.0, 5.0), (2.0, 3.0), (-3.0, -2.0)] {
-            let (y, st) = integrate(|_, y: &[f64; 1]| [k * y[0]], 0.0, [1.0], t1, Tolerance::new(1e-12)).unwrap();
+            let (y, st) = integrate(
+                |_, y: &[f64; 1]| [k * y[0]],
+                0.0,
+                [1.0],
+                t1,
+                Tolerance::new(1e-12),
+            )
+            .unwrap();
             assert_rel(y[0], (k * t1).exp(), 1e-10);
             assert!(st.accepted > 10);
         }
@@ -300,7 +307,8 @@ mod tests {
     fn harmonic_oscillator_over_ten_periods() {
         let tau = 2.0 * std::f64::consts::PI;
         let f = |_: f64, y: &[f64; 2]| [y[1], -y[0]];
-        let (y, _) = integrate(f, 0.0, [0.0, 1.0], 10.0 * tau + 0.3, Tolerance::new(1e-13)).unwrap();
+        let (y, _) =
+            integrate(f, 0.0, [0.0, 1.0], 10.0 * tau + 0.3, Tolerance::new(1e-13)).unwrap();
         assert!((y[0] - 0.3f64.sin()).abs() < 1e-10, "{}", y[0]);
         assert!((y[1] - 0.3f64.cos()).abs() < 1e-10, "{}", y[1]);
     }
@@ -326,22 +334,49 @@ mod tests {
     #[test]
     fn polynomial_of_degree_four_is_integrated_exactly() {
         // y' = 5 t⁴: every 5th-order step is exact, whatever its size.
-        let (y, _) = integrate(|t, _: &[f64; 1]| [5.0 * t.powi(4)], 1.0, [1.0], 2.0, Tolerance::new(1e-3)).unwrap();
+        let (y, _) = integrate(
+            |t, _: &[f64; 1]| [5.0 * t.powi(4)],
+            1.0,
+            [1.0],
+            2.0,
+            Tolerance::new(1e-3),
+        )
+        .unwrap();
         assert_rel(y[0], 32.0, 1e-14);
     }
 
     #[test]
     fn stops_exactly_at_each_point_in_either_direction() {
         let ts = [0.5, 1.0, 1.0, 2.5, 4.0];
-        let (ys, _) = integrate_through(|_, y: &[f64; 1]| [-y[0]], 0.0, [1.0], &ts, Tolerance::new(1e-12)).unwrap();
+        let (ys, _) = integrate_through(
+            |_, y: &[f64; 1]| [-y[0]],
+            0.0,
+            [1.0],
+            &ts,
+            Tolerance::new(1e-12),
+        )
+        .unwrap();
         for (t, y) in ts.iter().zip(&ys) {
             assert_rel(y[0], (-t).exp(), 1e-10);
         }
         let back = [-0.5, -1.0];
-        let (ys, _) = integrate_through(|_, y: &[f64; 1]| [-y[0]], 0.0, [1.0], &back, Tolerance::new(1e-12)).unwrap();
+        let (ys, _) = integrate_through(
+            |_, y: &[f64; 1]| [-y[0]],
+            0.0,
+            [1.0],
+            &back,
+            Tolerance::new(1e-12),
+        )
+        .unwrap();
         assert_rel(ys[1][0], 1.0f64.exp(), 1e-10);
         assert!(matches!(
-            integrate_through(|_, y: &[f64; 1]| [-y[0]], 0.0, [1.0], &[1.0, 0.5], Tolerance::new(1e-9)),
+            integrate_through(
+                |_, y: &[f64; 1]| [-y[0]],
+                0.0,
+                [1.0],
+                &[1.0, 0.5],
+                Tolerance::new(1e-9)
+            ),
             Err(OdeError::BadInput { .. })
         ));
     }
@@ -349,13 +384,34 @@ mod tests {
     #[test]
     fn singularities_and_bad_input_are_errors() {
         // y' = y², y(0) = 1 blows up at t = 1.
-        let r = integrate(|_, y: &[f64; 1]| [y[0] * y[0]], 0.0, [1.0], 2.0, Tolerance::new(1e-10));
+        let r = integrate(
+            |_, y: &[f64; 1]| [y[0] * y[0]],
+            0.0,
+            [1.0],
+            2.0,
+            Tolerance::new(1e-10),
+        );
         assert!(r.is_err(), "{r:?}");
-        let nan = integrate(|_, _: &[f64; 1]| [f64::NAN], 0.0, [1.0], 1.0, Tolerance::new(1e-10));
+        let nan = integrate(
+            |_, _: &[f64; 1]| [f64::NAN],
+            0.0,
+            [1.0],
+            1.0,
+            Tolerance::new(1e-10),
+        );
         assert!(matches!(nan, Err(OdeError::NotFinite { .. })));
-        let bad = integrate(|_, y: &[f64; 1]| [y[0]], 0.0, [1.0], f64::INFINITY, Tolerance::new(1e-10));
+        let bad = integrate(
+            |_, y: &[f64; 1]| [y[0]],
+            0.0,
+            [1.0],
+            f64::INFINITY,
+            Tolerance::new(1e-10),
+        );
         assert!(matches!(bad, Err(OdeError::BadInput { .. })));
-        let few = Tolerance { max_steps: 3, ..Tolerance::new(1e-12) };
+        let few = Tolerance {
+            max_steps: 3,
+            ..Tolerance::new(1e-12)
+        };
         let capped = integrate(|t, _: &[f64; 1]| [t.cos()], 0.0, [0.0], 100.0, few);
         assert!(matches!(capped, Err(OdeError::TooManySteps { .. })));
     }

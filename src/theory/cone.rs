@@ -154,16 +154,16 @@ pub fn cone_base_profile(
         tensile,
         weight: sol.weight(),
         base_force: sol.base_force,
-        note: note(&sol, hoop, construction, tensile.then_some((least, least_r))),
+        note: note(
+            &sol,
+            hoop,
+            construction,
+            tensile.then_some((least, least_r)),
+        ),
     })
 }
 
-fn note(
-    sol: &ConeSolution,
-    hoop: Hoop,
-    c: Construction,
-    tension: Option<(f64, f64)>,
-) -> String {
+fn note(sol: &ConeSolution, hoop: Hoop, c: Construction, tension: Option<(f64, f64)>) -> String {
     let texture = match c {
         Construction::Poured => "the texture oriented by the azimuth (r outward on every meridian, the wedge's mirrored halves turned about the axis)",
         Construction::Sieved => "mu = 0, mirror-symmetric about every vertical plane",
@@ -210,7 +210,14 @@ mod tests {
         let phi = 32.0 * DEG;
         let chi = 1.0 / phi.tan();
         let pts = [-0.7, 0.7, chi, 1.2 * chi, 0.0];
-        let p = cone_base_profile(&fpa_closure(phi), Hoop::EqualsRadial, chi, Construction::Poured, &pts).unwrap();
+        let p = cone_base_profile(
+            &fpa_closure(phi),
+            Hoop::EqualsRadial,
+            chi,
+            Construction::Poured,
+            &pts,
+        )
+        .unwrap();
         assert_eq!(p.sigma_zz[0], p.sigma_zz[1]);
         assert_eq!(p.sigma_rz[0], -p.sigma_rz[1]);
         assert_eq!((p.sigma_zz[2], p.sigma_zz[3]), (0.0, 0.0));
