@@ -246,7 +246,7 @@ pub fn solve_cone(
     let (a, _) = run(0.0)?;
     let (b, _) = run(1.0)?;
     let den = b[1] - a[1];
-    if !(den.abs() > 1e-12) {
+    if den.is_nan() || den.abs() <= 1e-12 {
         return Err(ConeError::Degenerate);
     }
     let p = (outer[1] - a[1]) / den;
@@ -277,7 +277,7 @@ fn setup(model: &OslModel, hoop: Hoop, chi: f64, geometry: Geometry) -> Result<S
     let kp = model.eta + lp * (model.mu - nu);
     let km = model.eta + lm * (model.mu - nu);
     let beta = 1.0 + g * kp / (lp * (lp - lm));
-    if !(beta > 0.0) {
+    if beta.is_nan() || beta <= 0.0 {
         return Err(ConeError::IrregularHoop { nu, beta });
     }
     Ok(Setup {
