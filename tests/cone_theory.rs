@@ -285,3 +285,27 @@ fn the_hoop_closure_without_shear_pulls_under_a_poured_cone() {
         assert!(!ok.note.contains("WARNING"));
     }
 }
+
+#[test]
+fn axis_slope_matches_the_series_at_the_regular_singular_point() {
+    // At u = 0: S_zz'(0) = −(2μ − ν)(η − P)/(2η²), P = η S_zz(0) (docs/cone-theory.md): a
+    // conical point (the V of the dip) unless ν = 2μ or μ = ν = 0.
+    for (m, chi) in [
+        (fpa_closure(30.0 * DEG), 1.0 / (30.0 * DEG).tan()),
+        (OslModel::asymmetric(35.0 * DEG, 20.0 * DEG), 1.3),
+        (OslModel::new(0.8, 0.0), 1.2),
+    ] {
+        for hoop in HOOPS.into_iter().chain([Hoop::Linear(2.0 * m.mu)]) {
+            let sol = solve_cone(&m, hoop, chi, Geometry::Axisymmetric).unwrap();
+            let s = sol.shape(&[1e-6, 2e-6]).unwrap();
+            let slope = (s[1].szz - s[0].szz) / 1e-6;
+            let p = m.eta * sol.centre();
+            let nu = hoop.nu(m.mu);
+            let want = -(2.0 * m.mu - nu) * (m.eta - p) / (2.0 * m.eta * m.eta);
+            assert!(
+                (slope - want).abs() < 1e-4,
+                "{m:?} {hoop:?}: {slope} vs {want}"
+            );
+        }
+    }
+}
