@@ -25,13 +25,16 @@
 //! the count, the location and the error of a pull or a NaN are the sweep's.
 //!
 //! **When it applies** (`Engine::block_plan`): a deterministic rule without row forces, one part
-//! (slabs: periodic or walled), rows of at least [`BlockSizes::min_width`] grains of the same
+//! (slabs: periodic or walled), rows of at least [`BlockSizes::min_width`](super::block_sizes::BlockSizes::min_width) grains of the same
 //! length, not a weightless point-load response (light cone), and no layer inside the block that
 //! anything needs whole: no loads, no recorded profile (a profile may be the block's last layer),
 //! no layer the stress-field observer samples (it may be the block's first layer, which the
 //! observer is handed whole before the block starts), not right after a pulling layer. Every other
 //! layer runs the sweep.
 
+use super::block_sizes::TileScratch;
+#[cfg(test)]
+use super::block_sizes::{BlockSizes, FAIL};
 use super::boundary::balance_centre;
 use super::buffers::Buf;
 use super::bulk::{self, contact_extremes, Smallest, Sources};
@@ -40,49 +43,13 @@ use super::observer::LayerObserver;
 use super::outcome::{Accumulator, Diagnostics, ForceSum};
 use super::step::{rows_of, Engine};
 use crate::arch::Isa;
-use crate::rules::{Block, Force, Kernel};
+use crate::rules::{Force, Kernel};
 use crate::scenario::TensionMode;
-
-/// The sizes of the blocked path.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct BlockSizes {
-    /// Layers per block (at most).
-    pub(crate) layers: usize,
-    /// Columns per tile (targets of the block's last layer).
-    pub(crate) tile: usize,
-    /// Rows narrower than this run layer by layer (they fit in L2 anyway).
-    pub(crate) min_width: usize,
-}
-
-impl Default for BlockSizes {
-    fn default() -> Self {
-        // 15 layers (an odd number) cut the memory traffic 15-fold; a tile of 8192 columns and its halo take
-        // about 300 KB of the 2 MB L2 (measured: 4096 and 16384 are within a few per cent)
-        BlockSizes {
-            layers: 15,
-            tile: 8192,
-            min_width: 1 << 15,
-        }
-    }
-}
 
 #[cfg(test)]
 thread_local! {
     /// Blocks kept on this thread (tests check that the blocked path ran).
     pub(super) static KEPT: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-    /// Make every block fall back (tests of the undo path).
-    pub(super) static FAIL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Layers run one by one after a block of `t` layers fell back, before the next block is tried
-/// (a pulling stretch of layers then costs at most a quarter more; tests that make every block
-/// fall back try again at the next layer).
-pub(super) fn backoff(t: usize) -> usize {
-    #[cfg(test)]
-    if FAIL.with(|f| f.get()) {
-        return 1;
-    }
-    4 * t
 }
 
 /// Blocks shorter than this are not worth their end strips: the layers run one by one.
@@ -123,23 +90,6 @@ impl Geometry {
     /// Layers in the block.
     pub(super) fn layers(&self) -> usize {
         self.geo.len() - 1
-    }
-}
-
-/// One tile's ping-pong rows and block scratch (kept across blocks by the engine).
-pub(crate) struct TileScratch {
-    a: [Vec<f64>; 2],
-    b: [Vec<f64>; 2],
-    blk: Box<Block>,
-}
-
-impl TileScratch {
-    fn new() -> TileScratch {
-        TileScratch {
-            a: [Vec::new(), Vec::new()],
-            b: [Vec::new(), Vec::new()],
-            blk: Box::new(Block::new()),
-        }
     }
 }
 

@@ -19,6 +19,7 @@
 //! | `dispatch.rs` | from a scenario to a monomorphised engine: the rule registry hands its kernels to a visitor |
 //! | `step.rs` | the `Engine`: its state and the layer loop (stepping one part of a layer) |
 //! | `blocked.rs` | temporal blocking of wide rows: tiles of columns taken through several layers in L2 |
+//! | `block_sizes.rs` | what the engine holds of the blocked path: block sizes, tile scratch, back-off |
 //! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing; `EnginePool`: buffers and kernels kept from run to run (ensemble workers) |
 //! | `bulk.rs` | the hot loop: the gather-form bulk of a row, and the vectorised contact folds |
 //! | `boundary.rs` | deposits beyond a row's ends: walls, centreline, periodic wrap |
@@ -33,6 +34,7 @@
 // Hot loops index several parallel arrays at once; iterator chains would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+mod block_sizes;
 mod blocked;
 mod boundary;
 mod buffers;

@@ -2,6 +2,7 @@
 //! (the bulk through the gather loop, the few grains at the row's ends through the boundary
 //! code). Trollope's row forces, the checks, the loads and the observer are in their own files.
 
+use super::block_sizes::{backoff, BlockSizes, TileScratch};
 use super::boundary::{balance_centre, walls_out, Sink};
 use super::buffers::{Buf, EnginePool};
 use super::bulk::{self, Smallest, Sources};
@@ -79,13 +80,13 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) tensile: bool,
     /// Temporal blocking of wide rows (`blocked.rs`): its sizes, or `None` where it does not
     /// apply (noisy and row-force rules, several parts).
-    pub(super) blocking: Option<super::blocked::BlockSizes>,
+    pub(super) blocking: Option<BlockSizes>,
     /// No block starts before this layer (set after a block fell back to layer by layer).
     pub(super) block_backoff: usize,
     /// A layer the observer has seen already (the first layer of a block that fell back).
     pub(super) observed: Option<usize>,
     /// The tiles' scratch of the blocked path, kept across blocks.
-    pub(super) block_scratch: Option<super::blocked::TileScratch>,
+    pub(super) block_scratch: Option<TileScratch>,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -174,7 +175,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             fused: vec![None; np],
             tensile: false,
             blocking: (!K::ROW && !K::ROW_IN_SUM && np == 1 && !d.aliased)
-                .then(super::blocked::BlockSizes::default),
+                .then(BlockSizes::default),
             block_backoff: 0,
             block_scratch: None,
             observed: None,
@@ -258,7 +259,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
                         continue;
                     }
                     // a layer of the block pulled or was not finite: the same layers one by one
-                    self.block_backoff = n + super::blocked::backoff(t);
+                    self.block_backoff = n + backoff(t);
                 }
             }
             let mut out = (&mut profiles, &mut row_forces, &mut load_cursor);
