@@ -6,7 +6,9 @@
 //!   (`RAYON_NUM_THREADS=1 cargo bench --bench wide` for one thread);
 //! - `wide_ensemble/three_neighbour_alpha_1e6x16`: 4 realisations of a noisy three-neighbour slab
 //!   10⁶ wide and 16 layers deep (buffers and kernels reused across a worker's realisations), on 1
-//!   and 2 threads.
+//!   and 2 threads;
+//! - `wide_ensemble/partial_json_1e6`: the JSON of such an ensemble's sums (partial.json and
+//!   checkpoint.json, written at the end of every run: `Partial::to_json`).
 
 mod common;
 use common::*;
@@ -42,6 +44,18 @@ fn wide_ensemble(c: &mut Criterion) {
             b.iter(|| ensemble::run(std::hint::black_box(&sc), opts, None).expect("runs"))
         });
     }
+    g.finish();
+    let p = ensemble::run(
+        &slab(&rule, 1_000_000, 16, false, 2),
+        &EnsembleOptions::default(),
+        None,
+    )
+    .expect("runs");
+    let mut g = c.benchmark_group("wide_ensemble");
+    g.throughput(Throughput::Elements(1_000_000));
+    g.bench_function("partial_json_1e6", |b| {
+        b.iter(|| std::hint::black_box(&p).to_json().expect("json"))
+    });
     g.finish();
 }
 

@@ -40,10 +40,16 @@ struct Walker {
 }
 
 impl Walker {
+    #[inline]
     fn float(&mut self, v: f64) {
-        if v.is_finite() {
-            return;
+        if !v.is_finite() {
+            self.non_finite(v);
         }
+    }
+
+    /// Record the path of a non-finite `v`.
+    #[cold]
+    fn non_finite(&mut self, v: f64) {
         if self.found.len() >= MAX_REPORTED {
             self.more += 1;
             return;

@@ -199,10 +199,13 @@ pub fn write_claimed(
     } else {
         0
     };
-    let (doc, field) = written_doc(sc, &c, plots);
+    // the document as written_doc makes it, without copying it (a wide run's arrays)
+    let field = written_field(sc, &c, plots);
     let response = field.as_ref().and_then(response_table);
     let mut c = c;
-    c.doc = doc;
+    if let Some(r) = &response {
+        c.doc = c.doc.with_response(r);
+    }
     names.extend(
         write_run_files(stage.path(), &c.doc, response.as_ref()).map_err(|source| {
             AppError::WriteResults {
@@ -391,14 +394,19 @@ fn response_table(f: &ResponseField) -> Option<ResponseTable<'_>> {
 /// listed in result.json and written with the other tables. A front end's `to_json()` calls
 /// this, so its bytes are the CLI's result.json.
 pub fn written_doc(sc: &Valid, c: &Computed, plots: bool) -> (ResultDoc, Option<ResponseField>) {
-    let field = match (&c.partial, plots) {
-        (_, false) => None,
-        (Some(_), true) => pictures::mean_field(sc),
-        (None, true) => c.field.clone(),
-    };
+    let field = written_field(sc, c, plots);
     let doc = match field.as_ref().and_then(response_table) {
         Some(r) => c.doc.clone().with_response(&r),
         None => c.doc.clone(),
     };
     (doc, field)
+}
+
+/// The response heat map that goes with the written document (see [`written_doc`]).
+fn written_field(sc: &Valid, c: &Computed, plots: bool) -> Option<ResponseField> {
+    match (&c.partial, plots) {
+        (_, false) => None,
+        (Some(_), true) => pictures::mean_field(sc),
+        (None, true) => c.field.clone(),
+    }
 }

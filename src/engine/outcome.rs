@@ -253,23 +253,25 @@ pub struct Outcome {
 /// Real-space profile of the forces arriving on layer `n` (in `cur`, rows `rows`), in scenario
 /// units (`unit`: the engine's force unit).
 pub(super) fn read_profile(d: &Domain, cur: &[Buf], rows: &[Row], unit: f64, n: usize) -> Profile {
-    let mut xs = Vec::new();
-    let mut fs: Vec<Force> = Vec::new();
     let get = |p: usize, i: usize| [unit * cur[p].fx[i], unit * cur[p].fz[i]];
     let spacing = d.parts[0].shape.spacing;
+    // positions, horizontal and vertical forces, in the order of the positions
+    let (xs, force_x, force_z): (Vec<f64>, Vec<f64>, Vec<f64>);
     if d.parts.len() == 2 || d.aliased {
+        let mut x = Vec::new();
+        let mut fs: Vec<Force> = Vec::new();
         let (p0, p1) = (0, d.partner[0]);
         let r0 = rows[p0];
         let r1 = rows[p1];
         let part1 = d.parts[p1];
         let skip1 = usize::from(r1.centre);
         for i in (skip1..r1.len()).rev() {
-            xs.push(-part1.x_own(n, r1.lo + i as i64));
+            x.push(-part1.x_own(n, r1.lo + i as i64));
             let f = get(p1, i);
             fs.push(mirror(f));
         }
         for i in 0..r0.len() {
-            xs.push(d.parts[p0].x_own(n, r0.lo + i as i64));
+            x.push(d.parts[p0].x_own(n, r0.lo + i as i64));
             let mut f = get(p0, i);
             if i == 0 && r0.centre {
                 let g = mirror(get(p1, 0));
@@ -277,29 +279,38 @@ pub(super) fn read_profile(d: &Domain, cur: &[Buf], rows: &[Row], unit: f64, n: 
             }
             fs.push(f);
         }
+        xs = x;
+        force_x = fs.iter().map(|f| f[0]).collect();
+        force_z = fs.iter().map(|f| f[1]).collect();
     } else {
         let part = d.parts[0];
         let row = rows[0];
-        let v: Vec<(f64, Force)> = (0..row.len())
-            .map(|i| (part.x_real(n, row.lo + i as i64), get(0, i)))
+        let len = row.len();
+        let x: Vec<f64> = (0..len)
+            .map(|i| part.x_real(n, row.lo + i as i64))
             .collect();
         // Positions increase along the row; a periodic row wraps once, so the sorted order
         // is a rotation (O(width) instead of a sort, which weighs on short wide ensembles).
-        let start = (1..v.len()).find(|&i| v[i].0 < v[i - 1].0).unwrap_or(0);
-        let at = |k: usize| v[(start + k) % v.len()];
-        if (1..v.len()).all(|k| at(k - 1).0 <= at(k).0) {
-            for k in 0..v.len() {
-                let (x, f) = at(k);
-                xs.push(x);
-                fs.push(f);
-            }
+        let start = (1..len).find(|&i| x[i] < x[i - 1]).unwrap_or(0);
+        let rotated = x[start..].iter().chain(&x[..start]);
+        let (cfx, cfz) = (&cur[0].fx[..len], &cur[0].fz[..len]);
+        if rotated.clone().zip(rotated.skip(1)).all(|(a, b)| a <= b) {
+            let turn = |v: &[f64]| -> Vec<f64> {
+                v[start..]
+                    .iter()
+                    .chain(&v[..start])
+                    .map(|f| unit * f)
+                    .collect()
+            };
+            xs = [&x[start..], &x[..start]].concat();
+            force_x = turn(cfx);
+            force_z = turn(cfz);
         } else {
-            let mut v = v;
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-            for (x, f) in v {
-                xs.push(x);
-                fs.push(f);
-            }
+            let mut order: Vec<usize> = (0..len).collect();
+            order.sort_by(|&a, &b| x[a].total_cmp(&x[b]));
+            xs = order.iter().map(|&i| x[i]).collect();
+            force_x = order.iter().map(|&i| unit * cfx[i]).collect();
+            force_z = order.iter().map(|&i| unit * cfz[i]).collect();
         }
     }
     let m = xs.len();
@@ -312,13 +323,14 @@ pub(super) fn read_profile(d: &Domain, cur: &[Buf], rows: &[Row], unit: f64, n: 
         }
     };
     let cell_width: Vec<f64> = (0..m).map(cell).collect();
-    let sigma_zz = (0..m).map(|j| fs[j][1] / cell_width[j]).collect();
-    let sigma_xz = (0..m).map(|j| fs[j][0] / cell_width[j]).collect();
+    let sigma = |f: &[f64]| -> Vec<f64> { f.iter().zip(&cell_width).map(|(f, c)| f / c).collect() };
+    let sigma_zz = sigma(&force_z);
+    let sigma_xz = sigma(&force_x);
     Profile {
         layer: n,
         z: n as f64,
-        force_x: fs.iter().map(|f| f[0]).collect(),
-        force_z: fs.iter().map(|f| f[1]).collect(),
+        force_x,
+        force_z,
         x: xs,
         cell_width,
         sigma_zz,

@@ -8,6 +8,7 @@
 //! Both hashes are taken over the values as they read back from the file (serialised, parsed,
 //! serialised again), so a float that JSON cannot carry to the last bit cannot fail a genuine file.
 
+use super::exact_json::Splicer;
 use super::sums::EnsembleSums;
 use super::EnsembleError;
 use crate::io::write_atomic;
@@ -41,6 +42,21 @@ pub struct Partial {
     /// SHA-256 of the scenario hash and the range and sums (hex); filled by [`Partial::to_json`].
     #[serde(default)]
     pub sums_sha256: String,
+}
+
+/// A [`Partial`] as written, borrowed: the same fields in the same order.
+#[derive(Serialize)]
+struct Sealed<'a> {
+    forcelattice_version: &'a str,
+    scenario: &'a serde_json::Value,
+    start: u64,
+    end: u64,
+    done: u64,
+    sums: &'a EnsembleSums,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ranges: Option<&'a Vec<(u64, u64)>>,
+    scenario_sha256: &'a str,
+    sums_sha256: &'a str,
 }
 
 /// What `sums_sha256` covers: start, end, done, ranges and sums.
@@ -79,14 +95,47 @@ impl Partial {
     }
 
     /// The JSON of partial.json or checkpoint.json, with both hashes filled.
+    ///
+    /// The sums' arrays are formatted once, straight from the integers, and spliced into the
+    /// serialised document (`exact_json.rs`); the bytes are those of [`Partial::to_json_plain`].
     pub fn to_json(&self) -> Result<Vec<u8>, serde_json::Error> {
+        match self.to_json_spliced()? {
+            Some(json) => Ok(json),
+            None => self.to_json_plain(),
+        }
+    }
+
+    /// [`Partial::to_json`] with the arrays spliced in; `None` if a token could not be placed.
+    fn to_json_spliced(&self) -> Result<Option<Vec<u8>>, serde_json::Error> {
+        let splicer = Splicer::new();
+        let scenario = reread(&self.scenario)?;
+        let Some(body) = splicer.splice(&reread(&self.body())?) else {
+            return Ok(None);
+        };
+        let (sh, uh) = Partial::hashes(&scenario, &body);
+        let sealed = serde_json::to_vec(&self.sealed(&sh, &uh))?;
+        Ok(splicer.splice(&sealed))
+    }
+
+    /// [`Partial::to_json`] through serde alone (every array through a `serde_json::Value`).
+    fn to_json_plain(&self) -> Result<Vec<u8>, serde_json::Error> {
         let (sh, uh) = Partial::hashes(&reread(&self.scenario)?, &reread(&self.body())?);
-        let sealed = Partial {
+        serde_json::to_vec(&self.sealed(&sh, &uh))
+    }
+
+    /// This partial result with the hashes `sh`, `uh`, borrowed (the sums are not copied).
+    fn sealed<'a>(&'a self, sh: &'a str, uh: &'a str) -> Sealed<'a> {
+        Sealed {
+            forcelattice_version: &self.forcelattice_version,
+            scenario: &self.scenario,
+            start: self.start,
+            end: self.end,
+            done: self.done,
+            sums: &self.sums,
+            ranges: self.ranges.as_ref(),
             scenario_sha256: sh,
             sums_sha256: uh,
-            ..self.clone()
-        };
-        serde_json::to_vec(&sealed)
+        }
     }
 
     /// Do the recorded hashes match this (read) partial result's scenario and sums? Refuses a
@@ -254,4 +303,94 @@ pub fn merge_ranges(parts: &[Partial]) -> Result<Partial, EnsembleError> {
     out.scenario_sha256.clear();
     out.sums_sha256.clear();
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    //! `to_json` (arrays spliced in) against serde alone, byte for byte.
+    use super::*;
+    use crate::ensemble::{run, EnsembleOptions};
+    use crate::scenario::Scenario;
+    use serde_json::json;
+
+    /// The JSON of `p` as serde writes it, through a full copy (the code before the splicing).
+    fn reference(p: &Partial) -> Vec<u8> {
+        let (sh, uh) = Partial::hashes(
+            &reread(&p.scenario).expect("scenario"),
+            &reread(&p.body()).expect("body"),
+        );
+        let sealed = Partial {
+            scenario_sha256: sh,
+            sums_sha256: uh,
+            ..p.clone()
+        };
+        serde_json::to_vec(&sealed).expect("json")
+    }
+
+    fn partial(v: serde_json::Value) -> Partial {
+        let sc = Scenario::from_value(v, "splice")
+            .and_then(Scenario::validate)
+            .expect("valid scenario");
+        run(&sc, &EnsembleOptions::default(), None).expect("ensemble")
+    }
+
+    #[test]
+    fn spliced_json_is_serdes() {
+        let slab = partial(json!({
+            "name": "splice",
+            "lattice": {"kind": "slab", "width": 300, "layers": 30, "sides": "walls"},
+            "rule": {"kind": "three_neighbour", "theta_deg": 35, "alpha": {"uniform": [0, 1.4]}},
+            "load": {"grain_weight": 1.0},
+            "output": {"profiles": [10, 20], "force_histogram": {"layer": 30, "bins": 5, "max": 3}},
+            "samples": 7,
+            "seed": 3
+        }));
+        let response = partial(json!({
+            "name": "splice-response",
+            "lattice": {"kind": "slab", "width": 200, "layers": 25, "sides": "periodic"},
+            "rule": {"kind": "q_model", "neighbours": 3, "q": "uniform_simplex"},
+            "load": {"grain_weight": 0, "point_loads": [{"x": 3, "layer": 2, "fz": 1.7}]},
+            "output": {"profiles": [12]},
+            "samples": 5,
+            "seed": 11
+        }));
+        assert!(response.sums.moment_scales.is_some());
+        let mut gaps = slab.clone();
+        gaps.ranges = Some(vec![(0, 3), (5, 7)]);
+        gaps.sums.max_residual = 0.1 + 0.2;
+        for p in [slab, response, gaps] {
+            let json = p.to_json().expect("json");
+            assert_eq!(
+                String::from_utf8_lossy(&json),
+                String::from_utf8_lossy(&reference(&p))
+            );
+            let back: Partial = serde_json::from_slice(&json).expect("read back");
+            back.verify("test").expect("hashes");
+            // (a float may come back an ulp off, which is why the hashes are taken on reread)
+            assert_eq!(back.sums.profiles, p.sums.profiles);
+            assert_eq!(back.sums.moments, p.sums.moments);
+            assert_eq!(back.sums.walls, p.sums.walls);
+        }
+    }
+
+    #[test]
+    fn a_scenario_holding_a_token_takes_the_plain_path() {
+        let mut p = partial(json!({
+            "name": "splice",
+            "lattice": {"kind": "slab", "width": 100, "layers": 10, "sides": "periodic"},
+            "rule": {"kind": "q_model", "neighbours": 2, "q": {"uniform": [0, 1]}},
+            "load": {"grain_weight": 1.0},
+            "samples": 3,
+            "seed": 1
+        }));
+        // the token of the first array, as a user might type it into the scenario's name
+        let token = {
+            let _splicer = Splicer::new();
+            serde_json::to_value(&p.sums.profiles[0].fz).expect("token")
+        };
+        assert!(token.is_string());
+        p.scenario["name"] = token;
+        assert!(p.to_json_spliced().expect("json").is_none());
+        assert_eq!(p.to_json().expect("json"), reference(&p));
+    }
 }

@@ -12,12 +12,13 @@
 //! The rounding is below 1e-20 of the total load for every realistic run.
 //!
 //! Files: [`exact`] (fixed-point quantisation), [`sums`] (the accumulated sums), `recorder` (one
-//! realisation's contribution), [`checkpoint`] (partial results on disk, shards, merging),
+//! realisation recorded into a worker's sums), [`checkpoint`] (partial results on disk, shards, merging),
 //! [`outcome`] (means and standard errors), `plan` (the noisy kernels and one realisation); this
 //! file holds the options, the errors and the run loop.
 
 pub mod checkpoint;
 pub mod exact;
+mod exact_json;
 pub mod outcome;
 mod plan;
 mod recorder;
@@ -39,7 +40,7 @@ use plan::{noisy_plan, realisation};
 use recorder::{recording_scenario, Recorder};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use sums::{recorded_layers, Contribution};
+use sums::recorded_layers;
 use thiserror::Error;
 
 /// Errors of ensemble runs.
@@ -281,22 +282,21 @@ pub fn run_with_progress(
         .num_threads(threads)
         .build()
         .map_err(|_| EnsembleError::Threads(threads))?;
-    // one pool of buffers per worker thread (the calling thread uses the first)
-    let pools: Vec<std::sync::Mutex<EnginePool>> = (0..threads.max(1))
-        .map(|_| std::sync::Mutex::new(EnginePool::default()))
-        .collect();
+    // the row buffers and kernels of finished realisations, for the next (one set per
+    // realisation under way: none is locked while it runs, so a worker that takes up another
+    // realisation while it waits inside a wide layer takes a set of its own)
+    let pools: std::sync::Mutex<Vec<EnginePool>> = std::sync::Mutex::new(Vec::new());
     let realise = |i: u64| -> Result<Outcome, EnsembleError> {
-        #[cfg(feature = "parallel")]
-        let slot = rayon::current_thread_index().unwrap_or(0) % pools.len();
-        #[cfg(not(feature = "parallel"))]
-        let slot = 0;
-        let mut p = pools[slot].lock().unwrap_or_else(|e| e.into_inner());
+        let taken = pools.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        let mut p = taken.unwrap_or_default();
         let Prepared {
             rec_sc,
             domain,
             plan,
         } = &prepared;
-        realisation(rec_sc, domain, plan, i, &mut p).map_err(|e| EnsembleError::Realisation {
+        let r = realisation(rec_sc, domain, plan, i, &mut p);
+        pools.lock().unwrap_or_else(|e| e.into_inner()).push(p);
+        r.map_err(|e| EnsembleError::Realisation {
             index: i,
             source: e,
         })
@@ -334,6 +334,7 @@ pub fn run_with_progress(
         recorder,
         probe,
     } = setup(sc, probe)?;
+    let template = empty.zeros_like();
     let mut partial = match resume {
         Some(p) => {
             p.check_fits(&empty, sc.samples)?;
@@ -354,26 +355,49 @@ pub fn run_with_progress(
     progress.start(partial.end - partial.start, partial.done - partial.start);
     let mut last_checkpoint = Instant::now();
     let batch = (8 * threads).max(8) as u64;
+    // each worker records its realisations straight into sums of its own (kept from batch to
+    // batch), merged into the run's after each batch: integer sums, so the order of the
+    // additions changes no bit
+    let worker_sums: std::sync::Mutex<Vec<EnsembleSums>> = std::sync::Mutex::new(Vec::new());
     while partial.done < partial.end {
         let lo = partial.done;
         let hi = (lo + batch).min(partial.end);
-        let one = |i: u64| -> Result<Contribution, EnsembleError> {
-            if i == 0 {
-                return recorder.contribution(0, &probe);
-            }
-            if let Some((_, o)) = ready.iter().find(|(j, _)| *j == i) {
-                return recorder.contribution(i, o);
-            }
-            recorder.contribution(i, &realise(i)?)
+        let one = |i: u64| -> Result<(), EnsembleError> {
+            let fresh;
+            let o = if i == 0 {
+                &probe
+            } else if let Some((_, o)) = ready.iter().find(|(j, _)| *j == i) {
+                o
+            } else {
+                fresh = realise(i)?;
+                &fresh
+            };
+            // a worker's sums (several when a worker steals a realisation while it waits)
+            let taken = worker_sums.lock().unwrap_or_else(|e| e.into_inner()).pop();
+            let mut sums = taken.unwrap_or_else(|| template.zeros_like());
+            let r = recorder.record(i, o, &mut sums);
+            worker_sums
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(sums);
+            r
         };
         let ix: Vec<u64> = (lo..hi).collect();
         #[cfg(feature = "parallel")]
-        let contributions = map_indices(&pool, &ix, &one);
+        let recorded = map_indices(&pool, &ix, &one);
         #[cfg(not(feature = "parallel"))]
-        let contributions: Vec<Result<Contribution, EnsembleError>> =
-            ix.iter().map(|&i| one(i)).collect();
-        for c in contributions {
-            partial.sums.add(&c?);
+        let recorded: Vec<Result<(), EnsembleError>> = ix.iter().map(|&i| one(i)).collect();
+        // the first error in index order
+        recorded.into_iter().collect::<Result<Vec<()>, _>>()?;
+        for s in worker_sums
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter_mut()
+        {
+            if s.count > 0 {
+                partial.sums.merge(s)?;
+                s.clear();
+            }
         }
         ready.retain(|(j, _)| *j >= hi);
         partial.done = hi;

@@ -1,24 +1,11 @@
 //! The accumulated sums of a range of realisations: per-site profile sums, walls, histogram
-//! counts and lobe moments, added one realisation at a time and merged across shards.
+//! counts and lobe moments, recorded into per worker (`recorder.rs`) and merged across workers
+//! and shards.
 
 use super::exact::{Exact, MomentScales, Scales};
 use super::EnsembleError;
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
-
-/// One realisation's contribution.
-pub(super) struct Contribution {
-    pub(super) fz: Vec<Vec<i128>>,
-    pub(super) fz2: Vec<Vec<i128>>,
-    pub(super) fx: Vec<Vec<i128>>,
-    pub(super) fx2: Vec<Vec<i128>>,
-    pub(super) walls: [f64; 4],
-    pub(super) hist: Option<HistogramCounts>,
-    /// Per profile: lobe moments (2 lobes × 3) and their products (2 lobes × 6).
-    pub(super) moments: Vec<(Vec<i128>, Vec<i128>)>,
-    pub(super) residual: f64,
-    pub(super) updates: u64,
-}
 
 /// The layers an ensemble records, sorted, the base last.
 pub(super) fn recorded_layers(sc: &Scenario) -> Vec<usize> {
@@ -124,43 +111,63 @@ impl EnsembleSums {
         }
     }
 
-    pub(super) fn add(&mut self, c: &Contribution) {
-        self.count += 1;
-        for (k, p) in self.profiles.iter_mut().enumerate() {
-            for (a, b) in p.fz.0.iter_mut().zip(&c.fz[k]) {
-                *a += *b;
-            }
-            for (a, b) in p.fz2.0.iter_mut().zip(&c.fz2[k]) {
-                *a += *b;
-            }
-            for (a, b) in p.fx.0.iter_mut().zip(&c.fx[k]) {
-                *a += *b;
-            }
-            for (a, b) in p.fx2.0.iter_mut().zip(&c.fx2[k]) {
-                *a += *b;
+    /// Sums of the same layout holding no realisations (fresh zeroed allocations, which the
+    /// system hands out untouched until they are written).
+    pub(super) fn zeros_like(&self) -> EnsembleSums {
+        EnsembleSums {
+            scales: self.scales,
+            count: 0,
+            profiles: self
+                .profiles
+                .iter()
+                .map(|p| ProfileSums {
+                    layer: p.layer,
+                    fz: Exact::zeros(p.fz.0.len()),
+                    fz2: Exact::zeros(p.fz2.0.len()),
+                    fx: Exact::zeros(p.fx.0.len()),
+                    fx2: Exact::zeros(p.fx2.0.len()),
+                })
+                .collect(),
+            walls: Exact::zeros(self.walls.0.len()),
+            walls2: Exact::zeros(self.walls2.0.len()),
+            histogram: self.histogram.as_ref().map(|h| HistogramCounts {
+                counts: vec![0; h.counts.len()],
+                overflow: 0,
+                negative: 0,
+            }),
+            moment_scales: self.moment_scales,
+            moments: self
+                .moments
+                .iter()
+                .map(|(a, b)| (Exact::zeros(a.0.len()), Exact::zeros(b.0.len())))
+                .collect(),
+            max_residual: 0.0,
+            grain_updates: 0,
+        }
+    }
+
+    /// Back to no realisations, keeping the layout and the allocations (a worker's sums after
+    /// they were merged).
+    pub(super) fn clear(&mut self) {
+        self.count = 0;
+        for p in &mut self.profiles {
+            for e in [&mut p.fz, &mut p.fz2, &mut p.fx, &mut p.fx2] {
+                e.0.fill(0);
             }
         }
-        for j in 0..4 {
-            self.walls.0[j] += self.scales.q1(c.walls[j]);
-            self.walls2.0[j] += self.scales.q2(c.walls[j]);
+        self.walls.0.fill(0);
+        self.walls2.0.fill(0);
+        if let Some(h) = &mut self.histogram {
+            h.counts.fill(0);
+            h.overflow = 0;
+            h.negative = 0;
         }
-        if let (Some(h), Some(ch)) = (&mut self.histogram, &c.hist) {
-            for (a, b) in h.counts.iter_mut().zip(&ch.counts) {
-                *a += b;
-            }
-            h.overflow += ch.overflow;
-            h.negative += ch.negative;
+        for (a, b) in &mut self.moments {
+            a.0.fill(0);
+            b.0.fill(0);
         }
-        for (acc, (a, b)) in self.moments.iter_mut().zip(&c.moments) {
-            for (x, y) in acc.0 .0.iter_mut().zip(a) {
-                *x += *y;
-            }
-            for (x, y) in acc.1 .0.iter_mut().zip(b) {
-                *x += *y;
-            }
-        }
-        self.max_residual = self.max_residual.max(c.residual);
-        self.grain_updates += c.updates;
+        self.max_residual = 0.0;
+        self.grain_updates = 0;
     }
 
     /// `Ok` when `self` has the layout (scales, layers, sites, histogram bins, moments) of

@@ -47,6 +47,13 @@ pub trait Rows {
     fn cols(&self) -> usize;
     /// Fill `out` (`cols()` long) with row `i`.
     fn row(&self, i: usize, out: &mut [f64]);
+    /// Fill `out` (`n × cols()` long, row-major) with rows `i .. i + n`.
+    fn rows_into(&self, i: usize, n: usize, out: &mut [f64]) {
+        let c = self.cols();
+        for (k, o) in out.chunks_exact_mut(c.max(1)).take(n).enumerate() {
+            self.row(i + k, o);
+        }
+    }
 }
 
 /// A table given as equally long columns (the profile's `Vec`s, say; a missing value of a
@@ -63,6 +70,17 @@ impl Rows for Columns<'_> {
     fn row(&self, i: usize, out: &mut [f64]) {
         for (o, c) in out.iter_mut().zip(&self.0) {
             *o = c.get(i).copied().unwrap_or(f64::NAN);
+        }
+    }
+    fn rows_into(&self, i: usize, n: usize, out: &mut [f64]) {
+        // column by column: one strided pass per column instead of a call per row
+        let cols = self.0.len();
+        for (j, c) in self.0.iter().enumerate() {
+            let have = c.get(i..).map_or(&[][..], |v| &v[..n.min(v.len())]);
+            let slots = out.iter_mut().skip(j).step_by(cols.max(1)).take(n);
+            for (k, o) in slots.enumerate() {
+                *o = have.get(k).copied().unwrap_or(f64::NAN);
+            }
         }
     }
 }
@@ -86,30 +104,81 @@ impl Rows for RowMajor<'_> {
         let c = self.cols;
         out.copy_from_slice(&self.values[i * c..(i + 1) * c]);
     }
+    fn rows_into(&self, i: usize, n: usize, out: &mut [f64]) {
+        let c = self.cols;
+        out[..n * c].copy_from_slice(&self.values[i * c..(i + n) * c]);
+    }
 }
 
 /// Write `t` as a `.npy` file (header and data) into `w`.
 pub fn write<W: Write + ?Sized>(w: &mut W, t: &dyn Rows) -> io::Result<()> {
     let (rows, cols) = (t.rows(), t.cols());
     w.write_all(&header(rows, cols))?;
-    let mut row = vec![0.0; cols];
-    let mut buf = Vec::with_capacity((1 << 16) + 8 * cols);
-    for i in 0..rows {
-        t.row(i, &mut row);
-        for v in &row {
-            buf.extend_from_slice(&v.to_le_bytes());
-        }
-        if buf.len() >= 1 << 16 {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
+    if cols == 0 {
+        return Ok(());
     }
-    w.write_all(&buf)
+    // blocks of about 64 KiB: the rows gathered as floats, then their little-endian bytes
+    let per = ((1usize << 13) / cols).max(1);
+    let mut vals = vec![0.0; per * cols];
+    let mut buf = vec![0u8; per * cols * 8];
+    let mut i = 0;
+    while i < rows {
+        let n = per.min(rows - i);
+        let v = &mut vals[..n * cols];
+        t.rows_into(i, n, v);
+        let b = &mut buf[..n * cols * 8];
+        for (o, x) in b.chunks_exact_mut(8).zip(v.iter()) {
+            o.copy_from_slice(&x.to_le_bytes());
+        }
+        w.write_all(b)?;
+        i += n;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Blocks of rows give the bytes of the rows one by one, across block boundaries, with a
+    /// shorter column read as NaN.
+    #[test]
+    fn blocks_are_rows() {
+        let a: Vec<f64> = (0..20_003).map(|i| i as f64 * 0.25 - 7.0).collect();
+        let b: Vec<f64> = (0..20_003).map(|i| (i as f64).sqrt()).collect();
+        let c: Vec<f64> = (0..19_000).map(|i| -(i as f64)).collect();
+        let t = Columns(vec![
+            Cow::Borrowed(&a),
+            Cow::Borrowed(&b),
+            Cow::Borrowed(&c),
+        ]);
+        let mut out = Vec::new();
+        write(&mut out, &t).unwrap();
+        let mut expected = header(20_003, 3);
+        let mut row = [0.0; 3];
+        for i in 0..20_003 {
+            t.row(i, &mut row);
+            for v in row {
+                expected.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        assert_eq!(out, expected);
+        let values: Vec<f64> = (0..3 * 5000).map(|i| i as f64).collect();
+        let mut rm = Vec::new();
+        write(
+            &mut rm,
+            &RowMajor {
+                values: &values,
+                cols: 3,
+            },
+        )
+        .unwrap();
+        let mut expected = header(5000, 3);
+        for v in &values {
+            expected.extend_from_slice(&v.to_le_bytes());
+        }
+        assert_eq!(rm, expected);
+    }
 
     /// The header is 64-byte aligned, ends in a newline and names the shape; the data follow
     /// row by row as little-endian f8.
