@@ -2,28 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+// `Exact` is serialised in `exact_json.rs` (a list of decimal strings, or a token)
+
 /// A sum of quantised values, exact and order-independent.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Exact(pub Vec<i128>);
-
-impl Serialize for Exact {
-    /// A list of decimal strings (`["12", "-3"]`: JSON numbers would not keep 128 bits).
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeSeq;
-        if let Some(token) = super::exact_json::token(self) {
-            return s.serialize_str(&token);
-        }
-        let mut seq = s.serialize_seq(Some(self.0.len()))?;
-        let mut buf = String::with_capacity(48);
-        for x in &self.0 {
-            buf.clear();
-            // writing into a String cannot fail
-            let _ = std::fmt::Write::write_fmt(&mut buf, format_args!("{x}"));
-            seq.serialize_element(buf.as_str())?;
-        }
-        seq.end()
-    }
-}
 
 impl<'de> Deserialize<'de> for Exact {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {

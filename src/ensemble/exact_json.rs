@@ -1,4 +1,5 @@
 //! Fast JSON of the exact sums: the bytes serde_json would write, without its per-value cost.
+//! This file holds `Exact`'s `Serialize` (a list of decimal strings, or a token, below).
 //!
 //! A 10⁶-site ensemble holds four arrays of a million 128-bit sums per recorded layer, written as
 //! decimal strings. `Partial::to_json` serialises them once for the file and, for the hash, once
@@ -16,6 +17,25 @@
 use super::exact::Exact;
 use std::cell::RefCell;
 use std::io::Write;
+
+impl serde::Serialize for Exact {
+    /// A list of decimal strings (`["12", "-3"]`: JSON numbers would not keep 128 bits).
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        if let Some(token) = token(self) {
+            return s.serialize_str(&token);
+        }
+        let mut seq = s.serialize_seq(Some(self.0.len()))?;
+        let mut buf = String::with_capacity(48);
+        for x in &self.0 {
+            buf.clear();
+            // writing into a String cannot fail
+            let _ = std::fmt::Write::write_fmt(&mut buf, format_args!("{x}"));
+            seq.serialize_element(buf.as_str())?;
+        }
+        seq.end()
+    }
+}
 
 /// Text of a token, before its index and the closing quote.
 const TOKEN: &str = "forcelattice-exact-array-5f1d0c83a9e4b276-";
