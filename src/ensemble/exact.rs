@@ -2,16 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+// `Exact` is serialised in `exact_json.rs` (a list of decimal strings, or a token)
+
 /// A sum of quantised values, exact and order-independent.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Exact(pub Vec<i128>);
-
-impl Serialize for Exact {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let v: Vec<String> = self.0.iter().map(|x| x.to_string()).collect();
-        v.serialize(s)
-    }
-}
 
 impl<'de> Deserialize<'de> for Exact {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
