@@ -78,6 +78,7 @@ pub mod report;
 pub mod rng;
 pub mod rules;
 pub mod scenario;
+pub mod three_d;
 /// `forcelattice sweep` (moved to [`mod@app::sweep`]).
 pub use app::sweep;
 pub mod theory;

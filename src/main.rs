@@ -119,6 +119,13 @@ fn run(a: Run) -> Result<String> {
         return Ok(app::resume(&opts, &progress)?.message);
     }
     let scenario = a.scenario.ok_or(AppError::NoScenario)?;
+    if let Some(sc) = app::run3d::load_three_d(&scenario, &a.set)? {
+        if a.shard.is_some() {
+            return Err(AppError::ShardDeterministic.into());
+        }
+        let out = app::run3d::run3d(&sc, Some(&scenario), a.out, a.overwrite, !a.no_plots)?;
+        return Ok(out.message);
+    }
     let shard = a.shard.as_deref().map(app::parse_shard).transpose()?;
     let (overrides, plots) = (a.set, !a.no_plots);
     let o = RunOptions {
@@ -151,6 +158,9 @@ fn dispatch(command: Command) -> Result<String> {
             }
         }
         Command::Validate { scenario, set } => {
+            if let Some(sc) = app::run3d::load_three_d(&scenario, &set)? {
+                return Ok(app::run3d::validate3d(&sc));
+            }
             app::validate(ScenarioSource::file(&scenario, &set))?.message
         }
         Command::Rules => app::rules(),

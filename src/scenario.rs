@@ -26,6 +26,7 @@ use thiserror::Error;
 mod silo;
 mod slope;
 pub mod strict;
+pub mod three_d;
 mod valid;
 pub use silo::{HeapSpec, SiloSpec};
 pub use slope::Resolved;

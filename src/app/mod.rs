@@ -13,6 +13,7 @@ mod preflight;
 pub mod probe;
 pub mod progress;
 mod run;
+pub mod run3d;
 pub mod sweep;
 
 pub use crate::ensemble::Progress;
@@ -141,6 +142,9 @@ pub enum AppError {
         /// The scenario's samples.
         samples: u64,
     },
+    /// A 3D run failed.
+    #[error(transparent)]
+    Run3d(#[from] crate::three_d::Run3dError),
     /// `run` without a scenario file or `--resume`.
     #[error("run needs a scenario file (or --resume DIR)")]
     NoScenario,
