@@ -26,8 +26,8 @@ fn cone(layers: usize) -> Value {
     })
 }
 
-/// A unit vertical force on one grain of a weightless slab reaches the base on exactly three
-/// grains, each carrying exactly a third, at radius depth·tan θ, 120° apart in azimuth; the
+/// A unit vertical force on one grain of a weightless slab reaches the base on three grains,
+/// each carrying a third (to 1e-15; less than 1e-14 in all elsewhere, rounding), at radius depth·tan θ, 120° apart in azimuth; the
 /// walled slab's point response visits only its light cone.
 #[test]
 fn a_point_load_travels_down_three_exact_rays() {
@@ -39,8 +39,14 @@ fn a_point_load_travels_down_three_exact_rays() {
             "load": {"grain_weight": 0, "point_loads": [{"layer": 0, "x": 0, "y": 0, "fz": 1}]}
         }));
         let b = &r.outcome.base;
-        let hit: Vec<usize> = (0..b.fz.len()).filter(|&i| b.fz[i] != 0.0).collect();
+        // off the rays only rounding remains (u_j·u_k = −1/2 to an ulp): below 1e-14 in all
+        let hit: Vec<usize> = (0..b.fz.len()).filter(|&i| b.fz[i].abs() > 1e-12).collect();
         assert_eq!(hit.len(), 3, "{sides}: force on {} base grains", hit.len());
+        let off: f64 = (0..b.fz.len())
+            .filter(|i| !hit.contains(i))
+            .map(|i| b.fz[i].abs())
+            .sum();
+        assert!(off < 1e-14, "{sides}: {off} off the rays");
         let t = 30f64.to_radians().tan();
         let mut az: Vec<f64> = Vec::new();
         for &i in &hit {

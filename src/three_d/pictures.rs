@@ -59,7 +59,7 @@ pub fn write_pictures(
         &gv,
     );
     map.x_axis = Axis::new("x").with_unit("layer spacings");
-    map.z_axis = Axis::new("y").with_unit("layer spacings");
+    map.z_axis = Axis::new("y (increasing downward)").with_unit("layer spacings");
     map.value_label = "σzz [weight / area]".into();
     map.width = 760;
     map.height = 700;
@@ -88,8 +88,13 @@ pub fn write_pictures(
         Axis::new(yl),
     )
     .with_series(Series::points("lattice", &rx, &ry));
-    if let Some(ty) = &ty {
-        plot = plot.with_series(Series::line("theory: three rays, (ρg/3) Σ h_k", &rx, ty).dashed());
+    if let (Some(ty), Some(t)) = (&ty, &doc.theory) {
+        let label = if t.kind == "three_rays_cone" {
+            "theory: three rays, (ρg/3) Σ h_k"
+        } else {
+            "theory: ρgh"
+        };
+        plot = plot.with_series(Series::line(label, &rx, ty).dashed());
     }
     let radial_path = dir.join("base_radial.svg");
     line_plot(&radial_path, &plot)?;
