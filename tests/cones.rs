@@ -2,6 +2,8 @@
 //! sieved cone's base against the three-ray theory (exactly on the lattice, and self-similar
 //! in the continuum limit, without a dip), and the 3D q-model's load law.
 
+mod common;
+
 use forcelattice::scenario::three_d::{Scenario3d, Valid3d};
 use forcelattice::three_d::{compute, geometry::Geometry, Run3d};
 use serde_json::{json, Value};
@@ -64,7 +66,11 @@ fn a_point_load_travels_down_three_exact_rays() {
         }
         if sides == "walls" {
             // the light cone of 31 layers holds about 31³/6 of the 81²·31 grains
-            assert!(r.outcome.visited * 20 < r.outcome.grains, "{}", r.outcome.visited);
+            assert!(
+                r.outcome.visited * 20 < r.outcome.grains,
+                "{}",
+                r.outcome.visited
+            );
         }
     }
 }
@@ -78,7 +84,10 @@ fn an_inclined_point_load_splits_by_the_bond_decomposition() {
         "load": {"grain_weight": 0, "point_loads": [{"layer": 2, "x": 0.3, "y": -0.2, "fx": 0.1, "fy": 0.05, "fz": 1}]}
     }));
     for ray in &r.doc.point_rays {
-        assert!((ray.measured_share - ray.predicted_share).abs() < 1e-14, "{ray:?}");
+        assert!(
+            (ray.measured_share - ray.predicted_share).abs() < 1e-14,
+            "{ray:?}"
+        );
     }
     let total: f64 = r.doc.point_rays.iter().map(|p| p.measured_share).sum();
     assert!((total - 1.0).abs() < 1e-14);
@@ -103,10 +112,17 @@ fn force_is_conserved_to_1e_12() {
     ];
     for v in cases {
         let r = run(v.clone());
-        assert!(r.doc.conservation_error < 1e-12, "{v}: {}", r.doc.conservation_error);
+        assert!(
+            r.doc.conservation_error < 1e-12,
+            "{v}: {}",
+            r.doc.conservation_error
+        );
         assert!(r.doc.applied[2] > 0.0);
         if v["lattice"]["kind"] == "cone" {
-            assert_eq!(r.doc.lost, [0.0; 3], "{v}: force escaped through the surface");
+            assert_eq!(
+                r.doc.lost, [0.0; 3],
+                "{v}: force escaped through the surface"
+            );
         }
     }
 }
@@ -137,7 +153,12 @@ fn the_sieved_cone_base_is_the_exact_ray_count() {
                 }
             }
         }
-        assert!((b.fz[s] - count as f64 / 3.0).abs() < 1e-9, "grain {s}: {} vs {}", b.fz[s], count);
+        assert!(
+            (b.fz[s] - count as f64 / 3.0).abs() < 1e-9,
+            "grain {s}: {} vs {}",
+            b.fz[s],
+            count
+        );
     }
 }
 
@@ -145,7 +166,11 @@ fn profile_at(r: &Run3d, rh: f64) -> f64 {
     let t = r.doc.theory.as_ref().expect("theory");
     let p = &r.doc.base_radial;
     let x: Vec<f64> = p.r.iter().map(|v| v / t.height).collect();
-    let k = x.iter().position(|v| *v >= rh).unwrap_or(x.len() - 1).max(1);
+    let k = x
+        .iter()
+        .position(|v| *v >= rh)
+        .unwrap_or(x.len() - 1)
+        .max(1);
     let f = (rh - x[k - 1]) / (x[k] - x[k - 1]);
     (p.sigma_zz[k - 1] * (1.0 - f) + p.sigma_zz[k] * f) / (t.rho_g * t.height)
 }
@@ -158,9 +183,18 @@ fn the_sieved_cone_is_self_similar_converges_and_has_no_dip() {
     let runs: Vec<Run3d> = [40, 80, 160].into_iter().map(|l| run(cone(l))).collect();
     let l1: Vec<f64> = runs
         .iter()
-        .map(|r| r.doc.comparison.as_ref().expect("comparison").base_l1_relative)
+        .map(|r| {
+            r.doc
+                .comparison
+                .as_ref()
+                .expect("comparison")
+                .base_l1_relative
+        })
         .collect();
-    assert!(l1[1] < 0.75 * l1[0] && l1[2] < 0.75 * l1[1], "L1 deviations {l1:?}");
+    assert!(
+        l1[1] < 0.75 * l1[0] && l1[2] < 0.75 * l1[1],
+        "L1 deviations {l1:?}"
+    );
     assert!(l1[2] < 0.03, "{l1:?}");
     for rh in [0.1, 0.4, 0.8, 1.2] {
         let v: Vec<f64> = runs.iter().map(|r| profile_at(r, rh)).collect();
@@ -171,7 +205,10 @@ fn the_sieved_cone_is_self_similar_converges_and_has_no_dip() {
     let max = p.iter().copied().fold(0.0, f64::max);
     assert!(p[0] >= 0.99 * max, "centre {} < max {max}: a dip", p[0]);
     let th = big.base_radial.theory_sigma_zz.as_ref().expect("theory");
-    assert!(th.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-9)), "theory not monotone");
+    assert!(
+        th.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-9)),
+        "theory not monotone"
+    );
 }
 
 /// Deep in a slab under a uniform overload, the noisy q-model's loads v = w/⟨w⟩ follow the Gamma
@@ -192,7 +229,10 @@ fn the_3d_q_model_loads_follow_the_gamma_law_of_their_n() {
         let mean = f.mean_force;
         let mut v: Vec<f64> = r.outcome.base.fz.iter().map(|x| x / mean).collect();
         let other = forcelattice::three_d::run::ks_gamma(&mut v, if n == 3 { 4 } else { 3 });
-        assert!(other > 2.0 * f.ks_gamma && other > 0.03, "{stacking}: other N KS {other}");
+        assert!(
+            other > 2.0 * f.ks_gamma && other > 0.03,
+            "{stacking}: other N KS {other}"
+        );
     }
 }
 
@@ -206,4 +246,46 @@ fn noisy_runs_are_reproducible_from_their_seed() {
     let (a, b, c) = (run(v(1)), run(v(1)), run(v(2)));
     assert_eq!(a.outcome.base.fz, b.outcome.base.fz);
     assert_ne!(a.outcome.base.fz, c.outcome.base.fz);
+}
+
+/// `run3d` writes result.json, the two tables (.npy of the documented shapes) and the two
+/// pictures; the base table's σzz sums to the floor's force over the site area.
+#[test]
+fn a_3d_run_writes_its_tables_and_pictures() {
+    let root = common::tempdir("cones-run");
+    let dir = root.join("cone");
+    let sc = valid(cone(12));
+    let out = forcelattice::app::run3d::run3d(&sc, None, Some(dir.clone()), false, true)
+        .expect("runs and writes");
+    for f in [
+        "result.json",
+        "base.npy",
+        "base_radial.npy",
+        "base_map.svg",
+        "base_radial.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    let rows = out.doc.lattice.base_grains;
+    assert_eq!(doc["arrays"]["base"]["shape"], json!([rows, 5]));
+    assert_eq!(
+        doc["arrays"]["base"]["columns"],
+        json!(["x", "y", "sigma_zz", "sigma_xz", "sigma_yz"])
+    );
+    let bytes = std::fs::read(dir.join("base.npy")).unwrap();
+    let data = &bytes[bytes.len() - rows * 5 * 8..];
+    let szz: f64 = (0..rows)
+        .map(|r| f64::from_le_bytes(data[(r * 5 + 2) * 8..(r * 5 + 3) * 8].try_into().unwrap()))
+        .sum();
+    let area = doc["lattice"]["site_area"].as_f64().unwrap();
+    let floor = doc["floor"][2].as_f64().unwrap();
+    assert!(
+        (szz * area - floor).abs() < 1e-9 * floor,
+        "{szz} {area} {floor}"
+    );
+    assert!(doc["comparison"]["base_l1_relative"].as_f64().unwrap() < 0.1);
+    // a second run into the same directory needs --overwrite
+    assert!(forcelattice::app::run3d::run3d(&sc, None, Some(dir), false, false).is_err());
 }

@@ -57,19 +57,19 @@ pub fn run3d(
         dir: dir.clone(),
         source,
     };
-    let mut names = write_tables(stage.path(), &mut doc, &run.outcome)
-        .map_err(write_err)?;
+    let mut names = write_tables(stage.path(), &mut doc, &run.outcome).map_err(write_err)?;
     let json = serde_json::to_vec_pretty(&doc)?;
     let path = stage.path().join(RESULT);
     write_file(&path, &json).map_err(write_err)?;
     names.push(path);
     if plots {
-        let drawn = pictures::write_pictures(stage.path(), &doc, &run.outcome).map_err(|source| {
-            AppError::Plot {
-                dir: dir.clone(),
-                source,
-            }
-        })?;
+        let drawn =
+            pictures::write_pictures(stage.path(), &doc, &run.outcome).map_err(|source| {
+                AppError::Plot {
+                    dir: dir.clone(),
+                    source,
+                }
+            })?;
         names.extend(drawn);
     }
     stage.commit()?;

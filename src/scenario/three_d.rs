@@ -37,8 +37,8 @@ pub fn is_three_d(doc: &Value) -> bool {
 /// [`is_three_d`] looks at to route a file.
 pub fn read_document(path: &std::path::Path, overrides: &[String]) -> Result<Value, ScenarioError> {
     let origin = path.display().to_string();
-    let text = crate::input::read_capped(path, crate::input::MAX_SCENARIO_BYTES).map_err(|e| {
-        match e {
+    let text =
+        crate::input::read_capped(path, crate::input::MAX_SCENARIO_BYTES).map_err(|e| match e {
             crate::input::InputError::Read { source, .. } => ScenarioError::Io {
                 path: origin.clone(),
                 source,
@@ -47,8 +47,7 @@ pub fn read_document(path: &std::path::Path, overrides: &[String]) -> Result<Val
                 path: origin.clone(),
                 reason: other.to_string(),
             },
-        }
-    })?;
+        })?;
     let mut value: Value = super::strict::parse(&text).map_err(|e| ScenarioError::Parse {
         origin: origin.clone(),
         message: e.to_string(),

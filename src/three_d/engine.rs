@@ -148,8 +148,7 @@ pub fn propagate<K: Kernel3>(domain: &Domain3d, kernel: &mut K, loading: &Loadin
     let mut act_next = Rows::with_capacity(row_cap);
     let mut written = Rows::with_capacity(row_cap);
     let mut span = Rows::with_capacity(row_cap);
-    let mut tx = vec![0.0; col_cap];
-    let mut ty = vec![0.0; col_cap];
+    let zeros = vec![0.0; col_cap];
     let mut tz = vec![0.0; col_cap];
     let mut gb: [Vec<f64>; MAX_BONDS] = std::array::from_fn(|_| vec![0.0; col_cap]);
     let stencil = g.stencil();
@@ -232,14 +231,15 @@ pub fn propagate<K: Kernel3>(domain: &Domain3d, kernel: &mut K, loading: &Loadin
             let j = act.j0 + r as i64;
             let len = (hi - lo) as usize;
             let s0 = a.at(lo, j);
-            for i in 0..len {
-                tz[i] = a.fz[s0 + i] + extra;
+            for (t, f) in tz[..len].iter_mut().zip(&a.fz[s0..s0 + len]) {
+                *t = f + extra;
             }
-            if K::VECTOR {
-                tx[..len].copy_from_slice(&a.fx[s0..s0 + len]);
-                ty[..len].copy_from_slice(&a.fy[s0..s0 + len]);
-            }
-            kernel.split(&tx[..len], &ty[..len], &tz[..len], &mut gb);
+            let (fx, fy) = if K::VECTOR {
+                (&a.fx[s0..s0 + len], &a.fy[s0..s0 + len])
+            } else {
+                (&zeros[..len], &zeros[..len])
+            };
+            kernel.split(fx, fy, &tz[..len], &mut gb);
             for (k, &(si, sj)) in stencil[..bonds].iter().enumerate() {
                 let t0 = b.at(lo + di + si, j + dj + sj);
                 let gk = &gb[k][..len];

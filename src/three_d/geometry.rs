@@ -116,10 +116,7 @@ impl Geometry {
         let s = self.offset(n);
         let a2 = self.a2();
         let (i, j) = (i as f64, j as f64);
-        [
-            s[0] + i * self.spacing + j * a2[0],
-            s[1] + j * a2[1],
-        ]
+        [s[0] + i * self.spacing + j * a2[0], s[1] + j * a2[1]]
     }
 
     /// The site of layer `n` nearest to `(x, y)`.
@@ -161,11 +158,20 @@ mod tests {
                     let p = g.position(n, 3, -2);
                     let q = g.position(n + 1, 3 + di + si, -2 + dj + sj);
                     let u = g.bond_direction(k);
-                    assert!((q[0] - p[0] - 0.7 * u[0]).abs() < 1e-12, "{st:?} n={n} k={k}");
-                    assert!((q[1] - p[1] - 0.7 * u[1]).abs() < 1e-12, "{st:?} n={n} k={k}");
+                    assert!(
+                        (q[0] - p[0] - 0.7 * u[0]).abs() < 1e-12,
+                        "{st:?} n={n} k={k}"
+                    );
+                    assert!(
+                        (q[1] - p[1] - 0.7 * u[1]).abs() < 1e-12,
+                        "{st:?} n={n} k={k}"
+                    );
                 }
             }
-            assert_eq!(g.nearest(4, g.position(4, 5, 7)[0], g.position(4, 5, 7)[1]), (5, 7));
+            assert_eq!(
+                g.nearest(4, g.position(4, 5, 7)[0], g.position(4, 5, 7)[1]),
+                (5, 7)
+            );
         }
     }
 }

@@ -144,7 +144,12 @@ mod tests {
         let mut k = Symmetric3::new(r, u);
         let mut g: [Vec<f64>; MAX_BONDS] = std::array::from_fn(|_| vec![0.0; 2]);
         // grain 0: a general force; grain 1: a force along bond 1
-        k.split(&[0.3, r * u[1][0]], &[-0.2, r * u[1][1]], &[1.7, 1.0], &mut g);
+        k.split(
+            &[0.3, r * u[1][0]],
+            &[-0.2, r * u[1][1]],
+            &[1.7, 1.0],
+            &mut g,
+        );
         let sz: f64 = (0..3).map(|b| g[b][0]).sum();
         let sx: f64 = (0..3).map(|b| g[b][0] * r * u[b][0]).sum();
         let sy: f64 = (0..3).map(|b| g[b][0] * r * u[b][1]).sum();

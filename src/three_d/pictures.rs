@@ -48,7 +48,11 @@ pub fn write_pictures(
     let szz: Vec<f64> = b.fz.iter().map(|f| f / area).collect();
     let cells = MAP_CELLS.min(((b.x.len() as f64).sqrt() as usize).max(1));
     let (gx, gy, gv) = base_grid(&b.x, &b.y, &szz, cells);
-    let name = if doc.name.is_empty() { "3D run" } else { &doc.name };
+    let name = if doc.name.is_empty() {
+        "3D run"
+    } else {
+        &doc.name
+    };
     let mut map = Heatmap::new(
         format!(
             "{name}: base σzz, {} layers, {} stacking",

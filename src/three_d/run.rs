@@ -148,7 +148,12 @@ fn resolve_loads(sc: &Valid3d, domain: &Domain3d) -> Result<Loading, Run3dError>
 
 /// The rings of `base_radial`: the azimuthal average of `values` over the grains at
 /// `(x, y)`, in rings of width `dr` about the axis.
-pub fn rings(x: &[f64], y: &[f64], values: &[&[f64]], dr: f64) -> (Vec<f64>, Vec<u64>, Vec<Vec<f64>>) {
+pub fn rings(
+    x: &[f64],
+    y: &[f64],
+    values: &[&[f64]],
+    dr: f64,
+) -> (Vec<f64>, Vec<u64>, Vec<Vec<f64>>) {
     let r_max = x
         .iter()
         .zip(y)
@@ -316,7 +321,11 @@ fn build_doc(
         base.fy.iter().sum(),
         base.fz.iter().sum(),
     ];
-    let scale = total_in.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
+    let scale = total_in
+        .iter()
+        .map(|v| v.abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
     let conservation_error = (0..3)
         .map(|k| (floor[k] + out.lost[k] - total_in[k]).abs() / scale)
         .fold(0.0, f64::max);
@@ -382,12 +391,9 @@ fn point_rays(domain: &Domain3d, loading: &Loading, out: &Outcome3d) -> Vec<Poin
         let depth = (last - l.layer) as f64;
         for k in 0..3 {
             let u = g.bond_direction(k);
-            let predicted_share = 1.0 / 3.0
-                + 2.0 / (3.0 * g.reach) * (l.f[0] * u[0] + l.f[1] * u[1]) / l.f[2];
-            let q = [
-                p[0] + depth * g.reach * u[0],
-                p[1] + depth * g.reach * u[1],
-            ];
+            let predicted_share =
+                1.0 / 3.0 + 2.0 / (3.0 * g.reach) * (l.f[0] * u[0] + l.f[1] * u[1]) / l.f[2];
+            let q = [p[0] + depth * g.reach * u[0], p[1] + depth * g.reach * u[1]];
             // the base grain nearest the ray's landing point
             let nearest = (0..base.x.len()).min_by(|a, b| {
                 let da = (base.x[*a] - q[0]).powi(2) + (base.y[*a] - q[1]).powi(2);
