@@ -2,7 +2,7 @@
 //!
 //! `cargo bench --bench cones`. Three cases, each about 4e6 grain updates per iteration:
 //! a 2D periodic slab of 100,000 grains per row (the 2D engine), a 3D periodic slab of
-//! 1000 × 1000 grains per layer (triangular stacking) and a sieved cone of 100 layers. The
+//! 300 × 300 grains per layer, 45 layers (triangular stacking) and a sieved cone of 100 layers. The
 //! throughput is in grains (elements) per second; the ratio of the 3D to the 2D rate is the
 //! per-grain cost of a 3D layer relative to a 2D row.
 
@@ -29,8 +29,8 @@ fn per_grain(c: &mut Criterion) {
     });
     for (name, lattice) in [
         (
-            "3d_slab_1000x1000x4",
-            json!({"kind": "slab3d", "width": 1000, "layers": 4, "sides": "periodic"}),
+            "3d_slab_300x300x45",
+            json!({"kind": "slab3d", "width": 300, "layers": 45, "sides": "periodic"}),
         ),
         (
             "3d_cone_100",

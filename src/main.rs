@@ -121,7 +121,7 @@ fn run(a: Run) -> Result<String> {
     let scenario = a.scenario.ok_or(AppError::NoScenario)?;
     if let Some(sc) = app::run3d::load_three_d(&scenario, &a.set)? {
         if a.shard.is_some() {
-            return Err(AppError::ShardDeterministic.into());
+            return Err(AppError::from(forcelattice::three_d::Run3dError::NoShards).into());
         }
         let out = app::run3d::run3d(&sc, Some(&scenario), a.out, a.overwrite, !a.no_plots)?;
         return Ok(out.message);

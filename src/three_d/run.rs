@@ -32,6 +32,9 @@ pub enum Run3dError {
     /// The rule's fractions could not be prepared (validation should have caught it).
     #[error("rule.q: {0}")]
     Fractions(String),
+    /// `--shard` given for a 3D scenario.
+    #[error("--shard splits the realisations of an ensemble; a 3D run is one realisation (issue 18: 3D ensembles, shards and resume are not implemented)")]
+    NoShards,
     /// The buffers would not fit the limit.
     #[error("a 3D lattice of {rows} × {cols} sites per layer needs {mb} MB of buffers, more than the 3D limit of {limit} MB: use fewer layers or a narrower slab")]
     TooLarge {
