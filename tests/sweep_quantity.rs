@@ -281,6 +281,7 @@ fn shipped() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir("scenarios")
         .unwrap()
         .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .collect();
     v.push(PathBuf::from("tests/fixtures/poured_wedge_45_15.json"));
     v.sort();
