@@ -21,11 +21,10 @@ fn best(reps: usize, mut f: impl FnMut()) -> f64 {
     b
 }
 
-/// `n` rounds of `A` independent multiply-add chains (8 vector registers at every level: enough
-/// to cover the FMA latency on two pipes, few enough not to spill), compiled for the caller's
-/// target features.
+/// `n` rounds of `A` independent multiply-add chains in plain Rust (baseline SSE2 has no FMA: a
+/// multiply and an add, the same 2 flops).
 #[inline(always)]
-fn fma_body<const FUSED: bool, const A: usize>(n: usize, seed: f64) -> f64 {
+fn fma_body<const A: usize>(n: usize, seed: f64) -> f64 {
     let mut acc = [0.0f64; A];
     for (i, a) in acc.iter_mut().enumerate() {
         *a = seed + i as f64;
@@ -33,23 +32,61 @@ fn fma_body<const FUSED: bool, const A: usize>(n: usize, seed: f64) -> f64 {
     let (m, c) = (black_box(0.999_999_9), black_box(1e-7));
     for _ in 0..n {
         for a in acc.iter_mut() {
-            *a = if FUSED { a.mul_add(m, c) } else { *a * m + c };
+            *a = *a * m + c;
         }
     }
     acc.iter().sum()
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,avx,fma")]
-unsafe fn fma_avx512(n: usize, seed: f64) -> f64 {
-    fma_body::<true, 64>(n, seed)
+/// Independent FMA chains held in vector registers, written with explicit intrinsics (the
+/// auto-vectoriser left the AVX2 version of the plain loop scalar): `CHAINS` registers of
+/// `$lanes` lanes, enough to cover the FMA latency on two pipes.
+macro_rules! fma_probe {
+    ($name:ident, $feat:literal, $v:ty, $lanes:expr, $set1:ident, $fmadd:ident, $store:ident) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feat)]
+        unsafe fn $name(n: usize, seed: f64) -> f64 {
+            use std::arch::x86_64::*;
+            const CHAINS: usize = 10;
+            let (m, c) = ($set1(black_box(0.999_999_9)), $set1(black_box(1e-7)));
+            let mut acc: [$v; CHAINS] = [$set1(seed); CHAINS];
+            for (i, a) in acc.iter_mut().enumerate() {
+                *a = $set1(seed + i as f64);
+            }
+            for _ in 0..n {
+                for a in acc.iter_mut() {
+                    *a = $fmadd(*a, m, c);
+                }
+            }
+            let mut out = [0.0f64; $lanes];
+            let mut total = 0.0;
+            for a in acc {
+                $store(out.as_mut_ptr(), a);
+                total += out.iter().sum::<f64>();
+            }
+            total
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx,fma")]
-unsafe fn fma_avx2(n: usize, seed: f64) -> f64 {
-    fma_body::<true, 32>(n, seed)
-}
+fma_probe!(
+    fma_avx512,
+    "avx512f,avx2,avx,fma",
+    __m512d,
+    8,
+    _mm512_set1_pd,
+    _mm512_fmadd_pd,
+    _mm512_storeu_pd
+);
+fma_probe!(
+    fma_avx2,
+    "avx2,avx,fma",
+    __m256d,
+    4,
+    _mm256_set1_pd,
+    _mm256_fmadd_pd,
+    _mm256_storeu_pd
+);
 
 /// `dst = k · src`: one load, one multiply and one store per element (not turned into `memcpy`).
 #[inline(always)]
@@ -80,7 +117,7 @@ fn main() {
         }
         v
     };
-    // peak flops: 64 accumulators, 2 flops per FMA
+    // peak flops: independent chains, 2 flops per FMA
     let n = 2_000_000;
     for &l in &levels {
         let t = best(5, || {
@@ -92,13 +129,15 @@ fn main() {
                 #[cfg(target_arch = "x86_64")]
                 "avx2" => unsafe { fma_avx2(n, 1.0) },
                 // baseline SSE2 has no FMA: a multiply and an add (the same 2 flops)
-                _ => fma_body::<false, 16>(n, 1.0),
+                _ => fma_body::<16>(n, 1.0),
             };
             black_box(r);
         });
+        // flops per round: chains × lanes (10 registers of 8 or 4 lanes; 16 scalars in 8 SSE2
+        // registers)
         let chains = match l {
-            "avx512" => 64,
-            "avx2" => 32,
+            "avx512" => 80,
+            "avx2" => 40,
             _ => 16,
         };
         println!(

@@ -10,6 +10,8 @@
 //! `a * b + c` into a fused multiply-add, so every level does the same IEEE operations in the same
 //! order and gives the same bits; integer code gives the same bits anyway.
 
+pub mod simd;
+
 /// An instruction-set level, by name. Naming a level proves nothing: run code at a level only
 /// through an [`Isa`] token.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -116,6 +118,34 @@ impl Isa {
 /// }
 /// ```
 macro_rules! multiversioned {
+    // the body also receives the token (first argument), for `with_simd!` inside it
+    ($(#[$m:meta])* $vis:vis fn $name:ident $(<$($g:ident: $bound:path),*>)?
+        ($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $body:path, with isa) => {
+        $(#[$m])*
+        $vis fn $name $(<$($g: $bound),*>)? (isa: $crate::arch::Isa, $($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx,fma")]
+            unsafe fn avx512 $(<$($g: $bound),*>)? (isa: $crate::arch::Isa, $($arg: $ty),*) -> $ret {
+                $body(isa, $($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,avx,fma")]
+            unsafe fn avx2 $(<$($g: $bound),*>)? (isa: $crate::arch::Isa, $($arg: $ty),*) -> $ret {
+                $body(isa, $($arg),*)
+            }
+            match isa.level() {
+                // SAFETY: an `Isa` at level Avx512 exists only after `Isa::best` detected
+                // avx512f, avx512dq, avx512vl, avx2, avx and fma on this CPU (or its maker
+                // vouched for them through `Isa::new_unchecked`): the features `avx512` enables.
+                #[cfg(target_arch = "x86_64")]
+                $crate::arch::Level::Avx512 => unsafe { avx512(isa, $($arg),*) },
+                // SAFETY: likewise, level Avx2 proves avx2, avx and fma, which `avx2` enables.
+                #[cfg(target_arch = "x86_64")]
+                $crate::arch::Level::Avx2 => unsafe { avx2(isa, $($arg),*) },
+                _ => $body(isa, $($arg),*),
+            }
+        }
+    };
     ($(#[$m:meta])* $vis:vis fn $name:ident $(<$($g:ident: $bound:path),*>)?
         ($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $body:path) => {
         $(#[$m])*

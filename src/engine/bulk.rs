@@ -17,7 +17,9 @@
 //! Targets are independent of each other, so the target range can be split across threads
 //! (`parallel` feature) without changing a single bit.
 
+use crate::arch::simd::with_simd;
 use crate::arch::{multiversioned, Isa};
+use crate::rules::lanes::LANE_SLOTS;
 use crate::rules::{Block, Checks, Force, Kernel, BLOCK, BLOCK_CAP};
 
 /// The sources of one part's bulk: the incident forces of the row and the bulk range.
@@ -132,7 +134,7 @@ multiversioned! {
         nfz: &mut [f64],
         t0: usize,
         blk: &mut Block
-    ) -> Smallest = gather_body
+    ) -> Smallest = gather_body, with isa
 }
 
 multiversioned! {
@@ -206,6 +208,7 @@ fn pick<K: Kernel>(
 
 #[inline(always)]
 fn gather_body<K: Kernel>(
+    isa: Isa,
     k: &K,
     src: &Sources,
     nfx: &mut [f64],
@@ -213,8 +216,14 @@ fn gather_body<K: Kernel>(
     t0: usize,
     blk: &mut Block,
 ) -> Smallest {
-    // accumulator positions the blocks touch (a block's sources)
-    let used = BLOCK_CAP.min(nfx.len() + 2);
+    // the kernel's own vector loop folds the contacts in registers
+    let lanes = K::LANES && src.check;
+    // accumulator positions the blocks touch (a block's sources, or the lanes)
+    let used = if lanes {
+        LANE_SLOTS
+    } else {
+        BLOCK_CAP.min(nfx.len() + 2)
+    };
     if src.check {
         blk.checks.reset_some(used, src.count);
     }
@@ -259,10 +268,19 @@ fn gather_body<K: Kernel>(
         debug_assert!(s0 < s1 && s1 - s0 <= crate::rules::BLOCK_CAP as i64);
         let (su0, su1) = (s0 as usize, s1 as usize);
         let (fx, fz) = (&src.cfx[su0..su1], &src.cfz[su0..su1]);
-        if src.check {
-            // a source counts in the block holding its lowest target (blocks share sources)
-            let own0 = (c0 as i64 - s - lo_off).clamp(s0, s1);
-            let from = (own0 - s0) as usize;
+        // a source counts in the block holding its lowest target (blocks share sources)
+        let own0 = (c0 as i64 - s - lo_off).clamp(s0, s1);
+        let from = (own0 - s0) as usize;
+        if lanes {
+            let own = src.own;
+            if src.count {
+                with_simd!(isa, |v| k
+                    .split_block_lanes::<_, true>(v, su0, fx, fz, own, blk, from));
+            } else {
+                with_simd!(isa, |v| k
+                    .split_block_lanes::<_, false>(v, su0, fx, fz, own, blk, from));
+            }
+        } else if src.check {
             if src.count {
                 k.split_block_checked::<true>(su0, fx, fz, src.own, blk, from);
             } else {

@@ -135,14 +135,25 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         let own = [0.0, self.weight];
         // the bulk already folded its sources (first pass only); special grains among them
         // carry no extra weight (or the bulk would not have folded), so they are not repeated
+        // (unless the bulk folded grain 0 before the centreline balance corrected it: then
+        // everything is taken here)
+        let corrected = |f0: usize, f1: usize| self.centre_hx[p] != 0.0 && f0 == 0 && f1 > 0;
         let fused = match self.fused[p] {
-            Some((f0, f1, small)) if !full => {
+            Some((f0, f1, small)) if !full && !corrected(f0, f1) => {
                 sc.merge(Scan { small, count: 0 });
                 (f0, f1)
             }
             _ => (0, 0),
         };
-        special.retain(|&i| i < fused.0 || i >= fused.1);
+        if !K::ROW {
+            special.retain(|&i| i < fused.0 || i >= fused.1);
+        }
+        // bulk grains whose diagonals the bulk folded (row-force kernels: their row forces are
+        // still taken here, in order)
+        let outside = |a: usize, b: usize| {
+            let (f0, f1) = (fused.0.clamp(a, b), fused.1.clamp(a, b));
+            [(a, f0), (f1.max(f0), b)]
+        };
         let mut r = 0.0;
         let mut hi = w1;
         for seg in special.iter().map(|&i| Some(i)).chain([None]) {
@@ -161,15 +172,24 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
                     // row forces in closed form (non-decreasing and positive, so their extremes
                     // are the ends and none pulls; the first and the last are finite iff all are)
                     Some(run) if run.first >= limit => {
-                        let e = contact_extremes(self.isa, k, lo, fx, fz, own, limit);
+                        for (a, b) in outside(lo, hi.max(lo)) {
+                            if a < b {
+                                let (fx, fz) = (&cur.fx[a..b], &cur.fz[a..b]);
+                                let e = contact_extremes(self.isa, k, a, fx, fz, own, limit);
+                                sc.merge(Scan {
+                                    small: e.small,
+                                    count: e.count,
+                                });
+                            }
+                        }
                         let ends = Smallest::of(run.first).merge(Smallest::of(run.last));
                         sc.merge(Scan {
-                            small: e.small.merge(ends),
-                            count: e.count,
+                            small: ends,
+                            count: 0,
                         });
                         r = run.last;
                     }
-                    _ => sc.merge(self.row_grains(p, lo, fx, fz, &mut r, limit)),
+                    _ => sc.merge(self.row_grains(p, lo, fx, fz, &mut r, limit, fused)),
                 }
             } else {
                 // the bulk already folded its sources into `fused` (first pass only)
@@ -194,7 +214,14 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
                 let (cs, r2, _) =
                     self.contacts(p, i, own_load::<K>(self.weight, p, row, loads, i), r);
                 r = r2;
-                for &q in &cs[..K::BONDS + usize::from(K::ROW)] {
+                // a grain of the fused bulk (only row-force kernels keep those here) has its
+                // diagonals folded already: only its row force is taken
+                let from = if i >= fused.0 && i < fused.1 {
+                    K::BONDS
+                } else {
+                    0
+                };
+                for &q in &cs[from..K::BONDS + usize::from(K::ROW)] {
                     sc.merge(Scan::one(q, limit));
                 }
                 hi = i;
@@ -204,7 +231,9 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
     }
 
     /// The checks of bulk grains `lo .. lo + fx.len()` of part `p` of a row-force kernel, grain by
-    /// grain from the high end (the row force `r` runs that way and is passed on).
+    /// grain from the high end (the row force `r` runs that way and is passed on); the diagonals
+    /// of grains in `fused` were folded by the bulk, so only their row forces are taken.
+    #[allow(clippy::too_many_arguments)]
     fn row_grains(
         &self,
         p: usize,
@@ -213,6 +242,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
         fz: &[f64],
         r: &mut f64,
         limit: f64,
+        fused: (usize, usize),
     ) -> Scan {
         let k = &self.kernels[p.min(1)];
         let own = [0.0, self.weight];
@@ -226,7 +256,12 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             let mut c = [0.0; 4];
             c[..K::BONDS].copy_from_slice(&m[..K::BONDS]);
             c[K::BONDS] = *r;
-            let c = &c[..=K::BONDS];
+            let from = if lo + j >= fused.0 && lo + j < fused.1 {
+                K::BONDS
+            } else {
+                0
+            };
+            let c = &c[from..=K::BONDS];
             acc.fold::<true>(j % crate::rules::BLOCK_CAP, c, true);
             count += c.iter().filter(|&&q| q < limit).count() as u64;
         }

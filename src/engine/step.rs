@@ -518,9 +518,9 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         nb.settle_except(interior.0, interior.1);
         let c = &self.cur[p];
         // The first pass of the contact checks runs inside the bulk, unless a grain of the bulk
-        // has extra weight (its contacts are not the bulk's: the separate pass takes them).
+        // has extra weight (its contacts are not the bulk's: the separate pass takes them). For
+        // a row-force rule the bulk folds the diagonals; the row forces stay with the checks.
         let check = self.tension != TensionMode::Unchecked
-            && !K::ROW
             && !loads
                 .iter()
                 .any(|l| l.part == p && !(l.contacts || K::ROW_IN_SUM));

@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::Force;
+use crate::arch::simd::Simd;
 
 /// A monomorphised force-transfer rule.
 ///
@@ -40,6 +41,9 @@ pub trait Kernel: Clone + Send + Sync + 'static {
     /// only `m` (in `Block::z[b]`) and the bulk multiplies, one store and one load fewer per
     /// grain and bond. The remainder bond of a rule is never one of them.
     const ALONG: [bool; 3] = [false; 3];
+    /// Whether [`Kernel::split_block_lanes`] is the kernel's own explicit-SIMD loop (the bulk
+    /// then takes it for the fused checks of a layer whose pulls need no counting).
+    const LANES: bool = false;
 
     /// Outgoing force vectors (own space) for a grain with incident force `inc` and own load `own`.
     /// Entries past `BONDS` are zero.
@@ -137,6 +141,28 @@ pub trait Kernel: Clone + Send + Sync + 'static {
             }
             self.contact_forces(i0 + j, [fx[j], fz[j]], own)
         });
+    }
+
+    /// [`Kernel::split_block_checked`] in explicit vector code of the level `s`: the bond
+    /// outputs of [`Kernel::split_block`] (the same bits), and the contacts folded into
+    /// positions `0 .. LANE_SLOTS` of `out.checks` in registers across the block
+    /// ([`crate::rules::lanes`]; with `COUNT` the pulls too, except those of grains before
+    /// `from`). Used by the bulk only when [`Kernel::LANES`] is set; the default is the
+    /// per-position fold, which uses more positions.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let _ = s;
+        self.split_block_checked::<COUNT>(i0, fx, fz, own, out, from)
     }
 
     /// [`Kernel::contact_forces`] for the consecutive grains `i0 .. i0 + fx.len()` with the same

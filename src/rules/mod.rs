@@ -31,6 +31,7 @@
 
 pub mod conditioning;
 mod kernel;
+pub mod lanes;
 mod linear;
 pub mod registry;
 pub mod rule;

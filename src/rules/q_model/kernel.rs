@@ -1,6 +1,8 @@
 //! Scalar q-model (Liu et al. 1995; Coppersmith et al. 1996): the parabolic limit.
 
-use crate::rules::{Force, Kernel, LatticeShape};
+use crate::arch::simd::Simd;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
+use crate::rules::{Block, Force, Kernel, LatticeShape, BLOCK_CAP};
 
 /// Scalar q-model: a grain passes fractions `q_j` (summing to 1) of its vertical load plus weight
 /// to its `N` lower neighbours. Only vertical forces are carried (`fx ≡ 0`).
@@ -91,6 +93,36 @@ impl Kernel for QModel2 {
         let fz = inc[1] + own[1];
         [self.0.q[0] * fz, self.0.q[1] * fz, 0.0]
     }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let fz = &fz[..n];
+        let o1 = s.splat(own[1]);
+        let (q0, q1) = (s.splat(self.0.q[0]), s.splat(self.0.q[1]));
+        let Block { z, checks, .. } = &mut *out;
+        let [z0, z1, _] = z;
+        // the arithmetic of `split` and `contact_forces`
+        let outs = [&mut z0[..], &mut z1[..]];
+        let done = fold_vectors::<S, COUNT, _, _>(s, n, from, 2, checks, [fz], outs, |[z]| {
+            let f = s.add(z, o1);
+            let a = s.mul(q0, f);
+            let b = s.mul(q1, f);
+            ([a, s.sub(f, a)], [a, b, b])
+        });
+        scalar_rest::<_, COUNT>(self, i0, &fx[..n], fz, own, out, done, from);
+    }
 }
 
 impl Kernel for QModel3 {
@@ -110,5 +142,34 @@ impl Kernel for QModel3 {
     fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
         let fz = inc[1] + own[1];
         [self.0.q[0] * fz, self.0.q[1] * fz, self.0.q[2] * fz]
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let fz = &fz[..n];
+        let o1 = s.splat(own[1]);
+        let q = self.0.q.map(|v| s.splat(v));
+        let Block { z, checks, .. } = &mut *out;
+        let [z0, z1, z2] = z;
+        // the arithmetic of `split` and `contact_forces`
+        let outs = [&mut z0[..], &mut z1[..], &mut z2[..]];
+        let done = fold_vectors::<S, COUNT, _, _>(s, n, from, 3, checks, [fz], outs, |[z]| {
+            let f = s.add(z, o1);
+            let (a, c) = (s.mul(q[0], f), s.mul(q[2], f));
+            ([a, s.sub(s.sub(f, a), c), c], [a, s.mul(q[1], f), c])
+        });
+        scalar_rest::<_, COUNT>(self, i0, &fx[..n], fz, own, out, done, from);
     }
 }

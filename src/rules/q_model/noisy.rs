@@ -3,8 +3,10 @@
 // Per-grain loops index several parallel arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+use crate::arch::simd::Simd;
 use crate::noise::{fill_simplex3, FractionSampler};
 use crate::rng::BlockRng;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
 use crate::rules::{ensure, Block, Force, Kernel, BLOCK_CAP};
 
 /// Scalar q-model with per-grain random fractions, `N` = 2 or 3 neighbours.
@@ -188,5 +190,57 @@ impl<const N: usize> Kernel for NoisyQModel<N> {
                 [z[0][j], z[1][j], 0.0]
             }
         });
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        // the arithmetic of `shares`, whose outputs are the contacts
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let fz = &fz[..n];
+        let o1 = s.splat(own[1]);
+        let Block { z, checks, .. } = &mut *out;
+        let [z0, z1, z2] = z;
+        let q0 = &self.cols[0][i0..i0 + n];
+        let done = if self.scalar || N == 2 {
+            let mirrored = self.scalar && self.mirrored;
+            let outs = [&mut z0[..], &mut z1[..]];
+            fold_vectors::<S, COUNT, _, _>(s, n, from, 2, checks, [fz, q0], outs, |[z, q]| {
+                let f = s.add(z, o1);
+                let a = s.mul(q, f);
+                let b = s.sub(f, a);
+                let (za, zb) = if mirrored { (b, a) } else { (a, b) };
+                ([za, zb], [za, zb, zb])
+            })
+        } else {
+            let q2 = &self.cols[2][i0..i0 + n];
+            let outs = [&mut z0[..], &mut z1[..], &mut z2[..]];
+            fold_vectors::<S, COUNT, _, _>(
+                s,
+                n,
+                from,
+                3,
+                checks,
+                [fz, q0, q2],
+                outs,
+                |[z, qa, qc]| {
+                    let f = s.add(z, o1);
+                    let (a, c) = (s.mul(qa, f), s.mul(qc, f));
+                    let b = s.sub(s.sub(f, a), c);
+                    ([a, b, c], [a, b, c])
+                },
+            )
+        };
+        scalar_rest::<_, COUNT>(self, i0, &fx[..n], fz, own, out, done, from);
     }
 }

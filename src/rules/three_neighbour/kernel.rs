@@ -1,6 +1,8 @@
 //! Three-neighbour rule (Claudin et al. 1998): bonds below-left, directly below, below-right.
 
-use crate::rules::{Force, Kernel, LatticeShape};
+use crate::arch::simd::Simd;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
+use crate::rules::{Block, Force, Kernel, LatticeShape, BLOCK_CAP};
 
 /// Three-neighbour rule: diagonal bonds at `±θ` and a vertical bond carrying `f2 = α (f1 + f3)`.
 ///
@@ -95,5 +97,43 @@ impl Kernel for ThreeNeighbour {
         let sum = (inc[1] + own[1]) * self.inv_sum;
         let diff = (inc[0] + own[0]) * self.inv_sin;
         [0.5 * (sum - diff), self.alpha * sum, 0.5 * (sum + diff)]
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        let (o0, o1) = (s.splat(own[0]), s.splat(own[1]));
+        let (inv_sum, inv_sin) = (s.splat(self.inv_sum), s.splat(self.inv_sin));
+        let (half, alpha) = (s.splat(0.5), s.splat(self.alpha));
+        // (−f1)·sin θ is f1·(−sin θ) exactly
+        let (msin, cos) = (s.splat(-self.sin), s.splat(self.cos));
+        let Block { x, z, checks } = &mut *out;
+        let ([_, _, x2], [z0, z1, z2]) = (x, z);
+        // the arithmetic of `split` (stored as `split_block` does) and `contact_forces`
+        let outs = [&mut z0[..], &mut z1[..], &mut x2[..], &mut z2[..]];
+        let done =
+            fold_vectors::<S, COUNT, _, _>(s, n, from, 3, checks, [fx, fz], outs, |[x, z]| {
+                let (g0, g1) = (s.add(x, o0), s.add(z, o1));
+                let sum = s.mul(g1, inv_sum);
+                let diff = s.mul(g0, inv_sin);
+                let f1 = s.mul(half, s.sub(sum, diff));
+                let (lx, lz) = (s.mul(f1, msin), s.mul(f1, cos));
+                let down = s.mul(alpha, sum);
+                let bonds = [f1, down, s.sub(g0, lx), s.sub(s.sub(g1, down), lz)];
+                (bonds, [f1, down, s.mul(half, s.add(sum, diff))])
+            });
+        scalar_rest::<_, COUNT>(self, i0, fx, fz, own, out, done, from);
     }
 }

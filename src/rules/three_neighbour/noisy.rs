@@ -16,8 +16,10 @@
 // Per-grain loops index several parallel arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+use crate::arch::simd::Simd;
 use crate::noise::Sampler;
 use crate::rng::BlockRng;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
 use crate::rules::{ensure, Block, Checks, Force, Kernel, BLOCK_CAP};
 
 /// Three-neighbour rule with per-grain random angle and/or vertical share `α`.
@@ -407,5 +409,50 @@ impl Kernel for NoisyAlphaThreeNeighbour {
         from: usize,
     ) {
         self.blocks::<true, COUNT>(i0, fx, fz, own, out, from)
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let (fx, fz, a) = (&fx[..n], &fz[..n], &self.inner.a[i0..i0 + n]);
+        let (o0, o1) = (s.splat(own[0]), s.splat(own[1]));
+        let (one, half, inv_sin) = (s.splat(1.0), s.splat(0.5), s.splat(self.inv_sin));
+        // (−f1)·sin θ is f1·(−sin θ) exactly
+        let (msin, cos) = (s.splat(-self.sin), s.splat(self.cos));
+        let Block { x, z, checks } = &mut *out;
+        let ([_, _, x2], [z0, z1, z2]) = (x, z);
+        // the arithmetic of `three_grain` with 1/(cos θ + α), stored as `blocks` does
+        let outs = [&mut z0[..], &mut z1[..], &mut x2[..], &mut z2[..]];
+        let done = fold_vectors::<S, COUNT, _, _>(
+            s,
+            n,
+            from,
+            3,
+            checks,
+            [fx, fz, a],
+            outs,
+            |[x, z, aj]| {
+                let (g0, g1) = (s.add(x, o0), s.add(z, o1));
+                let sum = s.mul(g1, s.div(one, s.add(cos, aj)));
+                let diff = s.mul(g0, inv_sin);
+                let f1 = s.mul(half, s.sub(sum, diff));
+                let (lx, lz) = (s.mul(f1, msin), s.mul(f1, cos));
+                let down = s.mul(aj, sum);
+                let bonds = [f1, down, s.sub(g0, lx), s.sub(s.sub(g1, down), lz)];
+                (bonds, [f1, down, s.mul(half, s.add(sum, diff))])
+            },
+        );
+        scalar_rest::<_, COUNT>(self, i0, fx, fz, own, out, done, from);
     }
 }

@@ -44,7 +44,9 @@
 //! Per-grain row forces are written to result.json `row_forces` for the layers listed in
 //! `output.row_forces`.
 
-use crate::rules::{Force, Kernel, LatticeShape};
+use crate::arch::simd::Simd;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
+use crate::rules::{Block, Force, Kernel, LatticeShape, BLOCK_CAP};
 
 /// Trollope's rule with diagonal angle `θ` and share `0 < k ≤ 1`.
 ///
@@ -167,6 +169,48 @@ impl Kernel for Trollope {
     #[inline(always)]
     fn row_push(&self, _i: usize, own: Force) -> f64 {
         own[1] * self.r_share - own[0]
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        let half = s.splat(0.5);
+        let (inv_cos, inv_sin) = (s.splat(self.inv_cos), s.splat(self.inv_sin));
+        // per-grain constants of `split` and `contact_forces` (the own load is uniform)
+        let qw = s.splat(own[1] * self.q_share);
+        let pw = s.splat(own[1] * self.p_share);
+        let rw = s.splat(own[1] * self.r_share);
+        let w = s.splat(own[1]);
+        // (−q′)·sin θ is q′·(−sin θ) exactly
+        let (msin, cos) = (s.splat(-self.sin), s.splat(self.cos));
+        let Block { x, z, checks } = &mut *out;
+        let ([x0, x1, _], [z0, z1, _]) = (x, z);
+        let outs = [&mut x0[..], &mut z0[..], &mut x1[..], &mut z1[..]];
+        let done =
+            fold_vectors::<S, COUNT, _, _>(s, n, from, 2, checks, [fx, fz], outs, |[i0v, i1v]| {
+                // `diagonals`
+                let a = s.mul(i1v, inv_cos);
+                let b = s.mul(i0v, inv_sin);
+                let (p, q) = (s.mul(half, s.add(a, b)), s.mul(half, s.sub(a, b)));
+                let q2 = s.add(q, qw);
+                let (lx, lz) = (s.mul(q2, msin), s.mul(q2, cos));
+                let bonds = [lx, lz, s.sub(s.add(i0v, rw), lx), s.sub(s.add(i1v, w), lz)];
+                let p2 = s.add(p, pw);
+                (bonds, [q2, p2, p2])
+            });
+        scalar_rest::<_, COUNT>(self, i0, fx, fz, own, out, done, from);
     }
 
     #[inline(always)]

@@ -92,7 +92,9 @@
 //! ```
 
 use super::kernel::staggered_shape;
-use crate::rules::{Force, Kernel, LatticeShape};
+use crate::arch::simd::Simd;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
+use crate::rules::{Block, Force, Kernel, LatticeShape, BLOCK_CAP};
 
 /// Rectified Trollope rule with diagonal angle `θ` and share `0 < k ≤ 1` (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -194,6 +196,37 @@ impl Kernel for TrollopeRectified {
     #[inline(always)]
     fn contact_forces(&self, i: usize, inc: Force, own: Force) -> [f64; 3] {
         self.along(i, inc, own)
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        let (o0, o1, half) = (s.splat(own[0]), s.splat(own[1]), s.splat(0.5));
+        let (inv_cos, inv_sin) = (s.splat(self.inv_cos), s.splat(self.inv_sin));
+        let Block { z, checks, .. } = &mut *out;
+        let [z0, z1, _] = z;
+        // `along`: the magnitudes stored for both diagonals are the contacts
+        let outs = [&mut z0[..], &mut z1[..]];
+        let done =
+            fold_vectors::<S, COUNT, _, _>(s, n, from, 2, checks, [fx, fz], outs, |[x, z]| {
+                let a = s.mul(s.add(z, o1), inv_cos);
+                let b = s.mul(s.add(x, o0), inv_sin);
+                let (q, p) = (s.mul(half, s.sub(a, b)), s.mul(half, s.add(a, b)));
+                ([q, p], [q, p, p])
+            });
+        scalar_rest::<_, COUNT>(self, i0, fx, fz, own, out, done, from);
     }
 
     #[inline(always)]

@@ -1,6 +1,8 @@
 //! Two-neighbour rules: symmetric (Hong 1993; Bouchaud, Cates & Claudin 1995) and asymmetric.
 
-use crate::rules::{Force, Kernel, LatticeShape};
+use crate::arch::simd::Simd;
+use crate::rules::lanes::{fold_vectors, scalar_rest};
+use crate::rules::{Block, Force, Kernel, LatticeShape, BLOCK_CAP};
 
 /// Two-neighbour rule with the left bond at `θL` and the right bond at `θR` from the vertical.
 ///
@@ -103,5 +105,43 @@ impl Kernel for TwoNeighbour {
     fn contact_forces(&self, _i: usize, inc: Force, own: Force) -> [f64; 3] {
         let (fl, fr) = self.magnitudes([inc[0] + own[0], inc[1] + own[1]]);
         [fl, fr, 0.0]
+    }
+
+    const LANES: bool = true;
+
+    #[inline(always)]
+    fn split_block_lanes<S: Simd, const COUNT: bool>(
+        &self,
+        s: S,
+        i0: usize,
+        fx: &[f64],
+        fz: &[f64],
+        own: Force,
+        out: &mut Block,
+        from: usize,
+    ) {
+        let n = fx.len().min(fz.len()).min(BLOCK_CAP);
+        let (fx, fz) = (&fx[..n], &fz[..n]);
+        let (o0, o1) = (s.splat(own[0]), s.splat(own[1]));
+        let (lz, lx, rz, rx) = (
+            s.splat(self.lz),
+            s.splat(self.lx),
+            s.splat(self.rz),
+            s.splat(self.rx),
+        );
+        let (el0, el1) = (s.splat(self.el[0]), s.splat(self.el[1]));
+        let Block { x, z, checks } = &mut *out;
+        let ([_, x1, _], [z0, z1, _]) = (x, z);
+        // the arithmetic of `split` (stored as `split_block` does) and `contact_forces`
+        let outs = [&mut z0[..], &mut x1[..], &mut z1[..]];
+        let done =
+            fold_vectors::<S, COUNT, _, _>(s, n, from, 2, checks, [fx, fz], outs, |[x, z]| {
+                let (f0, f1) = (s.add(x, o0), s.add(z, o1));
+                let fl = s.sub(s.mul(lz, f1), s.mul(lx, f0));
+                let bonds = [fl, s.sub(f0, s.mul(fl, el0)), s.sub(f1, s.mul(fl, el1))];
+                let fr = s.add(s.mul(rz, f1), s.mul(rx, f0));
+                (bonds, [fl, fr, fr])
+            });
+        scalar_rest::<_, COUNT>(self, i0, fx, fz, own, out, done, from);
     }
 }
