@@ -190,11 +190,14 @@ fn refill_body(s: &mut [[u64; LANES]; 4], buf: &mut [u64; BUFFERED]) {
 fn generate_map(s: &mut [[u64; LANES]; 4], out: &mut [f64], f: &impl Fn(u64) -> f64) {
     let [mut s0, mut s1, mut s2, mut s3] = *s;
     for chunk in out.chunks_exact_mut(LANES) {
+        // one round of the lanes (integer only, vectorised as `refill_body` is), then `f` over it
+        // in a loop of its own (with `f` inside the round the compiler left both scalar)
+        let mut u = [0u64; LANES];
         for l in 0..LANES {
-            chunk[l] = f(s0[l]
+            u[l] = s0[l]
                 .wrapping_add(s3[l])
                 .rotate_left(23)
-                .wrapping_add(s0[l]));
+                .wrapping_add(s0[l]);
             let t = s1[l] << 17;
             s2[l] ^= s0[l];
             s3[l] ^= s1[l];
@@ -202,6 +205,9 @@ fn generate_map(s: &mut [[u64; LANES]; 4], out: &mut [f64], f: &impl Fn(u64) -> 
             s0[l] ^= s3[l];
             s2[l] ^= t;
             s3[l] = s3[l].rotate_left(45);
+        }
+        for l in 0..LANES {
+            chunk[l] = f(u[l]);
         }
     }
     *s = [s0, s1, s2, s3];
