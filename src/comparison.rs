@@ -49,6 +49,7 @@
 
 pub mod checks;
 pub mod janssen;
+pub mod strata;
 
 use crate::coarse_graining::StressField;
 use crate::continuum;
@@ -899,9 +900,18 @@ pub fn compare(sc: &Valid, out: &Outcome, th: &Theory) -> Comparison {
             }
         }
     }
-    let osl_fit = out.field.as_ref().and_then(|f| fit_osl(sc, f));
+    // strata: one closure per stratum, fitted in `strata` (comparison/strata.rs)
+    let osl_fit = if sc.strata.is_empty() {
+        out.field.as_ref().and_then(|f| fit_osl(sc, f))
+    } else {
+        None
+    };
     if osl_fit.is_none() {
-        notes.push("osl_fit: no usable field bins".into());
+        notes.push(if sc.strata.is_empty() {
+            "osl_fit: no usable field bins".into()
+        } else {
+            "osl_fit: strata have one closure each: fitted per stratum in result.json strata".into()
+        });
     }
     let field = if th.base_profile.is_some() {
         out.field.as_ref().and_then(|f| compare_field(sc, f))

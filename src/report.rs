@@ -119,6 +119,10 @@ pub struct ResultDoc {
     /// internal sample: wedges always, slabs with `output.field`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coulomb: Option<CoulombVerdict>,
+    /// A stratified run (`lattice.strata`): each stratum's closure, predicted and fitted on the
+    /// field inside it, and each interface's conservation (docs/strata.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strata: Option<crate::comparison::strata::StrataComparison>,
     /// Continuum predictions for the scenario (base profile on the base's x grid).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theory: Option<Theory>,
@@ -269,6 +273,7 @@ impl ResultDoc {
         let comparison = theory.as_ref().map(|t| comparison::compare(sc, out, t));
         let field = out.field.clone().filter(|f| !f.is_sampled());
         ResultDoc {
+            strata: crate::comparison::strata::compare(sc, out),
             coulomb: field
                 .as_ref()
                 .and_then(|f| coulomb_verdict(f, sc.material.as_ref())),
@@ -516,6 +521,9 @@ impl ResultDoc {
             for w in &c.warnings {
                 s += &format!("warning: {w}\n");
             }
+        }
+        if let Some(st) = &self.strata {
+            s += &crate::comparison::strata::summary(st);
         }
         if let Some(c) = &self.coulomb {
             s += &coulomb_summary(c);

@@ -25,11 +25,13 @@ use thiserror::Error;
 
 mod silo;
 mod slope;
+pub mod strata;
 pub mod strict;
 mod valid;
 pub use silo::{HeapSpec, SiloSpec};
 pub use slope::Resolved;
 use slope::{check_surface_reach, ReposeWord, SlopeRepr};
+pub use strata::StratumSpec;
 pub use valid::Valid;
 
 /// Errors met while reading, overriding or validating a scenario.
@@ -102,8 +104,8 @@ fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>)
 /// every digit.
 pub const MIN_FORCE: f64 = 1e-290;
 
-/// A complete scenario.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+/// A complete scenario. Serialised as written (`strata.rs` writes `lattice.strata` back).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name, used in summaries and plot titles.
@@ -136,6 +138,11 @@ pub struct Scenario {
     /// coarse-grained stress field (docs/physics.md, "Coulomb verdict").
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<MaterialSpec>,
+    /// `lattice.strata`: the strata, top to bottom, each with its own rule and construction
+    /// (empty: one rule, `rule`, everywhere). Read from and written under `lattice`; `rule` is
+    /// then the top stratum's ([`strata`], docs/strata.md).
+    #[serde(skip)]
+    pub strata: Vec<StratumSpec>,
 }
 
 /// The granular material `material`: what the Coulomb verdict compares the mobilised friction
@@ -398,8 +405,12 @@ impl Scenario {
     }
 
     /// Build a scenario from a JSON value.
-    pub fn from_value(value: Value, origin: &str) -> Result<Self, ScenarioError> {
+    pub fn from_value(mut value: Value, origin: &str) -> Result<Self, ScenarioError> {
         strict::require_object(&value).map_err(|message| ScenarioError::Parse {
+            origin: origin.into(),
+            message,
+        })?;
+        let strata = strata::take(&mut value).map_err(|message| ScenarioError::Parse {
             origin: origin.into(),
             message,
         })?;
@@ -415,6 +426,7 @@ impl Scenario {
                 },
             }
         })?;
+        sc.strata = strata;
         sc.resolve_slope();
         Ok(sc)
     }

@@ -36,6 +36,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 mod janssen;
+pub mod strata;
 pub use janssen::JanssenTheory;
 
 /// Why a prediction is not available, or why the scenario cannot be predicted at all.
@@ -618,6 +619,9 @@ pub fn lattice_sites(sc: &Valid, n: usize) -> Vec<f64> {
 /// Everything the continuum predicts for `sc`; the base profile is evaluated on `base_x`
 /// (the run's base sites; [`lattice_sites`] gives them without running).
 pub fn predict(sc: &Valid, base_x: &[f64]) -> Result<Theory, TheoryError> {
+    if !sc.strata.is_empty() {
+        return Ok(strata::predict(sc, base_x));
+    }
     let spacing = column_spacing(sc);
     let c = construction(sc);
     let mut notes = Vec::new();

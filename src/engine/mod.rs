@@ -27,6 +27,7 @@
 //! | `checks.rs` | per-layer contact checks: tension, NaN/infinity (found: [`Diagnostics`]) |
 //! | `outcome.rs` | what a run produces: [`Outcome`], [`Profile`], [`Diagnostics`], sums |
 //! | `observer.rs` | `LayerObserver`, the interface the stress-field accumulator implements |
+//! | `stage.rs` | strata: one run per stratum, seeded with the forces and sums the stratum above left |
 //!
 //! The SIMD level of the bulk loop is an [`Isa`] token ([`crate::arch`]).
 
@@ -45,6 +46,7 @@ mod observer;
 mod outcome;
 mod row_run;
 mod rows;
+mod stage;
 mod step;
 
 pub use crate::arch::Isa;
@@ -138,6 +140,9 @@ pub fn propagate(sc: &Valid) -> Result<Outcome, PropagationError> {
 pub fn propagate_on(sc: &Valid, isa: Isa) -> Result<Outcome, PropagationError> {
     if sc.rule.is_noisy() {
         return Err(PropagationError::NoisyRule);
+    }
+    if !sc.strata.is_empty() {
+        return stage::propagate_strata(sc, isa);
     }
     let domain = Domain::new(sc);
     dispatch::propagate_nominal(&domain, sc, isa)

@@ -248,6 +248,9 @@ pub struct Outcome {
     pub field: Option<StressField>,
     /// Tension and conditioning diagnostics.
     pub diagnostics: Diagnostics,
+    /// A stratified run (`lattice.strata`): its interfaces (None for one rule).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strata: Option<crate::lattice::strata::StrataRun>,
 }
 
 /// Real-space profile of the forces arriving on layer `n` (in `cur`, rows `rows`), in scenario

@@ -86,6 +86,9 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) observed: Option<usize>,
     /// The tiles' scratch of the blocked path, kept across blocks.
     pub(super) block_scratch: Option<super::blocked::TileScratch>,
+    /// The first layer stepped when the run continues a stratum above (`stage.rs`: its
+    /// incident forces are seeded into `cur`); 0 otherwise.
+    pub(super) begin: usize,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -178,6 +181,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             block_backoff: 0,
             block_scratch: None,
             observed: None,
+            begin: 0,
         })
     }
 
@@ -222,7 +226,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// The layer loop of [`Engine::run`].
-    fn steps(
+    pub(super) fn steps(
         &mut self,
         mut rng: Option<&mut BlockRng>,
     ) -> Result<(Outcome, Option<O>), PropagationError> {
@@ -232,7 +236,13 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         let mut load_cursor = 0;
         let first_load_layer = self.loads.first().map(|l| l.layer).unwrap_or(d.layers);
         // Layers above the first load carry nothing when grains are weightless.
-        let start = if self.light_cone { first_load_layer } else { 0 };
+        let start = if self.begin > 0 {
+            self.begin // a stratum below another (`stage.rs`): its top layer is seeded
+        } else if self.light_cone {
+            first_load_layer
+        } else {
+            0
+        };
         self.record_above(start, &mut profiles, &mut row_forces);
         let mut rows = rows_of(d, start);
         let mut n = start;
@@ -409,6 +419,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             grain_updates: self.updates,
             field: None,
             diagnostics: self.diag.clone(),
+            strata: None,
         };
         Ok((outcome, self.observer.take()))
     }

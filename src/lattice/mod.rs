@@ -25,11 +25,13 @@
 //!
 //! Files: `part.rs` (a part's extent, ends and positions), `row.rs` (the sites of one layer of a
 //! part), `domain.rs` (the parts of a scenario's domain, and loads placed on its grains),
-//! `wall.rs` (frictional walls: a wall grain's contact at the wall friction angle).
+//! `wall.rs` (frictional walls: a wall grain's contact at the wall friction angle), `strata.rs`
+//! (the interface between two strata: forces moved from one lattice onto another).
 
 mod domain;
 mod part;
 mod row;
+pub mod strata;
 pub mod wall;
 
 pub use domain::Domain;

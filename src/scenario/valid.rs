@@ -21,7 +21,13 @@ impl Valid {
     /// Validate `scenario` (the same as [`Scenario::validate`]).
     pub fn new(mut scenario: Scenario) -> Result<Valid, ScenarioError> {
         scenario.resolve_slope();
-        scenario.check()?;
+        if scenario.strata.is_empty() {
+            scenario.check()?;
+        } else {
+            // every stratum's stage scenario is checked whole (the top-level rule is only the
+            // top stratum's)
+            super::strata::check(&scenario)?;
+        }
         // `check` validated the rule's parameters, so its nominal values exist; an error here
         // would still be reported, never turned into a NaN shape.
         let shape = scenario.rule.shape()?;
