@@ -63,6 +63,9 @@ pub fn continuum_wedge_base(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
 /// Trollope rule, the rule's own closed form for a rule with its own wedge solution; `None` for a rule without one or a
 /// slab.
 pub fn continuum_wedge_szz(sc: &Scenario, xs: &[f64], h: f64) -> Option<Vec<f64>> {
+    if !sc.strata.is_empty() {
+        return None; // not predicted for strata (docs/strata.md)
+    }
     let LatticeSpec::Wedge {
         surface_slope,
         construction,

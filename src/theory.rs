@@ -431,6 +431,9 @@ fn profile_of(
 /// Continuum base profile `σzz(x)` with `ρg = 1` at the scenario's height (None where no model
 /// applies). This is the curve the base-profile picture overlays.
 pub fn base_szz_unit_rho_g(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
+    if !sc.strata.is_empty() {
+        return None; // not predicted for strata (theory/strata.rs)
+    }
     let spacing = column_spacing(sc);
     let mut unit = sc.as_scenario().clone();
     unit.load.grain_weight = spacing;

@@ -282,7 +282,17 @@ fn strata_refuse_what_they_cannot_run() {
         json!([{"layers": 5, "rule": symmetric()}]),
         None,
     );
-    assert!(e.contains("add up to lattice.layers = 20"), "{e}");
+    assert!(e.contains("must cover lattice.layers = 20"), "{e}");
+    // a deeper stack is cut at lattice.layers (--set lattice.layers=N runs the top N layers)
+    let cut = parse(
+        json!({"name": "t", "lattice": {"kind": "wedge", "layers": 12, "surface_slope": 2.0,
+        "strata": [{"layers": 10, "rule": symmetric()}, {"layers": 10, "rule": symmetric()}]}}),
+    )
+    .expect("cut");
+    assert_eq!(
+        cut.strata.iter().map(|s| s.layers).collect::<Vec<_>>(),
+        vec![10, 2]
+    );
     let e = bad(
         wedge.clone(),
         json!([{"layers": 10, "rule": symmetric()}, {"layers": 10, "rule": {"kind": "q_model", "neighbours": 2, "q": 0.5}}]),

@@ -17,6 +17,9 @@ pub const COULOMB_SVG: &str = "coulomb.svg";
 /// whose upward trace leaves the right half's outer sector (`λ+`), and the left half's (`−λ+`
 /// poured, `λ−` sieved); `None` without an OSL continuum with rays inside the pile.
 fn sector_slopes(sc: &Valid, chi: f64, construction: Construction) -> Option<(f64, f64)> {
+    if !sc.strata.is_empty() {
+        return None; // strata: one closure per stratum, no sectors through the apex
+    }
     let m = sc.rule.osl_model().ok().flatten()?;
     let (lp, lm) = m.slopes();
     let left = match construction {

@@ -170,6 +170,37 @@ fn renamed(e: ScenarioError, k: usize) -> ScenarioError {
     }
 }
 
+/// Cut the stack at `lattice.layers` (called by validation before [`check`]): strata below it
+/// are left out and the last one kept is cut to fit, so `--set lattice.layers=N` runs the top
+/// N layers of the stack. A stack shallower than the lattice is left for [`check`] to refuse.
+pub(super) fn fit(sc: &mut Scenario) {
+    if sc.strata.is_empty() {
+        return;
+    }
+    let layers = sc.lattice.layers();
+    let total: usize = sc
+        .strata
+        .iter()
+        .fold(0usize, |a, s| a.saturating_add(s.layers));
+    if total <= layers {
+        return;
+    }
+    let mut top = 0usize;
+    let mut kept = Vec::new();
+    for s in &sc.strata {
+        if top >= layers {
+            break;
+        }
+        let mut s = s.clone();
+        s.layers = s.layers.min(layers - top);
+        top += s.layers;
+        kept.push(s);
+    }
+    if !kept.is_empty() {
+        sc.strata = kept;
+    }
+}
+
 /// Check the strata of `sc` (called by validation): their layers add up to `lattice.layers`,
 /// the scene can be stratified, and every stratum's stage scenario is valid.
 pub(super) fn check(sc: &Scenario) -> Result<(), ScenarioError> {
@@ -194,7 +225,7 @@ pub(super) fn check(sc: &Scenario) -> Result<(), ScenarioError> {
         return Err(invalid(
             "lattice.strata",
             format!("{} strata of {sum} layers in all", sc.strata.len()),
-            format!("the strata's layers must add up to lattice.layers = {layers}"),
+            format!("the strata's layers must cover lattice.layers = {layers} (a deeper stack is cut there)"),
         ));
     }
     if sc.lattice.symmetry() == Symmetry::Half {

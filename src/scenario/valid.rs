@@ -21,6 +21,7 @@ impl Valid {
     /// Validate `scenario` (the same as [`Scenario::validate`]).
     pub fn new(mut scenario: Scenario) -> Result<Valid, ScenarioError> {
         scenario.resolve_slope();
+        super::strata::fit(&mut scenario);
         if scenario.strata.is_empty() {
             scenario.check()?;
         } else {
