@@ -37,6 +37,7 @@ use thiserror::Error;
 
 pub mod cone;
 mod janssen;
+pub mod strata;
 pub use janssen::JanssenTheory;
 
 /// Why a prediction is not available, or why the scenario cannot be predicted at all.
@@ -431,6 +432,9 @@ fn profile_of(
 /// Continuum base profile `σzz(x)` with `ρg = 1` at the scenario's height (None where no model
 /// applies). This is the curve the base-profile picture overlays.
 pub fn base_szz_unit_rho_g(sc: &Valid, xs: &[f64]) -> Option<Vec<f64>> {
+    if !sc.strata.is_empty() {
+        return None; // not predicted for strata (theory/strata.rs)
+    }
     let spacing = column_spacing(sc);
     let mut unit = sc.as_scenario().clone();
     unit.load.grain_weight = spacing;
@@ -619,6 +623,9 @@ pub fn lattice_sites(sc: &Valid, n: usize) -> Vec<f64> {
 /// Everything the continuum predicts for `sc`; the base profile is evaluated on `base_x`
 /// (the run's base sites; [`lattice_sites`] gives them without running).
 pub fn predict(sc: &Valid, base_x: &[f64]) -> Result<Theory, TheoryError> {
+    if !sc.strata.is_empty() {
+        return Ok(strata::predict(sc, base_x));
+    }
     let spacing = column_spacing(sc);
     let c = construction(sc);
     let mut notes = Vec::new();
