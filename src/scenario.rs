@@ -193,6 +193,22 @@ pub enum Construction {
     Poured,
 }
 
+/// How a poured wedge's centreline junction hands on a bond that crosses x = 0
+/// (`lattice.centreline`; docs/continuum.md, "The centreline of a poured wedge").
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Centreline {
+    /// The force is split linearly between the two partner grains either side of its landing
+    /// point (force and moment conserved; a notch and a ripple that do not shrink site by site).
+    #[default]
+    Linear,
+    /// A virtual grain on x = 0 splits the force along the two outward bond directions and
+    /// hands each share to the outward bond lines of its half by their depth intervals (force
+    /// conserved, moment to O(spacing); the site-wise error shrinks with depth). Poured wedges
+    /// of two-neighbour rules only.
+    CentreGrain,
+}
+
 /// Whether to simulate the whole scene or use its mirror symmetry.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
@@ -235,6 +251,8 @@ pub enum LatticeSpec {
         symmetry: Symmetry,
         /// The file gave `surface_slope = "repose"`: χ follows the repose angle.
         slope_is_repose: bool,
+        /// The centreline junction of a poured wedge (`lattice.centreline`).
+        centreline: Centreline,
     },
 }
 
@@ -685,6 +703,7 @@ impl Scenario {
                 surface_slope,
                 construction,
                 slope_is_repose,
+                centreline,
                 ..
             } => {
                 if *slope_is_repose && self.repose_deg().is_none() {
@@ -703,10 +722,37 @@ impl Scenario {
                 }
                 self.rule.validate_lattice(&scene)?;
                 check_surface_reach(&self.rule, *construction, *surface_slope)?;
+                if *centreline == Centreline::CentreGrain {
+                    self.check_centre_grain(*construction)?;
+                }
             }
         }
         if self.lattice.symmetry() == Symmetry::Half {
             self.validate_half()?;
+        }
+        Ok(())
+    }
+
+    /// `lattice.centreline = "centre_grain"` needs a poured wedge of a two-neighbour rule (two
+    /// bonds, no row force, vector forces): its virtual centre grain splits a crossing force
+    /// along the two outward bonds.
+    fn check_centre_grain(&self, construction: Construction) -> Result<(), ScenarioError> {
+        if construction != Construction::Poured {
+            return Err(invalid(
+                "lattice.centreline",
+                "\"centre_grain\"",
+                "applies to poured wedges (construction = \"poured\"): in a sieved wedge both halves share one lattice and every crossing bond ends on a grain",
+            ));
+        }
+        if self.rule.bonds() != 2 || self.rule.row_force_k().is_some() || self.rule.is_scalar() {
+            return Err(invalid(
+                "lattice.centreline",
+                "\"centre_grain\"",
+                format!(
+                    "needs a two-neighbour rule (symmetric, asymmetric, fpa, bcc), not {:?}: use \"linear\"",
+                    self.rule.kind()
+                ),
+            ));
         }
         Ok(())
     }
@@ -894,6 +940,8 @@ mod raw {
         pub construction: Construction,
         #[serde(default)]
         pub symmetry: Symmetry,
+        #[serde(default)]
+        pub centreline: Centreline,
     }
 
     /// A number or `"repose"`, with a message naming both.
@@ -938,6 +986,7 @@ impl<'de> Deserialize<'de> for LatticeSpec {
                     construction: r.construction,
                     symmetry: r.symmetry,
                     slope_is_repose,
+                    centreline: r.centreline,
                 }
             }
             other => {

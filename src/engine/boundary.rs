@@ -3,11 +3,13 @@
 //! free surface refuses it), the balance of a shared centre grain, and the walls' totals.
 
 use super::buffers::Buf;
+use super::centreline::Held;
 use super::error::PropagationError;
 use super::outcome::{ForceSum, Walls};
 use crate::lattice::wall::{self, Dest};
 use crate::lattice::{mirror, Domain, Extent, HighEnd, LowEnd, Row, SITE_EPS};
 use crate::rules::Force;
+use crate::scenario::Centreline;
 
 /// Where the sites of a layer end up when deposits land on them.
 pub(super) struct Sink<'a> {
@@ -16,6 +18,8 @@ pub(super) struct Sink<'a> {
     pub(super) layer: usize,
     pub(super) next: &'a mut [Buf],
     pub(super) walls: &'a mut [[ForceSum; 2]],
+    /// Forces the centre-grain junction holds for lines not started yet.
+    pub(super) held: &'a mut Held,
 }
 
 impl Sink<'_> {
@@ -111,6 +115,9 @@ impl Sink<'_> {
 
     /// A bond of part `p` ends beyond the centreline, at own position x < 0.
     fn cross(&mut self, p: usize, t: i64, v: Force) -> Result<(), PropagationError> {
+        if self.d.centreline == Centreline::CentreGrain && self.cross_centre_grain(p, t, v)? {
+            return Ok(());
+        }
         let n = self.layer;
         let part = self.d.parts[p];
         let q = self.d.partner[p];
@@ -241,6 +248,7 @@ mod tests {
             construction: Construction::Poured,
             symmetry: Symmetry::Full,
             slope_is_repose: false,
+            centreline: crate::scenario::Centreline::Linear,
         };
         let d = Domain::with_shape(&lattice, shape);
         for layer in [1usize, 2, 3, 7, 20] {
@@ -259,6 +267,7 @@ mod tests {
                     .collect::<Result<_, _>>()
                     .unwrap();
                 let mut walls = vec![[ForceSum::default(); 2]; 2];
+                let mut held = Held::new(2);
                 let v = [-0.8, 1.3];
                 let mut sink = Sink {
                     d: &d,
@@ -266,6 +275,7 @@ mod tests {
                     layer,
                     next: &mut next,
                     walls: &mut walls,
+                    held: &mut held,
                 };
                 sink.deposit(0, t, v)
                     .expect("a crossing force stays in the pile");

@@ -37,6 +37,7 @@ mod blocked;
 mod boundary;
 mod buffers;
 mod bulk;
+mod centreline;
 mod checks;
 mod dispatch;
 mod error;

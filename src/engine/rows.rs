@@ -61,6 +61,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             layer: n + 1,
             next: &mut self.next,
             walls: &mut self.walls,
+            held: &mut self.held,
         };
         let mut mismatch: f64 = 0.0;
         let mut scale: f64 = 0.0;

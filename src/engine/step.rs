@@ -4,6 +4,7 @@
 
 use super::boundary::{balance_centre, walls_out, Sink};
 use super::buffers::{Buf, EnginePool};
+use super::centreline::Held;
 use super::bulk::{self, Smallest, Sources};
 use super::error::PropagationError;
 
@@ -86,6 +87,8 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) observed: Option<usize>,
     /// The tiles' scratch of the blocked path, kept across blocks.
     pub(super) block_scratch: Option<super::blocked::TileScratch>,
+    /// Forces the centre-grain junction holds for outward lines not started yet.
+    pub(super) held: Held,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -178,6 +181,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             block_backoff: 0,
             block_scratch: None,
             observed: None,
+            held: Held::new(np),
         })
     }
 
@@ -294,6 +298,8 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         if self.tension != TensionMode::Unchecked {
             self.diagnose(n, &rows, &loads)?;
         }
+        self.held
+            .release(&mut self.next, &rows_next, n + 1 == self.d.layers);
         balance_centre(self.d, &mut self.next, &rows_next);
         std::mem::swap(&mut self.cur, &mut self.next);
         if self.profile_layers.binary_search(&(n + 1)).is_ok() {
@@ -445,7 +451,13 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 
     /// The profile of the forces arriving on layer `n` (in `cur`, rows `rows`).
     pub(super) fn profile(&self, n: usize, rows: &[Row]) -> Profile {
-        read_profile(self.d, &self.cur, rows, self.unit, n)
+        if self.held.is_empty() {
+            return read_profile(self.d, &self.cur, rows, self.unit, n);
+        }
+        // forces in flight at the centreline (centre-grain junction) are part of the cut
+        let mut cur = self.cur.clone();
+        self.held.book(&mut cur, rows);
+        read_profile(self.d, &cur, rows, self.unit, n)
     }
 
     /// A force in scenario units.
@@ -575,6 +587,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             layer: n + 1,
             next: &mut self.next[..],
             walls: &mut self.walls[..],
+            held: &mut self.held,
         };
         for i in edge {
             let a = row.lo + i as i64;
@@ -616,6 +629,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             layer: n + 1,
             next: &mut self.next[..],
             walls: &mut self.walls[..],
+            held: &mut self.held,
         };
         for l in loads.iter().filter(|l| l.part == p) {
             if !(l.contacts || K::ROW_IN_SUM) {

@@ -3,7 +3,7 @@
 
 use super::{Extent, HighEnd, LowEnd, Part};
 use crate::rules::{Force, LatticeShape};
-use crate::scenario::{Construction, LatticeSpec, Sides, Symmetry, Valid};
+use crate::scenario::{Centreline, Construction, LatticeSpec, Sides, Symmetry, Valid};
 
 /// A domain: its parts and how they connect.
 #[derive(Clone, Debug)]
@@ -18,6 +18,8 @@ pub struct Domain {
     pub layers: usize,
     /// `tan φw` of frictional side walls (None: rigid walls, or no walls).
     pub wall_tan: Option<f64>,
+    /// The centreline junction (`lattice.centreline` of a wedge; linear elsewhere).
+    pub centreline: Centreline,
 }
 
 fn mirrored_shape(s: LatticeShape) -> LatticeShape {
@@ -76,6 +78,7 @@ impl Domain {
                         aliased: false,
                         layers: *layers,
                         wall_tan: None,
+                        centreline: Centreline::Linear,
                     },
                     Sides::Walls if silo.construction() == Construction::Poured && !half => {
                         // poured from a point on the centreline: the rule in the right half,
@@ -105,6 +108,7 @@ impl Domain {
                             aliased: false,
                             layers: *layers,
                             wall_tan,
+                            centreline: Centreline::Linear,
                         }
                     }
                     Sides::Walls => Domain {
@@ -125,6 +129,7 @@ impl Domain {
                         aliased: half,
                         layers: *layers,
                         wall_tan,
+                        centreline: Centreline::Linear,
                     },
                 }
             }
@@ -132,6 +137,7 @@ impl Domain {
                 layers,
                 surface_slope,
                 construction,
+                centreline,
                 ..
             } => {
                 let right = Part {
@@ -151,6 +157,7 @@ impl Domain {
                         aliased: true,
                         layers: *layers,
                         wall_tan: None,
+                        centreline: *centreline,
                     };
                 }
                 let left_shape = match construction {
@@ -168,6 +175,7 @@ impl Domain {
                     aliased: false,
                     layers: *layers,
                     wall_tan: None,
+                    centreline: *centreline,
                 }
             }
         }

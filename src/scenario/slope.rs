@@ -42,7 +42,12 @@ impl Serialize for LatticeSpec {
                 surface_slope: SlopeRepr,
                 construction: Construction,
                 symmetry: Symmetry,
+                #[serde(skip_serializing_if = "is_linear")]
+                centreline: super::Centreline,
             },
+        }
+        fn is_linear(c: &super::Centreline) -> bool {
+            *c == super::Centreline::Linear
         }
         match *self {
             LatticeSpec::Slab {
@@ -64,6 +69,7 @@ impl Serialize for LatticeSpec {
                 construction,
                 symmetry,
                 slope_is_repose,
+                centreline,
             } => Repr::Wedge {
                 layers,
                 surface_slope: if slope_is_repose {
@@ -73,6 +79,7 @@ impl Serialize for LatticeSpec {
                 },
                 construction,
                 symmetry,
+                centreline,
             },
         }
         .serialize(s)
