@@ -46,6 +46,14 @@ pic poured_wedge base.svg poured_wedge_base.svg
 pic poured_wedge profiles.svg poured_wedge_profiles.svg
 pic poured_wedge coulomb.svg poured_wedge_coulomb.svg
 
+# the centreline of the same pile at 100 layers, both junctions (docs/continuum.md)
+fl run scenarios/poured_wedge.json --set lattice.layers=100 --set 'output.profiles=[]' \
+    --out "$work/centreline_linear"
+pic centreline_linear base.svg centreline_linear.svg
+fl run scenarios/poured_wedge.json --set lattice.layers=100 --set 'output.profiles=[]' \
+    --set lattice.centreline=centre_grain --out "$work/centreline_centre_grain"
+pic centreline_centre_grain base.svg centreline_centre_grain.svg
+
 fl run scenarios/trollope_wedge.json --out "$work/trollope_wedge"
 pic trollope_wedge base.svg trollope_wedge_base.svg
 

@@ -47,6 +47,7 @@
 //! the measured speed `Δx/Δd` and variance growth `Δ(width²)/Δd` of each ray with the predicted
 //! ones.
 
+pub mod centreline;
 pub mod checks;
 pub mod janssen;
 
@@ -324,6 +325,10 @@ pub struct Comparison {
     /// Silos with frictional walls: the lattice against Janssen and the OSL model.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub janssen: Option<janssen::JanssenComparison>,
+    /// Wedges under their own weight: the base's band near x = 0, site by site and binned
+    /// ([`centreline`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub centreline: Option<centreline::CentrelineComparison>,
     /// A failing check or an unstable mean response, one sentence each (also printed in the
     /// summary as `warning:` lines).
     pub warnings: Vec<String>,
@@ -916,8 +921,13 @@ pub fn compare(sc: &Valid, out: &Outcome, th: &Theory) -> Comparison {
         warnings.extend(w);
         c
     });
+    let centreline = th
+        .base_profile
+        .as_ref()
+        .and_then(|p| centreline::compare_centreline(sc, &out.base, &p.sigma_zz));
     Comparison {
         janssen,
+        centreline,
         base,
         profiles,
         osl_fit,

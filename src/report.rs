@@ -597,6 +597,31 @@ fn fixed_or_exp(v: f64) -> String {
     }
 }
 
+/// The centreline band of a wedge's base: the raw sites and the binned lattice near x = 0, and
+/// the sentence saying what a large site-wise error there means.
+fn centreline_summary(z: &crate::comparison::centreline::CentrelineComparison) -> String {
+    let bins: Vec<String> = z
+        .bins
+        .iter()
+        .map(|b| format!("{} {:.2}%", b.sites, 100.0 * b.max_rel))
+        .collect();
+    let innermost = z.bins.first().map_or(0.0, |b| b.innermost_rel);
+    let mut s = format!(
+        "centreline ({}): |x| < {:.1}, max site error by bin size (sites) {}; innermost site {:+.2}%\n",
+        match z.junction {
+            crate::scenario::Centreline::Linear => "linear",
+            crate::scenario::Centreline::CentreGrain => "centre_grain",
+        },
+        z.half_width,
+        bins.join(", "),
+        100.0 * innermost
+    );
+    if let Some(n) = &z.note {
+        s += &format!("centreline: {n}\n");
+    }
+    s
+}
+
 /// The comparison's headline numbers, one line each.
 fn comparison_summary(c: &Comparison) -> String {
     let opt = |v: Option<f64>| v.map_or("-".to_string(), fixed_or_exp);
@@ -610,6 +635,9 @@ fn comparison_summary(c: &Comparison) -> String {
             100.0 * b.sigma_zz.max_rel,
             b.sigma_zz.max_at_x
         );
+    }
+    if let Some(z) = &c.centreline {
+        s += &centreline_summary(z);
     }
     if let Some(f) = &c.osl_fit {
         s += &format!(

@@ -171,7 +171,11 @@ impl Sink<'_> {
         let mut k = line_of(i0).min(apex);
         let mut given = [0.0, 0.0];
         loop {
-            let lo = if k >= apex { f64::NEG_INFINITY } else { z(k) - h_out };
+            let lo = if k >= apex {
+                f64::NEG_INFINITY
+            } else {
+                z(k) - h_out
+            };
             let hi = z(k) + h_out;
             let last = hi >= i1 || width <= 0.0;
             let share = if last {

@@ -4,8 +4,8 @@
 
 use super::boundary::{balance_centre, walls_out, Sink};
 use super::buffers::{Buf, EnginePool};
-use super::centreline::Held;
 use super::bulk::{self, Smallest, Sources};
+use super::centreline::Held;
 use super::error::PropagationError;
 
 use super::loads::{self, apply_contact_loads, force_unit};

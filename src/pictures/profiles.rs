@@ -12,7 +12,7 @@ use super::predicted::{profile_prediction, ProfilePrediction};
 use super::{binned_curve, continuum_wedge_szz, is_point_response, BASE_BINS};
 use crate::engine::{Outcome, Profile};
 use crate::rules::rule::Continuum;
-use crate::scenario::{LatticeSpec, Scenario, Valid};
+use crate::scenario::{Centreline, Construction, LatticeSpec, Scenario, Valid};
 use std::path::{Path, PathBuf};
 use svgplot::{line_plot, Axis, LinePlot, Mark, PlotError, Rgb, Series, PALETTE};
 
@@ -210,6 +210,22 @@ fn spread_name(pr: &ProfilePrediction) -> String {
     }
 }
 
+/// Legend text of a loaded wedge's raw sites: a poured wedge's names its centreline junction
+/// (the notch and the ripple at x = 0 are the linear junction's; docs/continuum.md).
+fn sites_name(sc: &Scenario) -> String {
+    match sc.lattice {
+        LatticeSpec::Wedge {
+            construction: Construction::Poured,
+            centreline,
+            ..
+        } => match centreline {
+            Centreline::Linear => "lattice sites (linear centreline junction)".to_string(),
+            Centreline::CentreGrain => "lattice sites (centre-grain junction)".to_string(),
+        },
+        _ => "lattice sites".to_string(),
+    }
+}
+
 /// Plot the base profile with the theory on top, as `dir/base.svg`; `subtitle`
 /// ([`super::subtitle`]) is appended to the title.
 pub(super) fn base_plot_with(
@@ -253,7 +269,7 @@ pub(super) fn base_plot_with(
             .with_series(Series::band(band_name(samples), &x, &y, lo, hi).with_color(PALETTE[0])),
         (None, Some((bx, by))) => plot
             .with_series(
-                Series::points("lattice sites", &x, &y)
+                Series::points(sites_name(sc), &x, &y)
                     .with_color(Rgb(150, 170, 200))
                     .with_width(1),
             )
