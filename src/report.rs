@@ -607,14 +607,17 @@ fn centreline_summary(z: &crate::comparison::centreline::CentrelineComparison) -
         .collect();
     let innermost = z.bins.first().map_or(0.0, |b| b.innermost_rel);
     let mut s = format!(
-        "centreline ({}): |x| < {:.1}, max site error by bin size (sites) {}; innermost site {:+.2}%\n",
-        match z.junction {
-            crate::scenario::Centreline::Linear => "linear",
-            crate::scenario::Centreline::CentreGrain => "centre_grain",
+        "centreline ({}): |x| < {:.1}, max site error by bin size (sites) {}; innermost site {:+.2}%; fan ripple {:+.2}/{:+.2}%\n",
+        match (z.construction, z.junction) {
+            (crate::scenario::Construction::Sieved, _) => "sieved: no junction",
+            (_, crate::scenario::Centreline::Linear) => "linear",
+            (_, crate::scenario::Centreline::CentreGrain) => "centre_grain",
         },
         z.half_width,
         bins.join(", "),
-        100.0 * innermost
+        100.0 * innermost,
+        100.0 * z.ripple_rel[0],
+        100.0 * z.ripple_rel[1]
     );
     if let Some(n) = &z.note {
         s += &format!("centreline: {n}\n");

@@ -94,10 +94,13 @@ fn row(label: &str, h: usize, r: &Run) -> String {
         .iter()
         .map(|(m, max, l1, _)| format!("{m}: {:.2} / {:.2}", 100.0 * max, 100.0 * l1))
         .collect();
+    let rip = &r.centre["ripple_rel"];
     format!(
-        "| {label} | {h} | {:+.1} | {} | {:.2} |",
+        "| {label} | {h} | {:+.1} | {} | {:+.1}/{:+.1} | {:.2} |",
         100.0 * b[0].3,
         cells.join(" | "),
+        100.0 * rip[0].as_f64().unwrap(),
+        100.0 * rip[1].as_f64().unwrap(),
         100.0 * r.l1
     )
 }
@@ -135,6 +138,14 @@ fn centre_grain_site_error_falls_with_depth_and_conserves_the_load() {
             assert!(b[0].1 < 0.75 * a[0].1, "φ = {phi}: site max {a:?} -> {b:?}");
             assert!(b[0].2 < 0.75 * a[0].2, "φ = {phi}: site L1 {a:?} -> {b:?}");
             assert!(w[1].l1 < 0.75 * w[0].l1, "φ = {phi}: whole-profile L1");
+            let amp = |r: &Run| {
+                let v = &r.centre["ripple_rel"];
+                v[0].as_f64()
+                    .unwrap()
+                    .abs()
+                    .max(v[1].as_f64().unwrap().abs())
+            };
+            assert!(amp(&w[1]) < 0.8 * amp(&w[0]), "φ = {phi}: ripple");
         }
         let deep = bins(&runs[2].centre);
         assert!(

@@ -224,12 +224,12 @@ fn poured_wedge_base_shows_the_dip_against_the_continuum() {
         "no heat map for a wedge"
     );
     let svg = read_svg(&dir.join("base.svg"));
-    // The raw sites (notch and ripple visible), the lattice averaged over equal bins, the
-    // continuum.
+    // The raw sites (notch and ripple visible; named by the centreline junction that makes
+    // them), the lattice averaged over equal bins, the continuum.
     assert_eq!(
         svg_series_names(&svg),
         [
-            "lattice sites",
+            "lattice sites (linear centreline junction)",
             "lattice, mean over 50 equal bins",
             "continuum OSL"
         ]

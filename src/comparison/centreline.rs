@@ -14,7 +14,8 @@
 //! widths of the profile), its continuum value the same average of the predicted σzz at the
 //! sites. Per `m` ∈ {1, 2, 4, 8}: `max_rel = max |l − p|/p` over the bins (and where), `l1_rel =
 //! Σ |l − p| C / Σ p C` (`C` the bin's width), and `innermost_rel`, the signed `(l − p)/p` of the
-//! innermost bin of larger error of the two halves (the notch).
+//! innermost bin of larger error of the two halves (the notch). The ripple is measured on the
+//! single sites of the fan `2 spacings ≤ |x| < W`: the largest and smallest `(l − p)/p`.
 
 use crate::engine::Profile;
 use crate::scenario::{Centreline, Construction, LatticeSpec, Valid};
@@ -53,6 +54,9 @@ pub struct CentrelineComparison {
     pub half_width: f64,
     /// One entry per bin size of [`SITES`] (bin sizes with no full bin are left out).
     pub bins: Vec<CentreBins>,
+    /// The ripple: the largest and the smallest `(l − p)/p` of single sites in the fan
+    /// `2 spacings ≤ |x| < W` (the notch's sites left out); `[0, 0]` if it holds no site.
+    pub ripple_rel: [f64; 2],
     /// Whether the raw sites' `max_rel` exceeds [`LARGE`]: then single sites near x = 0 are
     /// not the continuum's, and `note` says so.
     pub site_error_large: bool,
@@ -104,6 +108,22 @@ pub fn compare_centreline(
         .iter()
         .filter_map(|&m| band(base, pred_zz, &halves, m))
         .collect();
+    let spacing = sc.shape().spacing;
+    let fan: Vec<f64> = (0..base.x.len())
+        .filter(|&i| {
+            let a = base.x[i].abs();
+            a >= 2.0 * spacing - eps && a < w && pred_zz[i] > 0.0
+        })
+        .map(|i| (base.sigma_zz[i] - pred_zz[i]) / pred_zz[i])
+        .collect();
+    let ripple_rel = if fan.is_empty() {
+        [0.0, 0.0]
+    } else {
+        [
+            fan.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)),
+            fan.iter().fold(f64::INFINITY, |m, v| m.min(*v)),
+        ]
+    };
     let raw = bins.first().filter(|b| b.sites == 1)?;
     let site_error_large = raw.max_rel > LARGE;
     let note = site_error_large.then(|| note(construction, centreline, raw, &bins));
@@ -112,6 +132,7 @@ pub fn compare_centreline(
         construction,
         half_width: w,
         bins,
+        ripple_rel,
         site_error_large,
         note,
     })

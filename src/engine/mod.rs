@@ -21,7 +21,8 @@
 //! | `blocked.rs` | temporal blocking of wide rows: tiles of columns taken through several layers in L2 |
 //! | `buffers.rs` | `Buf`: the double buffers of incident forces, with deferred clearing; `EnginePool`: buffers and kernels kept from run to run (ensemble workers) |
 //! | `bulk.rs` | the hot loop: the gather-form bulk of a row, and the vectorised contact folds |
-//! | `boundary.rs` | deposits beyond a row's ends: walls, centreline, periodic wrap |
+//! | `boundary.rs` | deposits beyond a row's ends: walls, centreline (linear split), periodic wrap |
+//! | `centreline.rs` | the centre-grain junction of a poured wedge (`lattice.centreline = "centre_grain"`) and the forces it holds for lines not started yet |
 //! | `loads.rs` | point loads and overload placed on grains, a grain's own load |
 //! | `rows.rs` | Trollope's horizontal row forces (sweep, ends, recorded layers) |
 //! | `checks.rs` | per-layer contact checks: tension, NaN/infinity (found: [`Diagnostics`]) |

@@ -21,7 +21,9 @@
 //! the two halves' lattices do not coincide) its force is shared between the two grains on either side
 //! of that point in proportion to proximity (linear split), which conserves the force and its moment.
 //! The footprint of this treatment is the band |x| < spacing, fixed in width, so its share of the pile
-//! shrinks as 1/depth.
+//! shrinks as 1/depth, but the sites there do not converge; `lattice.centreline = "centre_grain"`
+//! (the engine's `centreline.rs`) hands the force to a virtual grain on x = 0 instead, whose
+//! site-wise error shrinks with depth (docs/continuum.md).
 //!
 //! Files: `part.rs` (a part's extent, ends and positions), `row.rs` (the sites of one layer of a
 //! part), `domain.rs` (the parts of a scenario's domain, and loads placed on its grains),
