@@ -57,6 +57,8 @@ pub struct CentrelineComparison {
     /// The ripple: the largest and the smallest `(l − p)/p` of single sites in the fan
     /// `2 spacings ≤ |x| < W` (the notch's sites left out); `[0, 0]` if it holds no site.
     pub ripple_rel: [f64; 2],
+    /// The raw sites' `max_rel` (`bins[0]`), for `sweep --quantity`.
+    pub site_max_rel: f64,
     /// Whether the raw sites' `max_rel` exceeds [`LARGE`]: then single sites near x = 0 are
     /// not the continuum's, and `note` says so.
     pub site_error_large: bool,
@@ -124,15 +126,16 @@ pub fn compare_centreline(
             fan.iter().fold(f64::INFINITY, |m, v| m.min(*v)),
         ]
     };
-    let raw = bins.first().filter(|b| b.sites == 1)?;
+    let raw = *bins.first().filter(|b| b.sites == 1)?;
     let site_error_large = raw.max_rel > LARGE;
-    let note = site_error_large.then(|| note(construction, centreline, raw, &bins));
+    let note = site_error_large.then(|| note(construction, centreline, &raw, &bins));
     Some(CentrelineComparison {
         junction: centreline,
         construction,
         half_width: w,
         bins,
         ripple_rel,
+        site_max_rel: raw.max_rel,
         site_error_large,
         note,
     })

@@ -198,6 +198,8 @@ pub const CATALOGUE: &[(&str, Kind)] = &[
     ("comparison.base.sigma_xz.rms_rel", Dimensionless),
     ("comparison.base.sigma_xz.max_at_x", Length),
     ("comparison.base.sigma_xz.scale", Stress),
+    ("comparison.centreline.half_width", Length),
+    ("comparison.centreline.site_max_rel", Dimensionless),
     ("comparison.field.bins", Count),
     ("comparison.field.sigma_zz.l1_rel", Dimensionless),
     ("comparison.field.sigma_zz.max_rel", Dimensionless),
@@ -222,7 +224,11 @@ pub const CATALOGUE: &[(&str, Kind)] = &[
 pub const RATES: [&str; 1] = ["timing.updates_per_second"];
 
 /// Human names of common quantities (plot titles and axes); others are named by their path.
-const NAMES: [(&str, &str); 20] = [
+const NAMES: [(&str, &str); 21] = [
+    (
+        "comparison.centreline.site_max_rel",
+        "largest relative deviation of a single base site near x = 0 from the continuum",
+    ),
     (
         "base_summary.dip",
         "pressure dip under the apex, 1 − σzz(centre site)/max σzz",
