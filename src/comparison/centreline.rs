@@ -162,7 +162,7 @@ fn band(base: &Profile, pred: &[f64], halves: &[Vec<usize>; 2], m: usize) -> Opt
                 .map(|&i| pred[i] * base.cell_width[i])
                 .sum::<f64>()
                 / c;
-            if !(p > 0.0) {
+            if p.is_nan() || p <= 0.0 {
                 continue;
             }
             any = true;

@@ -142,14 +142,14 @@ impl Sink<'_> {
         let back = mirror(to_q);
         let to_p = [v[0] - back[0], v[1] - back[1]];
         let h_in = 0.5 * self.d.parts[p].shape.spacing / t_l;
-        self.to_lines(q, zeta, h_in, to_q)?;
-        self.to_lines(p, zeta, h_in, to_p)?;
+        self.spread_over_lines(q, zeta, h_in, to_q)?;
+        self.spread_over_lines(p, zeta, h_in, to_p)?;
         Ok(true)
     }
 
     /// Give force `f` (own coordinates of part `r`) to the outward lines of part `r` whose depth
     /// intervals overlap `[zeta − h_in, zeta + h_in)`, by overlap.
-    fn to_lines(
+    fn spread_over_lines(
         &mut self,
         r: usize,
         zeta: f64,
