@@ -6,6 +6,7 @@ use super::block_sizes::{backoff, BlockSizes, TileScratch};
 use super::boundary::{balance_centre, walls_out, Sink};
 use super::buffers::{Buf, EnginePool};
 use super::bulk::{self, Smallest, Sources};
+use super::centreline::Held;
 use super::error::PropagationError;
 
 use super::loads::{self, apply_contact_loads, force_unit};
@@ -90,6 +91,8 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     /// The first layer stepped when the run continues a stratum above (`stage.rs`: its
     /// incident forces are seeded into `cur`); 0 otherwise.
     pub(super) begin: usize,
+    /// Forces the centre-grain junction holds for outward lines not started yet.
+    pub(super) held: Held,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -183,6 +186,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             block_scratch: None,
             observed: None,
             begin: 0,
+            held: Held::new(np),
         })
     }
 
@@ -305,6 +309,8 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
         if self.tension != TensionMode::Unchecked {
             self.diagnose(n, &rows, &loads)?;
         }
+        self.held
+            .release(&mut self.next, &rows_next, n + 1 == self.d.layers);
         balance_centre(self.d, &mut self.next, &rows_next);
         std::mem::swap(&mut self.cur, &mut self.next);
         if self.profile_layers.binary_search(&(n + 1)).is_ok() {
@@ -457,7 +463,13 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 
     /// The profile of the forces arriving on layer `n` (in `cur`, rows `rows`).
     pub(super) fn profile(&self, n: usize, rows: &[Row]) -> Profile {
-        read_profile(self.d, &self.cur, rows, self.unit, n)
+        if self.held.is_empty() {
+            return read_profile(self.d, &self.cur, rows, self.unit, n);
+        }
+        // forces in flight at the centreline (centre-grain junction) are part of the cut
+        let mut cur = self.cur.clone();
+        self.held.book(&mut cur, rows);
+        read_profile(self.d, &cur, rows, self.unit, n)
     }
 
     /// A force in scenario units.
@@ -587,6 +599,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             layer: n + 1,
             next: &mut self.next[..],
             walls: &mut self.walls[..],
+            held: &mut self.held,
         };
         for i in edge {
             let a = row.lo + i as i64;
@@ -628,6 +641,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             layer: n + 1,
             next: &mut self.next[..],
             walls: &mut self.walls[..],
+            held: &mut self.held,
         };
         for l in loads.iter().filter(|l| l.part == p) {
             if !(l.contacts || K::ROW_IN_SUM) {
