@@ -372,7 +372,7 @@ fn field_vti_is_the_field_on_its_grid() {
         }
         // every bin sits on a grid point at its centre, holding its values
         let z_last = f.z().iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let partial_last = (sc.lattice.layers() % f.bin_layers) != 0;
+        let partial_last = !sc.lattice.layers().is_multiple_of(f.bin_layers);
         let mut hit = vec![false; nx * ny];
         for b in 0..f.len() {
             let (x, z) = (f.x()[b], f.z()[b]);

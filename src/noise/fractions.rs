@@ -315,7 +315,7 @@ impl FractionSampler {
     pub fn fill_fractions<R: Draws>(&self, rng: &mut R, out: &mut [f64]) {
         let n = self.n;
         assert!(
-            out.len() % n == 0,
+            out.len().is_multiple_of(n),
             "fraction buffer of length {} is not a multiple of n = {n}",
             out.len()
         );

@@ -75,6 +75,8 @@ impl<S: Simd, const COUNT: bool> LaneFold<S, COUNT> {
         s.store(&mut t[2], self.chk);
         s.store(&mut t[3], self.neg);
         s.store(&mut t[4], self.nmax);
+        // one index addresses the five lane arrays and the five accumulators alike
+        #[allow(clippy::needless_range_loop)]
         for l in 0..S::LANES.min(LANE_SLOTS) {
             checks.mn[l] = if t[0][l] < checks.mn[l] {
                 t[0][l]

@@ -76,7 +76,7 @@ impl Geometry {
         match self.stacking {
             Stacking::Triangular if n % 3 == 2 => (1, -2),
             Stacking::Triangular => (0, 0),
-            Stacking::Square if n % 2 == 0 => (-1, -1),
+            Stacking::Square if n.is_multiple_of(2) => (-1, -1),
             Stacking::Square => (0, 0),
         }
     }
