@@ -273,3 +273,86 @@ fn poured_symmetric_silo_equals_the_sieved_one() {
         );
     }
 }
+
+/// The poured fill's profile at every depth from the reflected characteristics traced in its
+/// right half (μ mirrored at the axis, reflected there with σxz = 0): the lattice, averaged over
+/// its site ripple's period (3 sites for FPA at repose 30°: tan θR is a quarter of the spacing),
+/// follows it at each recorded depth and at the base, also above saturation where the deep
+/// state is still far off.
+#[test]
+fn poured_silo_follows_the_characteristics_reflected_on_the_axis() {
+    use forcelattice::continuum::janssen::Silo;
+    let sc = Scenario::load(std::path::Path::new("scenarios/silo_poured.json"), &[])
+        .and_then(Scenario::validate)
+        .expect("bundled scenario");
+    let (out, doc) = run(&sc);
+    let j = doc
+        .theory
+        .as_ref()
+        .and_then(|t| t.janssen.as_ref())
+        .expect("theory.janssen");
+    assert_eq!(j.construction, "poured");
+    let silo = Silo {
+        eta: j.k,
+        mu: j.mu,
+        mu_w: j.mu_w,
+        width: j.width,
+        rho_g: j.rho_g,
+        heap_chi: Some(0.5 * j.width / j.fill_level),
+        poured: true,
+    };
+    let l1_in_bins = |l: &[f64], p: &[f64], m: usize| {
+        let n = l.len() / m * m;
+        let d: f64 = (0..n)
+            .step_by(m)
+            .map(|i| (l[i..i + m].iter().sum::<f64>() - p[i..i + m].iter().sum::<f64>()).abs())
+            .sum();
+        d / p[..n].iter().sum::<f64>()
+    };
+    let mut layers: Vec<(usize, &[f64], &[f64])> = out
+        .profiles
+        .iter()
+        .map(|p| (p.layer, &p.x[..], &p.sigma_zz[..]))
+        .collect();
+    layers.push((out.layers, &out.base.x[..], &out.base.sigma_zz[..]));
+    let mut last = f64::INFINITY;
+    for (layer, x, l) in layers {
+        let z = layer as f64;
+        let theory: Vec<f64> = x.iter().map(|&x| silo.stress(x, z).0).collect();
+        let deep: Vec<f64> = x.iter().map(|&x| silo.deep_szz(x, true)).collect();
+        let (site, binned) = (l1_in_bins(l, &theory, 1), l1_in_bins(l, &theory, 3));
+        let against_deep = l1_in_bins(l, &deep, 3);
+        println!(
+            "depth {layer}: L1 site-wise {:.2} %, over 3 sites {:.2} % (deep state {:.2} %)",
+            100.0 * site,
+            100.0 * binned,
+            100.0 * against_deep
+        );
+        // measured 2.29, 1.67, 1.13, 0.76, 0.57 % at depths 100, 200, 400, 800, 2500
+        assert!(binned < 0.025, "depth {layer}: {binned}");
+        assert!(binned < last, "depth {layer}: {binned} not below {last}");
+        if layer <= 800 {
+            assert!(binned < 0.25 * against_deep, "depth {layer}: {binned}");
+        }
+        assert!(
+            site > 3.0 * binned,
+            "depth {layer}: the site ripple is gone?"
+        );
+        last = binned;
+    }
+    let c = janssen(&doc);
+    let by = |m: usize| c.base_l1_in_bins[m - 1].l1_rel;
+    assert_eq!(c.base_l1_in_bins.len(), 8);
+    assert!((by(3) - l1_in_bins(&out.base.sigma_zz, &silo_base(&silo, &out), 3)).abs() < 1e-12);
+    assert!(by(3) < 0.25 * by(1) && by(6) < 0.25 * by(1));
+    let summary = doc.summary();
+    assert!(
+        summary.contains("over bins of") && summary.contains("site ripple"),
+        "{summary}"
+    );
+}
+
+fn silo_base(silo: &forcelattice::continuum::janssen::Silo, out: &Outcome) -> Vec<f64> {
+    let z = out.layers as f64;
+    out.base.x.iter().map(|&x| silo.stress(x, z).0).collect()
+}

@@ -59,6 +59,39 @@ pub struct JanssenComparison {
     pub deep_edge: f64,
     /// `fz/|fx|` of the left and right walls' totals (`tan φw` at every contact).
     pub wall_fz_over_fx: [f64; 2],
+    /// The base's σzz against the reflected characteristics (`theory.base_profile`): the L1
+    /// error relative to the profile's, site by site (`sites` = 1) and over bins of 2 … 8
+    /// consecutive sites from the left wall. Single sites of a poured fill carry the centreline's
+    /// site ripple (docs/silos.md); a bin over the ripple's period averages it out.
+    pub base_l1_in_bins: Vec<BinnedL1>,
+}
+
+/// One entry of [`JanssenComparison::base_l1_in_bins`].
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct BinnedL1 {
+    /// Consecutive sites per bin.
+    pub sites: usize,
+    /// `Σ_bins |Σ lattice − Σ theory| / Σ theory` over the whole bins.
+    pub l1_rel: f64,
+}
+
+/// Largest bin of [`JanssenComparison::base_l1_in_bins`], in sites.
+const MAX_BIN_SITES: usize = 8;
+
+/// L1 of `l` against `p` over bins of `m` consecutive entries (the whole bins only).
+fn l1_in_bins(l: &[f64], p: &[f64], m: usize) -> f64 {
+    let n = l.len().min(p.len()) / m * m;
+    let (mut d, mut t) = (0.0, 0.0);
+    for i in (0..n).step_by(m) {
+        let (a, b): (f64, f64) = (l[i..i + m].iter().sum(), p[i..i + m].iter().sum());
+        d += (a - b).abs();
+        t += b.abs();
+    }
+    if t > 0.0 {
+        d / t
+    } else {
+        f64::NAN
+    }
 }
 
 /// Cell-weighted mean of `f(x)` over the sites of `p` with `|x|/W` in `[lo, hi]`.
@@ -87,9 +120,10 @@ pub fn compare_janssen(out: &Outcome, j: &JanssenTheory) -> (JanssenComparison, 
         mu_w: j.mu_w,
         width: j.width,
         rho_g: j.rho_g,
-        heap_chi: None,
+        heap_chi: (j.fill_level > 0.0).then(|| 0.5 * j.width / j.fill_level),
+        poured: j.construction == "poured",
     };
-    let poured = j.construction == "poured";
+    let poured = silo.poured;
     let w = j.width;
     let mean_of = |p: &Profile| p.force_z.iter().sum::<f64>() / w;
     let measured: Vec<f64> = j
@@ -139,6 +173,16 @@ pub fn compare_janssen(out: &Outcome, j: &JanssenTheory) -> (JanssenComparison, 
     let wall_fz_over_fx = out
         .walls
         .map_or([f64::NAN; 2], |wl| [ratio(wl.left), ratio(wl.right)]);
+    let theory: Vec<f64> =
+        b.x.iter()
+            .map(|&x| silo.stress(x, out.layers as f64).0)
+            .collect();
+    let base_l1_in_bins = (1..=MAX_BIN_SITES.min(b.x.len()))
+        .map(|m| BinnedL1 {
+            sites: m,
+            l1_rel: l1_in_bins(&b.sigma_zz, &theory, m),
+        })
+        .collect();
     let mut warnings = Vec::new();
     let k_measured = j.rho_g * w / (2.0 * j.mu_w * base_mean);
     if saturated && saturation_diff.abs() > SATURATION_TOLERANCE {
@@ -176,6 +220,7 @@ pub fn compare_janssen(out: &Outcome, j: &JanssenTheory) -> (JanssenComparison, 
             deep_centre,
             deep_edge,
             wall_fz_over_fx,
+            base_l1_in_bins,
         },
         warnings,
     )
@@ -200,6 +245,27 @@ pub fn summary(c: &JanssenComparison, j: Option<&JanssenTheory>) -> String {
     );
     if let Some(h) = c.max_hyperbolic_diff {
         s += &format!(", against the reflected characteristics {:.3} %", 100.0 * h);
+    }
+    if let (Some(site), Some(best)) = (
+        c.base_l1_in_bins.first(),
+        c.base_l1_in_bins
+            .iter()
+            .filter(|b| b.l1_rel.is_finite())
+            .min_by(|a, b| a.l1_rel.total_cmp(&b.l1_rel)),
+    ) {
+        s += &format!(
+            "\njanssen: base against the reflected characteristics: L1 {:.3} % site by site, {:.3} % over bins of {} sites (the smallest of 1 to {MAX_BIN_SITES})",
+            100.0 * site.l1_rel,
+            100.0 * best.l1_rel,
+            best.sites
+        );
+        if site.l1_rel > 2.0 * best.l1_rel && site.l1_rel > 0.05 {
+            s += if j.construction == "poured" {
+                ": single sites carry the centreline's site ripple, which binning over its period averages out (docs/silos.md)"
+            } else {
+                ": single sites ripple about the profile, which binning averages out"
+            };
+        }
     }
     s += &format!(
         "\njanssen: base centre {:.6} edge {:.6} (centre/edge {:.4}); deep OSL state {:.6} and {:.6} ({:.4})\n",

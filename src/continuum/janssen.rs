@@ -10,7 +10,7 @@
 //! In a poured fill (`μ → μ sign x`) the same state gives `σzz = (P − μ ρg |x|)/η`: centre `P/η`,
 //! edge `(P − μρgW/2)/η`, mean `(P − μρgW/4)/η` ([`Silo::deep_state`]).
 //!
-//! **The hyperbolic model** (sieved fills). Along the characteristics `dx/dz = λ±` the Riemann
+//! **The hyperbolic model.** Along the characteristics `dx/dz = λ±` the Riemann
 //! variables `R± = η σzz + λ± σxz` grow by `ηρg` per unit depth (module docs of
 //! [`crate::continuum`]); a fully mobilised wall `σxz = ±μw σxx` turns an arriving `R+` into a
 //! leaving `R− = r_R R+` at the right wall and an arriving `R−` into `R+ = r_L R−` at the left,
@@ -22,6 +22,13 @@
 //! Janssen's exponential; for `μw λ = 1` a wall absorbs every ray (`r = 0`), beyond it the
 //! reflected ray is tensile. Free surfaces (the flat top, or a heap's cap `z = |x|/χ`) start every
 //! characteristic at `R = 0`.
+//!
+//! **Poured fills** (`poured`): the closure's μ is mirrored at the axis (`μ sign x`), so the fill
+//! is mirror-symmetric, σzz even and σxz odd in x: `σxz = 0` on the axis. The right half is then
+//! a silo of its own between the axis and the wall, with the closure `(η, μ)` throughout and a
+//! frictionless "wall" on the axis: there `R+ = R− = η σzz`, an arriving `R−` leaves as `R+`
+//! whole (reflection 1). The left half is its mirror image. This is the poured fill's profile at
+//! every depth, whose deep limit is [`Silo::deep_state`]`(true)`.
 
 use serde::Serialize;
 
@@ -40,6 +47,8 @@ pub struct Silo {
     pub rho_g: f64,
     /// χ of a heap on top (`z = |x|/χ` is its surface; the fill is flat below `W/(2χ)`).
     pub heap_chi: Option<f64>,
+    /// Filled from a point on the axis: the closure's μ mirrored at `x = 0` (module docs).
+    pub poured: bool,
 }
 
 /// The deep (depth-independent) OSL state of a silo.
@@ -136,13 +145,51 @@ impl Silo {
         (p - self.mu * self.rho_g * x) / self.eta
     }
 
-    /// Reflection coefficients `(r_R, r_L)` of the Riemann variables at the right and left walls.
+    /// Reflection coefficients `(r_R, r_L)` of the Riemann variables at the right wall and at the
+    /// left boundary of the domain the characteristics are traced in: the left wall, or for a
+    /// poured fill the axis (`r_L = 1`: `σxz = 0` there).
     pub fn reflection(&self) -> (f64, f64) {
         let (lp, lm) = self.slopes();
+        let r_right = (1.0 - self.mu_w * lp) / (1.0 + self.mu_w * lm.abs());
+        if self.poured {
+            return (r_right, 1.0);
+        }
         (
-            (1.0 - self.mu_w * lp) / (1.0 + self.mu_w * lm.abs()),
+            r_right,
             (1.0 - self.mu_w * lm.abs()) / (1.0 + self.mu_w * lp),
         )
+    }
+
+    /// Depth of one round trip of a characteristic across the domain it is traced in (the width,
+    /// or for a poured fill the half-width): `D/λ+ + D/|λ−|`.
+    pub fn round_trip_depth(&self) -> f64 {
+        let (lp, lm) = self.slopes();
+        let d = if self.poured {
+            0.5 * self.width
+        } else {
+            self.width
+        };
+        d / lp + d / lm.abs()
+    }
+
+    /// The left boundary of the domain the characteristics are traced in: the left wall `−W/2`,
+    /// or the axis for a poured fill.
+    fn left(&self) -> f64 {
+        if self.poured {
+            0.0
+        } else {
+            -0.5 * self.width
+        }
+    }
+
+    /// σxx from the closure at `x` (μ mirrored at the axis in a poured fill).
+    pub fn sigma_xx(&self, x: f64, szz: f64, sxz: f64) -> f64 {
+        let mu = if self.poured && x < 0.0 {
+            -self.mu
+        } else {
+            self.mu
+        };
+        self.eta * szz + mu * sxz
     }
 
     /// Depth of the free surface above `x` (0 on a flat top).
@@ -159,9 +206,11 @@ impl Silo {
         if z <= self.surface(x) {
             return z;
         }
-        // x(z') = x − s (z − z'); surface z' = |x(z')|/c, on either side of x = 0
+        // x(z') = x − s (z − z'); surface z' = |x(z')|/c, on either side of x = 0 (a poured
+        // fill's characteristics are traced in the right half only: they reflect on the axis)
         let mut best = f64::NEG_INFINITY;
-        for sign in [1.0f64, -1.0] {
+        let signs: &[f64] = if self.poured { &[1.0] } else { &[1.0, -1.0] };
+        for &sign in signs {
             let den = c - sign * s;
             if den.abs() < 1e-300 {
                 continue;
@@ -178,18 +227,18 @@ impl Silo {
     /// `R+` at `(x, z)`.
     fn r_plus(&self, x: f64, z: f64) -> f64 {
         let (lp, _) = self.slopes();
-        let h = 0.5 * self.width;
+        let l = self.left();
         let k = self.eta * self.rho_g;
-        if x + h <= 1e-12 * self.width {
-            // on the left wall: the reflection of the arriving R−
-            return self.reflection().1 * self.r_minus(-h, z);
+        if x - l <= 1e-12 * self.width {
+            // on the left wall (or the axis): the reflection of the arriving R−
+            return self.reflection().1 * self.r_minus(l, z);
         }
-        let zw = z - (x + h) / lp; // meets the left wall
+        let zw = z - (x - l) / lp; // meets the left wall (or the axis)
         let ze = self.entry(x, z, lp);
         if ze >= zw {
             k * (z - ze)
         } else {
-            self.reflection().1 * self.r_minus(-h, zw) + k * (z - zw)
+            self.reflection().1 * self.r_minus(l, zw) + k * (z - zw)
         }
     }
 
@@ -210,8 +259,13 @@ impl Silo {
         }
     }
 
-    /// `(σzz, σxz)` at `(x, z)` of a sieved fill, from the reflected characteristics.
+    /// `(σzz, σxz)` at `(x, z)`, from the reflected characteristics (a poured fill's left half
+    /// is the mirror image of its right half: σzz even, σxz odd).
     pub fn stress(&self, x: f64, z: f64) -> (f64, f64) {
+        if self.poured && x < 0.0 {
+            let (szz, sxz) = self.stress(-x, z);
+            return (szz, -sxz);
+        }
         if z <= self.surface(x) {
             return (0.0, 0.0);
         }
@@ -221,8 +275,8 @@ impl Silo {
         ((lp * rm - lm * rp) / (self.eta * d), (rp - rm) / d)
     }
 
-    /// Mean σzz across the width at depth `z` of a sieved fill, from [`Silo::stress`] (midpoint
-    /// rule over 2000 cells).
+    /// Mean σzz across the width at depth `z`, from [`Silo::stress`] (midpoint rule over 2000
+    /// cells).
     pub fn hyperbolic_mean(&self, z: f64) -> f64 {
         let n = 2000;
         let w = self.width / n as f64;
@@ -247,6 +301,7 @@ mod tests {
             width: 40.0,
             rho_g: 1.0,
             heap_chi: heap,
+            poured: false,
         }
     }
 
@@ -281,6 +336,56 @@ mod tests {
                 let xx = s.eta * zz + s.mu * xz;
                 assert!((xz - sign * s.mu_w * xx).abs() < 1e-6 * xx.abs(), "{z} {x}");
             }
+        }
+    }
+
+    /// A poured fill (μ mirrored at the axis): σxz vanishes on the axis and σzz is continuous
+    /// there, both walls are fully mobilised, slices balance, the mean settles on the poured deep
+    /// state (not Janssen's saturation when μ ≠ 0), and with μ = 0 it is the sieved fill.
+    #[test]
+    fn poured_fill_is_mirror_symmetric_and_settles_on_its_deep_state() {
+        for (mu, mu_w, heap) in [
+            (-1.1547, 0.364, None),
+            (-0.8, 0.5, Some(1.7)),
+            (0.4, 0.3, None),
+        ] {
+            let s = Silo {
+                eta: 1.0,
+                poured: true,
+                ..silo(mu, mu_w, heap)
+            };
+            let h = 0.5 * s.width;
+            for z in [25.0, 90.0, 260.0] {
+                let (a, b) = (s.stress(1e-9, z), s.stress(-1e-9, z));
+                assert!(a.1.abs() < 1e-6 * a.0, "{z}: σxz on the axis {}", a.1);
+                assert!((a.0 - b.0).abs() < 1e-9 * a.0);
+                for (x, sign) in [(h - 1e-9, 1.0), (-h + 1e-9, -1.0)] {
+                    let (zz, xz) = s.stress(x, z);
+                    let xx = s.sigma_xx(x, zz, xz);
+                    assert!((xz - sign * s.mu_w * xx).abs() < 1e-6 * xx.abs(), "{z} {x}");
+                }
+            }
+            let z = 0.8 * s.janssen_length() + s.fill_level();
+            let dz = 1e-3;
+            let d = (s.hyperbolic_mean(z + dz) - s.hyperbolic_mean(z - dz)) / (2.0 * dz);
+            let wall = s.stress(h - 1e-9, z).1 - s.stress(-h + 1e-9, z).1;
+            assert!((d - (s.rho_g - wall / s.width)).abs() < 2e-3, "{d}");
+            let deep = 40.0 * s.janssen_length();
+            let m = s.hyperbolic_mean(deep);
+            let want = s.deep_state(true).mean;
+            assert!((m / want - 1.0).abs() < 1e-3, "{mu}: {m} against {want}");
+            let c = s.stress(0.0, deep).0 / s.deep_szz(0.0, true);
+            assert!((c - 1.0).abs() < 2e-3, "{mu}: centre {c}");
+        }
+        let sieved = silo(0.0, 0.36, Some(1.8));
+        let poured = Silo {
+            poured: true,
+            ..sieved
+        };
+        for (x, z) in [(-13.0, 40.0), (0.0, 77.0), (19.5, 150.0), (4.0, 12.0)] {
+            let (a, b) = (sieved.stress(x, z), poured.stress(x, z));
+            assert!((a.0 - b.0).abs() < 1e-9 * a.0.abs().max(1.0), "{x} {z}");
+            assert!((a.1 - b.1).abs() < 1e-9 * a.0.abs().max(1.0), "{x} {z}");
         }
     }
 

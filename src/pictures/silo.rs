@@ -2,7 +2,8 @@
 //! in units of Janssen's saturation, against x/W, for a fill poured from a point and one filled
 //! by sieving. Each panel shows the lattice's sites, the lattice averaged over 8 equal bins (10 sites each for the bundled fills: several periods of the poured fill's site ripple),
 //! the deep OSL state of its fill (`(P − μ ρg s x)/η`, `s = sign x` when poured) and, for a
-//! sieved fill, the OSL model's characteristics reflected at the walls at the base's depth.
+//! sieved fill, the OSL model's characteristics reflected at the walls at the base's depth (for a
+//! poured fill reflected at the wall and on the axis).
 //! Drawn by [`silo_fills_svg`]; `cargo run --release --example silo_fills` writes it.
 
 use crate::engine::Outcome;
@@ -22,6 +23,8 @@ struct Panel {
     binned: Vec<f64>,
     deep: Vec<f64>,
     reflected: Option<Vec<f64>>,
+    /// The legend of `reflected`.
+    reflected_label: &'static str,
 }
 
 fn panel(name: &str, out: &Outcome, th: &Theory) -> Option<Panel> {
@@ -70,6 +73,11 @@ fn panel(name: &str, out: &Outcome, th: &Theory) -> Option<Panel> {
         binned,
         deep,
         reflected,
+        reflected_label: if poured {
+            "OSL, characteristics reflected at the wall and on the axis"
+        } else {
+            "OSL, characteristics reflected at the walls"
+        },
     })
 }
 
@@ -99,18 +107,18 @@ fn panel_svg(p: &Panel, y_max: f64) -> Result<String, PlotError> {
     )
     .with_series(
         Series::line("lattice, 8 bins", &p.bx, &p.binned).with_color(Rgb(0x1f, 0x4e, 0x9a)),
-    )
-    .with_series(
+    );
+    if let Some(r) = &p.reflected {
+        plot = plot.with_series(
+            Series::line(p.reflected_label, &p.x, r).with_color(Rgb(0x2e, 0x8b, 0x57)),
+        );
+    }
+    // dashed on top of the solid characteristics line (deep down the two coincide)
+    plot = plot.with_series(
         Series::line("deep OSL state", &p.x, &p.deep)
             .with_color(Rgb(0xc0, 0x39, 0x2b))
             .dashed(),
     );
-    if let Some(r) = &p.reflected {
-        plot = plot.with_series(
-            Series::line("OSL, characteristics reflected at the walls", &p.x, r)
-                .with_color(Rgb(0x2e, 0x8b, 0x57)),
-        );
-    }
     plot.width = 820;
     plot.height = 520;
     plot.to_svg()
@@ -122,6 +130,17 @@ fn body(svg: &str) -> &str {
         Some(i) => &svg[i..],
         None => svg,
     }
+}
+
+/// The height a nested panel's document declares (its legend may have grown it below the
+/// plot), or the plot's nominal 520.
+fn svg_height(svg: &str) -> u32 {
+    let head = body(svg);
+    let head = &head[..head.find('>').unwrap_or(head.len())];
+    head.split_once("height=\"")
+        .and_then(|(_, rest)| rest.split('"').next())
+        .and_then(|h| h.parse::<f64>().ok())
+        .map_or(520, |h| h.ceil() as u32)
 }
 
 /// Write the two fills' base profiles side by side to `path`: `(name, outcome, theory)` of the
@@ -147,8 +166,9 @@ pub fn silo_fills_svg(
         .fold(0.0f64, |m, v| m.max(*v));
     let y_max = (1.15 * top).max(1.2);
     let (sa, sb) = (panel_svg(&a, y_max)?, panel_svg(&b, y_max)?);
+    let h = svg_height(&sa).max(svg_height(&sb));
     let doc = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1640\" height=\"520\" viewBox=\"0 0 1640 520\">\n<svg x=\"0\" y=\"0\" width=\"820\" height=\"520\">{}</svg>\n<svg x=\"820\" y=\"0\" width=\"820\" height=\"520\">{}</svg>\n</svg>\n",
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1640\" height=\"{h}\" viewBox=\"0 0 1640 {h}\">\n<svg x=\"0\" y=\"0\" width=\"820\" height=\"{h}\">{}</svg>\n<svg x=\"820\" y=\"0\" width=\"820\" height=\"{h}\">{}</svg>\n</svg>\n",
         body(&sa),
         body(&sb)
     );

@@ -1,7 +1,8 @@
 //! A silo scenario (a walled slab with `wall_friction_deg`) mapped onto the continuum's
 //! [`Silo`]: Janssen's law with `K = η` from the rule's OSL closure, the deep OSL state (centre
-//! and edge), and the hyperbolic model's reflected characteristics (sieved fills): result.json
-//! `theory.janssen` and, for sieved fills, `theory.base_profile`. docs/silos.md.
+//! and edge), and the hyperbolic model's reflected characteristics (a poured fill's traced in its
+//! right half and reflected on the axis): result.json `theory.janssen` and `theory.base_profile`.
+//! docs/silos.md.
 
 use super::{ProfileTheory, TheoryError};
 use crate::continuum::janssen::{DeepState, Silo};
@@ -37,8 +38,9 @@ pub struct JanssenTheory {
     /// The deep OSL state (σzz at the centre, the walls, its mean; σxx): the saturation of the
     /// OSL model itself, `mean = saturation` unless the fill is poured with μ ≠ 0.
     pub deep: DeepState,
-    /// Sieved fills: the reflection coefficients `[r_R, r_L]` of the Riemann variables at the
-    /// walls and the depth of one round trip `W/λ+ + W/|λ−|`.
+    /// The reflection coefficients `[r_R, r_L]` of the Riemann variables at the right wall and
+    /// the left wall (a poured fill: at the axis, where `r_L = 1`), and the depth of one round
+    /// trip, `D/λ+ + D/|λ−|` with `D` the width (a poured fill: the half-width).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reflection: Option<[f64; 2]>,
     /// See `reflection`.
@@ -48,7 +50,7 @@ pub struct JanssenTheory {
     pub depths: Vec<f64>,
     /// Janssen's mean σzz at `depths`.
     pub janssen_mean: Vec<f64>,
-    /// The hyperbolic model's mean σzz at `depths` (sieved fills).
+    /// The hyperbolic model's mean σzz at `depths`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hyperbolic_mean: Option<Vec<f64>>,
 }
@@ -94,6 +96,7 @@ pub(super) fn silo_of(sc: &Scenario) -> Result<Option<(Silo, bool)>, TheoryError
             width: w,
             rho_g: sc.load.grain_weight * per_layer / w,
             heap_chi: silo.heap.map(|h| h.surface_slope),
+            poured,
         },
         poured,
     )))
@@ -114,8 +117,6 @@ pub(super) fn janssen(sc: &Scenario) -> Result<Option<JanssenTheory>, TheoryErro
     depths.push(sc.lattice.layers() as f64);
     depths.sort_by(f64::total_cmp);
     depths.dedup();
-    let (lp, lm) = s.slopes();
-    let sieved = !poured;
     Ok(Some(JanssenTheory {
         wall_friction_deg: silo.wall_friction_deg.unwrap_or(0.0),
         mu_w: s.mu_w,
@@ -128,19 +129,20 @@ pub(super) fn janssen(sc: &Scenario) -> Result<Option<JanssenTheory>, TheoryErro
         length: s.janssen_length(),
         saturation: s.saturation(),
         deep: s.deep_state(poured),
-        reflection: sieved.then(|| {
+        reflection: Some({
             let (a, b) = s.reflection();
             [a, b]
         }),
-        round_trip_depth: sieved.then(|| s.width / lp + s.width / lm.abs()),
+        round_trip_depth: Some(s.round_trip_depth()),
         janssen_mean: depths.iter().map(|&z| s.janssen_mean(z)).collect(),
-        hyperbolic_mean: sieved.then(|| depths.iter().map(|&z| s.hyperbolic_mean(z)).collect()),
+        hyperbolic_mean: Some(depths.iter().map(|&z| s.hyperbolic_mean(z)).collect()),
         depths,
     }))
 }
 
-/// The stress at depth `depth` on `xs` of a sieved silo with frictional walls, from the
-/// reflected characteristics (None for other scenes).
+/// The stress at depth `depth` on `xs` of a silo with frictional walls, from the reflected
+/// characteristics (a poured fill's traced in its right half, reflected on the axis; None for
+/// other scenes).
 pub(super) fn silo_profile(
     sc: &Scenario,
     depth: f64,
@@ -149,19 +151,22 @@ pub(super) fn silo_profile(
     let Some((s, poured)) = silo_of(sc)? else {
         return Ok(None);
     };
-    if poured {
-        return Err(TheoryError::NoModel(
-            "the profile of a poured silo (the reflected characteristics meet the centreline: not derived; theory.janssen.deep has its deep state)",
-        ));
-    }
     let st: Vec<(f64, f64)> = xs.iter().map(|&x| s.stress(x, depth)).collect();
     Ok(Some(ProfileTheory {
         depth,
-        method: "characteristics reflected at the walls",
+        method: if poured {
+            "characteristics reflected at the wall and on the axis (poured: mu mirrored at x = 0)"
+        } else {
+            "characteristics reflected at the walls"
+        },
         x: xs.to_vec(),
         sigma_zz: st.iter().map(|v| v.0).collect(),
         sigma_xz: st.iter().map(|v| v.1).collect(),
-        sigma_xx: st.iter().map(|v| s.eta * v.0 + s.mu * v.1).collect(),
+        sigma_xx: xs
+            .iter()
+            .zip(&st)
+            .map(|(&x, v)| s.sigma_xx(x, v.0, v.1))
+            .collect(),
         closed_form: None,
         closed_form_max_abs_diff: None,
     }))
