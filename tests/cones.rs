@@ -211,6 +211,51 @@ fn the_sieved_cone_is_self_similar_converges_and_has_no_dip() {
     );
 }
 
+/// Every sieved cone run carries the OSL cone by characteristics with the rule's averaged
+/// closure (η = tan²θ/2, μ = 0, σφφ = σrr) beside the exact three-ray theory, and says how far
+/// apart they are. The lattice is the three-ray count, whose centre is χ/(t + χ) = 0.75 ρgh;
+/// the OSL cone's flat top is lower (0.7165 ρgh for θ = 30°, χ = √3), so the centre ratio is
+/// 0.75/0.7165 = 1.047 (to the lattice's O(1/L)), while outside the apex characteristic the
+/// two agree to 1 %.
+#[test]
+fn a_sieved_cone_reports_the_osl_cone_beside_the_three_rays() {
+    let r = run(cone(80));
+    let t = r.doc.theory.as_ref().expect("theory");
+    assert_eq!(t.kind, "three_rays_cone");
+    let osl = t.osl.as_ref().expect("theory.osl");
+    assert!((osl.eta - 1.0 / 6.0).abs() < 1e-12 && osl.mu == 0.0 && osl.nu == 0.0);
+    assert!(!osl.dip && !osl.tensile);
+    assert!(
+        t.notes
+            .iter()
+            .any(|n| n.contains("sigma_phiphi = sigma_rr") && n.contains("OSL model's")),
+        "{:?}",
+        t.notes
+    );
+    let c = r.doc.comparison.as_ref().expect("comparison");
+    let o = c.osl.as_ref().expect("comparison.osl");
+    let want = 0.75 / osl.centre;
+    assert!(want > 1.04, "{want}");
+    assert!(
+        (o.centre_ratio - want).abs() < 5e-3,
+        "{} vs {want}",
+        o.centre_ratio
+    );
+    assert!(
+        o.base_l1_relative > 5e-3 && o.base_l1_relative < 0.05,
+        "{o:?}"
+    );
+    for s in o.samples.iter().filter(|s| s.r_over_h >= 0.7) {
+        assert!((s.lattice / s.theory - 1.0).abs() < 0.01, "{s:?}");
+    }
+    assert!(t.notes.iter().any(|n| n.contains("measured")));
+    let rad = &r.doc.base_radial;
+    assert_eq!(
+        rad.osl_sigma_zz.as_ref().map(Vec::len),
+        Some(rad.sigma_zz.len())
+    );
+}
+
 /// Deep in a slab under a uniform overload, the noisy q-model's loads v = w/⟨w⟩ follow the Gamma
 /// law of shape N (exact for fractions uniform on the simplex: Dirichlet splitting keeps the
 /// product of Gamma(N) laws invariant): KS distance below 0.02 (16384 grains; the 0.1 % critical
@@ -286,6 +331,16 @@ fn a_3d_run_writes_its_tables_and_pictures() {
         "{szz} {area} {floor}"
     );
     assert!(doc["comparison"]["base_l1_relative"].as_f64().unwrap() < 0.1);
+    assert_eq!(
+        doc["arrays"]["base_radial"]["columns"],
+        json!(["r", "count", "sigma_zz", "theory_sigma_zz", "osl_sigma_zz"])
+    );
+    let svg = std::fs::read_to_string(dir.join("base_radial.svg")).unwrap();
+    let names = svgplot::svg_series_names(&svg);
+    assert!(
+        names.iter().any(|n| n.contains("three rays")) && names.iter().any(|n| n.contains("OSL")),
+        "{names:?}"
+    );
     // a second run into the same directory needs --overwrite
     assert!(forcelattice::app::run3d::run3d(&sc, None, Some(dir), false, false).is_err());
 }
@@ -307,7 +362,11 @@ fn bundled_cone_scenarios_validate_and_run() {
             .arg(&path)
             .output()
             .unwrap();
-        assert!(v.status.success(), "{path:?}: {}", String::from_utf8_lossy(&v.stderr));
+        assert!(
+            v.status.success(),
+            "{path:?}: {}",
+            String::from_utf8_lossy(&v.stderr)
+        );
         let out = root.join(format!("out{n}"));
         let r = std::process::Command::new(common::bin())
             .args(["run", path.to_str().unwrap(), "--no-plots", "--out"])
@@ -315,7 +374,11 @@ fn bundled_cone_scenarios_validate_and_run() {
             .args(["--set", "lattice.layers=30"])
             .output()
             .unwrap();
-        assert!(r.status.success(), "{path:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "{path:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         let doc: Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap())
                 .unwrap();

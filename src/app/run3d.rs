@@ -101,6 +101,21 @@ pub fn summary(doc: &ResultDoc3d) -> String {
             t.kind, c.base_l1_relative, c.radial_max_relative, c.centre_lattice, c.centre_theory
         );
     }
+    if let Some(o) = doc.comparison.as_ref().and_then(|c| c.osl.as_ref()) {
+        s += &format!(
+            "OSL cone (theory.osl): base L1 deviation {:.2e}; centre lattice/OSL {:.4}, peak lattice/OSL {:.4}; centre/peak lattice {:.4}, OSL {:.4}\n",
+            o.base_l1_relative, o.centre_ratio, o.peak_ratio, o.lattice_centre_over_peak, o.theory_centre_over_peak
+        );
+    }
+    if let Some(p) = &doc.poured {
+        s += &format!(
+            "poured: bonds reach {:.4} outward, ({:.4}, ±{:.4}) inward per layer; {} bonds shared at the rim moved {:.1e} of the weight\n",
+            p.outward_reach, p.inward_reach, p.inward_sideways_reach, p.rim_bonds, p.rim_fz_fraction
+        );
+    }
+    for w in &doc.warnings {
+        s += &format!("WARNING: {w}\n");
+    }
     for r in &doc.point_rays {
         s += &format!(
             "load {} ray {} (azimuth {:.0}°): share {:.6} (predicted {:.6}) at radius {:.4} (predicted {:.4})\n",

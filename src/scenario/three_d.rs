@@ -105,7 +105,8 @@ pub enum Construction3d {
     /// The rule as given everywhere (rained, sieved).
     #[default]
     Sieved,
-    /// Poured from a point: refused by validation (not implemented, issue 18).
+    /// Poured from a point: the texture oriented by each grain's azimuth (the `fpa` and
+    /// `asymmetric` rules, triangular stacking; `three_d::poured`).
     Poured,
 }
 
@@ -132,7 +133,7 @@ pub enum Lattice3d {
         layers: usize,
         /// Radius gained per layer (χ = cot of the free surface's angle).
         surface_slope: f64,
-        /// Sieved (poured is refused).
+        /// Sieved or poured.
         construction: Construction3d,
         /// Triangular or square layers.
         stacking: Stacking,
@@ -183,6 +184,19 @@ mod raw {
     #[serde(deny_unknown_fields)]
     pub struct Symmetric {
         pub theta_deg: f64,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Fpa {
+        pub repose_deg: f64,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Asymmetric {
+        pub theta_left_deg: f64,
+        pub theta_right_deg: f64,
     }
 
     #[derive(Deserialize)]
@@ -243,11 +257,25 @@ pub enum Rule3d {
         /// The fractions (fixed or random, as in 2D).
         q: QParam,
     },
+    /// FPA at repose φ on a poured cone: the asymmetric rule with the outward bond at
+    /// θR = 45° − φ/2 and the inward bonds at θL = 45° + φ/2, oriented by each grain's azimuth.
+    Fpa {
+        /// Repose angle φ, degrees from the horizontal.
+        repose_deg: f64,
+    },
+    /// The asymmetric rule on a poured cone: outward bond at θR, inward bonds at θL (their
+    /// meridional projection), oriented by each grain's azimuth (`three_d::poured`).
+    Asymmetric {
+        /// θL, degrees from the vertical (the inward bonds).
+        theta_left_deg: f64,
+        /// θR, degrees from the vertical (the outward bond).
+        theta_right_deg: f64,
+    },
 }
 
 impl<'de> Deserialize<'de> for Rule3d {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const KINDS: &[&str] = &["symmetric", "q_model"];
+        const KINDS: &[&str] = &["symmetric", "q_model", "fpa", "asymmetric"];
         let (kind, rest) = split_kind(Value::deserialize(d)?, "rule", KINDS)?;
         Ok(match kind.as_str() {
             "symmetric" => {
@@ -264,6 +292,19 @@ impl<'de> Deserialize<'de> for Rule3d {
                     q: r.q,
                 }
             }
+            "fpa" => {
+                let r: raw::Fpa = variant(rest, "rule", &kind)?;
+                Rule3d::Fpa {
+                    repose_deg: r.repose_deg,
+                }
+            }
+            "asymmetric" => {
+                let r: raw::Asymmetric = variant(rest, "rule", &kind)?;
+                Rule3d::Asymmetric {
+                    theta_left_deg: r.theta_left_deg,
+                    theta_right_deg: r.theta_right_deg,
+                }
+            }
             other => {
                 return Err(serde::de::Error::custom(format!(
                     "rule.kind = \"{other}\": a 3D lattice runs one of {KINDS:?} (issue 18: the \
@@ -278,10 +319,29 @@ impl Rule3d {
     /// Whether the rule draws random numbers.
     pub fn is_noisy(&self) -> bool {
         match self {
-            Rule3d::Symmetric { .. } => false,
+            Rule3d::Symmetric { .. } | Rule3d::Fpa { .. } | Rule3d::Asymmetric { .. } => false,
             Rule3d::QModel { q, .. } => !q.is_fixed(),
         }
     }
+
+    /// The bond angles `(θL, θR)` in degrees of a poured cone's rule (FPA: `45° ± φ/2`); None
+    /// for the symmetric rule and the q-model.
+    pub fn poured_angles(&self) -> Option<(f64, f64)> {
+        match self {
+            Rule3d::Fpa { repose_deg } => Some(fpa_angles(*repose_deg)),
+            Rule3d::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => Some((*theta_left_deg, *theta_right_deg)),
+            Rule3d::Symmetric { .. } | Rule3d::QModel { .. } => None,
+        }
+    }
+}
+
+/// The bond angles `(θL, θR)` (degrees from the vertical) of FPA at repose `phi_deg`:
+/// `(45° + φ/2, 45° − φ/2)`, as the 2D preset.
+pub fn fpa_angles(phi_deg: f64) -> (f64, f64) {
+    (45.0 + 0.5 * phi_deg, 45.0 - 0.5 * phi_deg)
 }
 
 /// A concentrated force on the grain of layer `layer` nearest to `(x, y)`.
@@ -505,7 +565,57 @@ impl Scenario3d {
                     Stacking::Square => 1.0 / 2f64.sqrt(),
                 }
             }
+            Rule3d::Fpa { repose_deg } => {
+                let p = *repose_deg;
+                if !(p.is_finite() && p > 0.0 && p < 90.0) {
+                    return Err(invalid("rule.repose_deg", p, "must lie in (0, 90) degrees"));
+                }
+                (45.0 - 0.5 * p).to_radians().tan()
+            }
+            Rule3d::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            } => {
+                for (k, t) in [
+                    ("rule.theta_left_deg", *theta_left_deg),
+                    ("rule.theta_right_deg", *theta_right_deg),
+                ] {
+                    if !(t.is_finite() && t > 0.0 && t < 90.0) {
+                        return Err(invalid(k, t, "must lie in (0, 90) degrees"));
+                    }
+                }
+                theta_right_deg.to_radians().tan()
+            }
         };
+        let poured_rule = self.rule.poured_angles().is_some();
+        let poured_cone = matches!(
+            self.lattice,
+            Lattice3d::Cone {
+                construction: Construction3d::Poured,
+                ..
+            }
+        );
+        if poured_rule && !(poured_cone && stacking == Stacking::Triangular) {
+            return Err(invalid(
+                "rule.kind",
+                "\"fpa\" / \"asymmetric\"",
+                "the asymmetric rules orient each grain's texture by its azimuth about a cone's \
+                 axis: they run on {\"kind\": \"cone\", \"construction\": \"poured\", \
+                 \"stacking\": \"triangular\"} only (a sieved pile or a slab has one texture \
+                 orientation, which the symmetric rule or the q-model describes)",
+            ));
+        }
+        if poured_cone && !poured_rule {
+            return Err(invalid(
+                "lattice.construction",
+                "\"poured\"",
+                "a poured cone's texture is oriented by each grain's azimuth, with an outward bond \
+                 at theta_right and inward bonds at theta_left: give rule {\"kind\": \"fpa\", \
+                 \"repose_deg\": phi} or {\"kind\": \"asymmetric\", \"theta_left_deg\": ..., \
+                 \"theta_right_deg\": ...}; the symmetric rule and the q-model have no outward \
+                 bond (use \"sieved\")",
+            ));
+        }
         match &self.lattice {
             Lattice3d::Slab3d { width, .. } => {
                 if !(1..=1_000_000).contains(width) {
@@ -516,19 +626,7 @@ impl Scenario3d {
                     ));
                 }
             }
-            Lattice3d::Cone {
-                surface_slope,
-                construction,
-                ..
-            } => {
-                if *construction == Construction3d::Poured {
-                    return Err(invalid(
-                        "lattice.construction",
-                        "\"poured\"",
-                        "poured cones (a texture oriented by each grain's azimuth, issue 18 \
-                         item 2) are not implemented yet: use \"sieved\"",
-                    ));
-                }
+            Lattice3d::Cone { surface_slope, .. } => {
                 let chi = *surface_slope;
                 if !(chi.is_finite() && chi <= 1e6) {
                     return Err(invalid(
@@ -615,10 +713,15 @@ mod tests {
     }
 
     #[test]
-    fn poured_square_symmetric_and_ensembles_are_refused_with_the_issue() {
+    fn poured_mismatches_square_symmetric_and_ensembles_are_refused() {
         let poured = r#"{"lattice": {"kind": "cone", "layers": 4, "surface_slope": 2, "construction": "poured"}, "rule": {"kind": "symmetric", "theta_deg": 30}}"#;
         let e = parse(poured).unwrap_err().to_string();
-        assert!(e.contains("issue 18") && e.contains("poured"), "{e}");
+        assert!(e.contains("fpa") && e.contains("outward"), "{e}");
+        let sieved_fpa = r#"{"lattice": {"kind": "cone", "layers": 4, "surface_slope": 2}, "rule": {"kind": "fpa", "repose_deg": 30}}"#;
+        let e = parse(sieved_fpa).unwrap_err().to_string();
+        assert!(e.contains("poured"), "{e}");
+        let ok = r#"{"lattice": {"kind": "cone", "layers": 4, "surface_slope": 2, "construction": "poured"}, "rule": {"kind": "asymmetric", "theta_left_deg": 50, "theta_right_deg": 20}}"#;
+        assert_eq!(parse(ok).unwrap().rule.poured_angles(), Some((50.0, 20.0)));
         let square = r#"{"lattice": {"kind": "slab3d", "width": 4, "layers": 4, "stacking": "square"}, "rule": {"kind": "symmetric", "theta_deg": 30}}"#;
         let e = parse(square).unwrap_err().to_string();
         assert!(e.contains("underdetermined"), "{e}");

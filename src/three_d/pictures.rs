@@ -4,7 +4,7 @@
 use super::engine::Outcome3d;
 use super::report::ResultDoc3d;
 use std::path::{Path, PathBuf};
-use svgplot::{heatmap, line_plot, Axis, Heatmap, LinePlot, PlotError, Series};
+use svgplot::{heatmap, line_plot, Axis, Heatmap, LinePlot, PlotError, Rgb, Series};
 
 /// Cells per side of the base map.
 const MAP_CELLS: usize = 160;
@@ -92,13 +92,24 @@ pub fn write_pictures(
         Axis::new(yl),
     )
     .with_series(Series::points("lattice", &rx, &ry));
+    let oy: Option<Vec<f64>> = r
+        .osl_sigma_zz
+        .as_ref()
+        .map(|t| t.iter().map(|v| v / scale_s).collect());
     if let (Some(ty), Some(t)) = (&ty, &doc.theory) {
-        let label = if t.kind == "three_rays_cone" {
-            "theory: three rays, (ρg/3) Σ h_k"
-        } else {
-            "theory: ρgh"
+        let label = match t.kind {
+            "three_rays_cone" => "theory (exact lattice): three rays, (ρg/3) Σ h_k",
+            "osl_cone" => "theory: OSL cone, the rule's closure",
+            _ => "theory: ρgh",
         };
         plot = plot.with_series(Series::line(label, &rx, ty).dashed());
+    }
+    if let Some(oy) = &oy {
+        plot = plot.with_series(
+            Series::line("OSL cone, averaged closure η = tan²θ/2", &rx, oy)
+                .with_color(Rgb(0, 140, 60))
+                .with_width(2),
+        );
     }
     let radial_path = dir.join("base_radial.svg");
     line_plot(&radial_path, &plot)?;

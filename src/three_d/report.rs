@@ -1,6 +1,7 @@
 //! result.json of a 3D run and its tables (`base.npy`, `base_radial.npy`).
 
 use super::engine::Outcome3d;
+use super::osl::{OslComparison, OslTheoryDoc};
 use crate::export::npy::{self, Columns};
 use crate::io::WriteError;
 use crate::report::TableRef;
@@ -43,9 +44,12 @@ pub struct Radial {
     pub count: Vec<u64>,
     /// Mean σzz per ring.
     pub sigma_zz: Vec<f64>,
-    /// The theory averaged over the same grains.
+    /// The theory averaged over the same grains (a poured cone's: the OSL profile).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theory_sigma_zz: Option<Vec<f64>>,
+    /// A sieved cone's OSL profile (`theory.osl`), averaged over the same grains.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub osl_sigma_zz: Option<Vec<f64>>,
     /// Ring width.
     pub ring_width: f64,
 }
@@ -61,6 +65,33 @@ pub struct Theory3d {
     pub rho_g: f64,
     /// Height of the pile (layers × layer spacing).
     pub height: f64,
+    /// What the theory is, which closures it takes, and what was measured against it.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+    /// The OSL cone by characteristics with the rule's closure (cones under their weight).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub osl: Option<OslTheoryDoc>,
+}
+
+/// How a poured cone's grains realise the asymmetric rule (`three_d::poured`).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PouredDoc {
+    /// `tan θR`: the outward bond's horizontal reach per layer.
+    pub outward_reach: f64,
+    /// `tan θL`: the inward bonds' meridional reach per layer.
+    pub inward_reach: f64,
+    /// `s`: the inward bonds' sideways reach per layer.
+    pub inward_sideways_reach: f64,
+    /// ν of the rule's hoop closure `σφφ = η σzz + ν σrz`.
+    pub hoop_nu: f64,
+    /// In-plane spacing of the layers.
+    pub grain_spacing: f64,
+    /// Bonds whose landing triangle had a vertex off the next layer's sites.
+    pub rim_bonds: u64,
+    /// The vertical force those bonds moved onto the sites, over the weight applied.
+    pub rim_fz_fraction: f64,
+    /// The rule in words.
+    pub bonds: &'static str,
 }
 
 /// The lattice's base against the theory.
@@ -74,6 +105,9 @@ pub struct Comparison3d {
     pub centre_lattice: f64,
     /// The theory's central ring.
     pub centre_theory: f64,
+    /// The rings against the OSL cone profile (`theory.osl`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub osl: Option<OslComparison>,
 }
 
 /// One ray of a point load's response on the base (symmetric rule).
@@ -150,6 +184,12 @@ pub struct ResultDoc3d {
     pub theory: Option<Theory3d>,
     /// The base against it.
     pub comparison: Option<Comparison3d>,
+    /// A poured cone's rule and its sharing at the rim.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poured: Option<PouredDoc>,
+    /// What the run could not do, in words.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Point loads' rays (symmetric rule, weightless grains).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub point_rays: Vec<PointRay3d>,
@@ -189,6 +229,10 @@ pub fn write_tables(
     if let Some(t) = &r.theory_sigma_zz {
         radial_cols.push(Cow::Borrowed(&t[..]));
         radial_names.push("theory_sigma_zz");
+    }
+    if let Some(t) = &r.osl_sigma_zz {
+        radial_cols.push(Cow::Borrowed(&t[..]));
+        radial_names.push("osl_sigma_zz");
     }
     let radial = Columns(radial_cols);
     let mut files = Vec::new();

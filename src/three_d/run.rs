@@ -5,12 +5,14 @@
 use super::domain::{Domain3d, Rows};
 use super::engine::{propagate, Load3, Loading, Outcome3d};
 use super::kernels::{QFixed, QNoisy, Symmetric3};
+use super::osl::{compare as compare_osl, ConeClosure, OslCone};
+use super::poured::{propagate_poured, PouredRule, PouredStats, POURED_SPACING};
 use super::rays::cone_base;
 use super::report::{
-    Comparison3d, ForceStats, LatticeDoc, PointRay3d, Radial, ResultDoc3d, Theory3d,
+    Comparison3d, ForceStats, LatticeDoc, PointRay3d, PouredDoc, Radial, ResultDoc3d, Theory3d,
 };
 use crate::rng::block_stream;
-use crate::scenario::three_d::{Lattice3d, Rule3d, Stacking, Valid3d};
+use crate::scenario::three_d::{fpa_angles, Lattice3d, Rule3d, Stacking, Valid3d};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -59,6 +61,8 @@ pub struct Run3d {
     pub doc: ResultDoc3d,
     /// The forces.
     pub outcome: Outcome3d,
+    /// What the sharing of a poured cone's bonds did at the rim (None for other lattices).
+    pub poured: Option<PouredStats>,
 }
 
 /// The bond reach per layer of the scenario's rule (`tan θ`; the q-model's unit spacing).
@@ -69,6 +73,8 @@ pub fn reach(sc: &Valid3d) -> f64 {
             Stacking::Triangular => 1.0 / 3f64.sqrt(),
             Stacking::Square => 1.0 / 2f64.sqrt(),
         },
+        // a poured cone's layers: unit spacing; its bonds land between the sites
+        Rule3d::Fpa { .. } | Rule3d::Asymmetric { .. } => POURED_SPACING / 3f64.sqrt(),
     }
 }
 
@@ -89,6 +95,12 @@ pub fn compute(sc: &Valid3d) -> Result<Run3d, Run3dError> {
     let loading = resolve_loads(sc, &domain)?;
     let g = domain.geometry;
     let t0 = Instant::now();
+    let mut poured = None;
+    let mut run_poured = |rule: PouredRule| {
+        let (o, stats) = propagate_poured(&domain, &rule, &loading);
+        poured = Some((rule, stats));
+        o
+    };
     let outcome = match &sc.rule {
         Rule3d::Symmetric { .. } => {
             let u = [0, 1, 2].map(|k| g.bond_direction(k));
@@ -107,10 +119,25 @@ pub fn compute(sc: &Valid3d) -> Result<Run3d, Run3dError> {
                 propagate(&domain, &mut k, &loading)
             }
         }
+        Rule3d::Fpa { repose_deg } => {
+            let (l, r) = fpa_angles(*repose_deg);
+            run_poured(PouredRule::new(l.to_radians(), r.to_radians()))
+        }
+        Rule3d::Asymmetric {
+            theta_left_deg,
+            theta_right_deg,
+        } => run_poured(PouredRule::new(
+            theta_left_deg.to_radians(),
+            theta_right_deg.to_radians(),
+        )),
     };
     let seconds = t0.elapsed().as_secs_f64();
-    let doc = build_doc(sc, &domain, &loading, &outcome, seconds);
-    Ok(Run3d { doc, outcome })
+    let doc = build_doc(sc, &domain, &loading, &outcome, poured, seconds);
+    Ok(Run3d {
+        doc,
+        outcome,
+        poured: poured.map(|p| p.1),
+    })
 }
 
 fn resolve_loads(sc: &Valid3d, domain: &Domain3d) -> Result<Loading, Run3dError> {
@@ -221,6 +248,7 @@ fn build_doc(
     domain: &Domain3d,
     loading: &Loading,
     out: &Outcome3d,
+    poured: Option<(PouredRule, PouredStats)>,
     seconds: f64,
 ) -> ResultDoc3d {
     let g = domain.geometry;
@@ -234,52 +262,133 @@ fn build_doc(
     let dirs = [0, 1, 2].map(|k| g.bond_direction(k));
     // the theory on the base grains, where there is one
     let only_weight = loading.loads.is_empty() && sc.load.overload == 0.0 && rho_g > 0.0;
+    let mut warnings = Vec::new();
+    // the OSL cone with the rule's own closure (cones under their weight alone)
+    let closure = match (&sc.lattice, &sc.rule) {
+        (Lattice3d::Cone { .. }, Rule3d::Symmetric { theta_deg }) => {
+            Some(ConeClosure::triangular_symmetric(theta_deg.to_radians()))
+        }
+        (Lattice3d::Cone { .. }, Rule3d::Fpa { repose_deg }) => {
+            let (l, r) = fpa_angles(*repose_deg);
+            Some(ConeClosure::poured(
+                l.to_radians(),
+                r.to_radians(),
+                Some(*repose_deg),
+            ))
+        }
+        (
+            Lattice3d::Cone { .. },
+            Rule3d::Asymmetric {
+                theta_left_deg,
+                theta_right_deg,
+            },
+        ) => Some(ConeClosure::poured(
+            theta_left_deg.to_radians(),
+            theta_right_deg.to_radians(),
+            None,
+        )),
+        _ => None,
+    };
+    let chi = match sc.lattice {
+        Lattice3d::Cone { surface_slope, .. } => surface_slope,
+        Lattice3d::Slab3d { .. } => f64::NAN,
+    };
+    let osl: Option<(OslCone, Vec<f64>)> = match closure.filter(|_| only_weight) {
+        Some(c) => match OslCone::solve(&c, chi) {
+            Ok(o) => {
+                let col = base
+                    .x
+                    .iter()
+                    .zip(&base.y)
+                    .map(|(x, y)| rho_g * h * o.at(x.hypot(*y) / h))
+                    .collect();
+                Some((o, col))
+            }
+            Err(e) => {
+                warnings.push(format!("no OSL cone theory: {e}"));
+                None
+            }
+        },
+        None => None,
+    };
     let theory: Option<(Theory3d, Vec<f64>)> = match (&sc.lattice, symmetric, only_weight) {
-        (Lattice3d::Cone { surface_slope, .. }, true, true) => {
-            let chi = *surface_slope;
+        (Lattice3d::Cone { .. }, true, true) => {
             let th = base
                 .x
                 .iter()
                 .zip(&base.y)
                 .map(|(x, y)| cone_base([*x, *y], &dirs, g.reach, chi, h, rho_g))
                 .collect();
+            let mut notes = vec!["exact: the three-ray count is the lattice's own continuum limit (comparison)".to_string()];
+            if let Some((o, _)) = &osl {
+                notes.push(format!(
+                    "also: the OSL cone by characteristics (theory.osl, base_radial.osl_sigma_zz, comparison.osl) with {}; that hoop closure is the OSL model's, an assumption of the continuum, not a property of the three-ray lattice",
+                    o.doc.closure
+                ));
+            }
             Some((
                 Theory3d {
                     kind: "three_rays_cone",
                     formula: "sigma_zz(x, y) = (rho g / 3) * sum_k h_k(x, y), h_k the vertical length of ray k's segment inside the cone (docs/cones.md)",
                     rho_g,
                     height: h,
+                    notes,
+                    osl: osl.as_ref().map(|o| o.0.doc.clone()),
                 },
                 th,
             ))
         }
+        (Lattice3d::Cone { .. }, false, true) if poured.is_some() => osl.as_ref().map(|(o, col)| {
+            (
+                Theory3d {
+                    kind: "osl_cone",
+                    formula: "sigma = rho g h S(r/h): the OSL cone by characteristics with the poured rule's own closure (docs/cone-theory.md; theory.osl)",
+                    rho_g,
+                    height: h,
+                    notes: vec![format!(
+                        "closure: {}; the OSL continuum is the lattice's own limit, sharing aside (the bonds that land between grains are shared by barycentric weights, a numerical spreading that falls with the height: docs/cones.md)",
+                        o.doc.closure
+                    )],
+                    osl: Some(o.doc.clone()),
+                },
+                col.clone(),
+            )
+        }),
         (Lattice3d::Slab3d { .. }, _, true) if domain.periodic().is_some() => Some((
             Theory3d {
                 kind: "uniform_slab",
                 formula: "sigma_zz = rho g H (every grain's weight reaches the floor; exact for any rule on a periodic slab)",
                 rho_g,
                 height: h,
+                notes: Vec::new(),
+                osl: None,
             },
             vec![rho_g * h; szz.len()],
         )),
         _ => None,
     };
     let dr = sc.output.ring_width.unwrap_or(g.spacing);
-    let th_col: Vec<f64> = theory.as_ref().map(|t| t.1.clone()).unwrap_or_default();
-    let cols: Vec<&[f64]> = if theory.is_some() {
-        vec![&szz, &th_col]
-    } else {
-        vec![&szz]
-    };
+    let th_col: &[f64] = theory.as_ref().map_or(&[], |t| &t.1[..]);
+    // the OSL column of the rings, when it is not the theory itself (the sieved cone)
+    let osl_col: Option<&[f64]> = osl.as_ref().filter(|_| symmetric).map(|o| &o.1[..]);
+    let mut cols: Vec<&[f64]> = vec![&szz];
+    if theory.is_some() {
+        cols.push(th_col);
+    }
+    if let Some(c) = osl_col {
+        cols.push(c);
+    }
     let (r, count, mut means) = rings(&base.x, &base.y, &cols, dr);
+    let osl_rings = osl_col.and_then(|_| means.pop());
     let radial = Radial {
         r,
         count,
         sigma_zz: means.remove(0),
         theory_sigma_zz: means.pop(),
+        osl_sigma_zz: osl_rings,
         ring_width: dr,
     };
-    let comparison = theory.as_ref().map(|(_, th)| {
+    let mut comparison = theory.as_ref().map(|(_, th)| {
         let num: f64 = szz.iter().zip(th).map(|(a, b)| (a - b).abs()).sum();
         let den: f64 = th.iter().sum();
         let th_r = radial.theory_sigma_zz.as_deref().unwrap_or(&[]);
@@ -297,7 +406,42 @@ fn build_doc(
             radial_max_relative: max_ring,
             centre_lattice: radial.sigma_zz.first().copied().unwrap_or(f64::NAN),
             centre_theory: centre,
+            osl: None,
         }
+    });
+    let mut theory = theory.map(|t| t.0);
+    if let (Some((_, col)), Some(c)) = (&osl, comparison.as_mut()) {
+        let rings_osl = radial
+            .osl_sigma_zz
+            .as_deref()
+            .or(radial.theory_sigma_zz.as_deref())
+            .unwrap_or(&[]);
+        let cmp = compare_osl(
+            &szz,
+            col,
+            &radial.r,
+            &radial.sigma_zz,
+            rings_osl,
+            h,
+            rho_g * h,
+        );
+        if let (Some(t), true) = (theory.as_mut(), symmetric) {
+            t.notes.push(format!(
+                "measured: the lattice (which is the exact three-ray count) and the OSL cone differ by L1 {:.3} relative over the base, centre ratio lattice/OSL {:.3}, peak ratio {:.3}: the averaged closure is not this lattice's continuum",
+                cmp.base_l1_relative, cmp.centre_ratio, cmp.peak_ratio
+            ));
+        }
+        c.osl = Some(cmp);
+    }
+    let poured_doc = poured.map(|(rule, stats)| PouredDoc {
+        outward_reach: rule.tr,
+        inward_reach: rule.tl,
+        inward_sideways_reach: rule.s,
+        hoop_nu: rule.hoop_nu(),
+        grain_spacing: g.spacing,
+        rim_bonds: stats.rim_bonds,
+        rim_fz_fraction: stats.rim_fz / out.applied[2].abs().max(1e-300),
+        bonds: "per grain, in the frame (e_r outward, e_phi): (tan theta_r, 0) outward, (-tan theta_l, +-s) inward, s = sqrt(tan theta_l (tan theta_l + tan theta_r)); a grain on the axis takes the mean of the three frames e_r = u_k; each bond's force is shared among the three sites of the next layer's triangle around its landing point, by barycentric weights (renormalised over the sites at the rim: rim_fz_fraction)",
     });
     let point_rays = if symmetric && rho_g == 0.0 && sc.load.overload == 0.0 {
         point_rays(domain, loading, out)
@@ -316,7 +460,7 @@ fn build_doc(
                 law: "P(v) = N^N v^(N-1) exp(-N v) / (N-1)!, v = force / mean force",
             })
         }
-        Rule3d::Symmetric { .. } => None,
+        Rule3d::Symmetric { .. } | Rule3d::Fpa { .. } | Rule3d::Asymmetric { .. } => None,
     };
     let total_in = out.applied;
     let floor: [f64; 3] = [
@@ -364,8 +508,10 @@ fn build_doc(
         grains_visited: out.visited,
         grains_per_second: out.visited as f64 / cpu,
         base_radial: radial,
-        theory: theory.map(|t| t.0),
+        theory,
         comparison,
+        poured: poured_doc,
+        warnings,
         point_rays,
         force_statistics,
         arrays: Default::default(),
