@@ -7,7 +7,8 @@
 #   FORCELATTICE_BIN=path/to/forcelattice docs/gallery.sh /tmp/pictures
 #
 # FORCELATTICE_BIN defaults to target/release/forcelattice and FORCELATTICE_SILO_FILLS to
-# target/release/examples/silo_fills (FORCELATTICE_CONE_PROFILES to cone_profiles beside it) (build both with `cargo build --release --examples`). tests/gallery.rs runs this script and checks that it writes every
+# target/release/examples/silo_fills (FORCELATTICE_CONE_PROFILES to cone_profiles and FORCELATTICE_CONE_LATTICE to
+# cone_lattice_profiles beside it) (build both with `cargo build --release --examples`). tests/gallery.rs runs this script and checks that it writes every
 # picture the README and docs/*.md show.
 set -euo pipefail
 
@@ -108,5 +109,16 @@ if ! "$cone" "$out/cone_base_profiles.svg" >"$work/log-$n.txt" 2>&1; then
     exit 1
 fi
 echo "  -> cone_base_profiles.svg"
+
+# a sieved and a poured cone of 100 layers on the lattice against theory (docs/cones.md)
+lattice_cones=$(abs "${FORCELATTICE_CONE_LATTICE:-$(dirname "$silo")/cone_lattice_profiles}")
+n=$((n + 1))
+echo "cargo run --release --example cone_lattice_profiles $out/cone_lattice_profiles.svg"
+if ! "$lattice_cones" "$out/cone_lattice_profiles.svg" >"$work/log-$n.txt" 2>&1; then
+    cat "$work/log-$n.txt" >&2
+    echo "gallery.sh: the cone_lattice_profiles example failed (at $lattice_cones: \`cargo build --release --examples\` or set FORCELATTICE_CONE_LATTICE)" >&2
+    exit 1
+fi
+echo "  -> cone_lattice_profiles.svg"
 
 echo "gallery: $n runs, pictures in $out"
