@@ -270,3 +270,49 @@ fn the_poured_cone_is_self_similar_and_converges_to_the_osl_cone_but_on_its_axis
         assert!(osl(r).centre_ratio < 0.1);
     }
 }
+
+/// The axis's core sends part of what it reflects down three radial streaks, along the
+/// meridians of the three sites nearest the axis (azimuths −90°, 30°, 150°, the stacking's bond
+/// azimuths): an outward bond keeps its meridian exactly, so a core site's output stays on its
+/// meridian, widened only by the sharing. The streaks are a lattice-scale feature: about 20 %
+/// above their surroundings, a few spacings wide at every height, so their share of the force
+/// falls as 1/L (measured 1.76 %, 1.28 %, 0.72 % of the annulus 0.2 h < r < 0.6 h at 40, 80,
+/// 160 layers; contrast 1.18 and 1.20 at 80 and 160).
+#[test]
+fn the_axis_streaks_hold_a_share_that_falls_with_the_height() {
+    let share = |layers: usize| {
+        let r = run(poured(layers));
+        let b = &r.outcome.base;
+        let l = layers as f64;
+        let us: Vec<[f64; 2]> = [-90f64, 30.0, 150.0]
+            .iter()
+            .map(|a| [a.to_radians().cos(), a.to_radians().sin()])
+            .collect();
+        let (mut near, mut far, mut annulus) = (Vec::new(), Vec::new(), 0.0);
+        for k in 0..b.x.len() {
+            let (x, y) = (b.x[k], b.y[k]);
+            let rad = x.hypot(y);
+            if !(rad > 0.2 * l && rad < 0.6 * l) {
+                continue;
+            }
+            annulus += b.fz[k];
+            let dist = us
+                .iter()
+                .filter(|u| x * u[0] + y * u[1] > 0.0)
+                .map(|u| (y * u[0] - x * u[1]).abs())
+                .fold(f64::INFINITY, f64::min);
+            if dist < 2.5 {
+                near.push(b.fz[k]);
+            } else if dist > 6.0 && dist < 20.0 {
+                far.push(b.fz[k]);
+            }
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (mn, mf) = (mean(&near), mean(&far));
+        (mn / mf, (mn - mf) * near.len() as f64 / annulus)
+    };
+    let (c80, s80) = share(80);
+    let (c160, s160) = share(160);
+    assert!(c80 > 1.1 && c160 > 1.1, "contrast {c80} {c160}");
+    assert!(s160 < 0.7 * s80 && s160 < 0.01, "shares {s80} {s160}");
+}

@@ -425,6 +425,12 @@ fn build_doc(
             h,
             rho_g * h,
         );
+        if let (Some(t), Some((rule, _))) = (theory.as_mut(), poured.as_ref()) {
+            t.notes.push(format!(
+                "measured: L1 {:.3} relative over the base, peak ratio lattice/OSL {:.3}; the central ring is {:.3} of the OSL centre: the lattice's axis is starved (no bond lands within s = {:.3} spacings of it), a core that narrows in r/h as 1/sqrt(height) while the profile at fixed r/h > 0 converges (docs/cones.md, Poured cones)",
+                cmp.base_l1_relative, cmp.peak_ratio, cmp.centre_ratio, rule.s
+            ));
+        }
         if let (Some(t), true) = (theory.as_mut(), symmetric) {
             t.notes.push(format!(
                 "measured: the lattice (which is the exact three-ray count) and the OSL cone differ by L1 {:.3} relative over the base, centre ratio lattice/OSL {:.3}, peak ratio {:.3}: the averaged closure is not this lattice's continuum",
