@@ -63,7 +63,25 @@ impl Given {
         overrides: &[String],
         f: impl FnOnce(ScenarioSource<'_>) -> Result<R, AppError>,
     ) -> Result<R, AppError> {
-        match (self, self.value(overrides)?) {
+        let value = self.value(overrides)?;
+        let doc = match (self, &value) {
+            (Given::File(p), _) => forcelattice::scenario::three_d::read_document(p, overrides)?,
+            (_, Some(v)) => v.clone(),
+            (Given::Text(_), None) => return Err(AppError::NoScenario),
+        };
+        if forcelattice::scenario::three_d::is_three_d(&doc) {
+            let kind = doc["lattice"]["kind"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string();
+            return Err(ScenarioError::Invalid {
+                key: "lattice.kind".into(),
+                value: format!("\"{kind}\""),
+                allowed: "3D lattices (slab3d, cone) run from the command line in this version (`forcelattice run FILE`, result.json and base.npy for NumPy); the Python module runs the 2D lattices (slab, wedge)".into(),
+            }
+            .into());
+        }
+        match (self, value) {
             (Given::File(p), _) => f(ScenarioSource::file(p, overrides)),
             (_, Some(value)) => f(ScenarioSource::Recorded {
                 value: &value,

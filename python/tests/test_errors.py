@@ -28,6 +28,18 @@ def test_an_unknown_key_and_a_bad_override_name_the_key():
         fl.run(WEDGE, set={"lattice.layers": float("nan")})
 
 
+def test_a_3d_scenario_says_it_runs_from_the_command_line():
+    cone = SCENARIOS / "cones" / "sieved_cone.json"
+    for call in (fl.run, fl.validate, fl.theory):
+        with pytest.raises(fl.ScenarioError, match="command line") as e:
+            call(cone)
+        assert "lattice.kind" in str(e.value) and "cone" in str(e.value)
+    import json
+
+    with pytest.raises(fl.ScenarioError, match="command line"):
+        fl.run(json.loads(cone.read_text()))
+
+
 def test_shards_of_a_deterministic_rule_and_empty_shards_are_refused():
     with pytest.raises(fl.ScenarioError, match="deterministic"):
         fl.run(WEDGE, set={"lattice.layers": 200}, shard=(0, 2))
