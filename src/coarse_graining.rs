@@ -654,6 +654,12 @@ impl FieldAccumulator {
         for p in 0..np {
             let part = &d.parts[p];
             let row = st.rows[p];
+            // a core's or a mantle's share of the layer (the two regions cover it once)
+            if let Some((a, b)) = part.band_cover(n).filter(|(a, b)| a < b) {
+                let (ca, cb) = Self::real_interval(part, a, b);
+                self.ensure(self.bin(ca), self.bin(cb));
+                self.cover(ca, cb);
+            }
             if row.is_empty() {
                 continue;
             }
@@ -730,7 +736,9 @@ impl FieldAccumulator {
                 self.ensure(jlo, jhi);
             }
             let (ca, cb) = Self::real_interval(part, cell_lo, cell_hi);
-            self.cover(ca, cb);
+            if part.band.is_none() {
+                self.cover(ca, cb);
+            }
             if image {
                 self.cover(-cb, -ca);
             }

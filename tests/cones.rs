@@ -307,7 +307,11 @@ fn bundled_cone_scenarios_validate_and_run() {
             .arg(&path)
             .output()
             .unwrap();
-        assert!(v.status.success(), "{path:?}: {}", String::from_utf8_lossy(&v.stderr));
+        assert!(
+            v.status.success(),
+            "{path:?}: {}",
+            String::from_utf8_lossy(&v.stderr)
+        );
         let out = root.join(format!("out{n}"));
         let r = std::process::Command::new(common::bin())
             .args(["run", path.to_str().unwrap(), "--no-plots", "--out"])
@@ -315,7 +319,11 @@ fn bundled_cone_scenarios_validate_and_run() {
             .args(["--set", "lattice.layers=30"])
             .output()
             .unwrap();
-        assert!(r.status.success(), "{path:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "{path:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         let doc: Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap())
                 .unwrap();

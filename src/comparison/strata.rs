@@ -51,6 +51,10 @@ pub struct StrataComparison {
     pub strata: Vec<StratumComparison>,
     /// Each interface, top to bottom.
     pub interfaces: Vec<InterfaceComparison>,
+    /// The edge of each stratum's core (the plastic cone): the forces that crossed it and
+    /// what each layer's transfer conserved. Absent without cores.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cores: Vec<crate::lattice::strata::CoreEdge>,
 }
 
 /// The comparison of a stratified run (None for one rule).
@@ -72,7 +76,8 @@ pub fn compare(sc: &Valid, out: &Outcome) -> Option<StrataComparison> {
         .collect::<Vec<_>>();
     let spacing = |k: usize| {
         strata
-            .get(k)
+            .iter()
+            .find(|s| s.theory.index == k)
             .map(|s| s.theory.column_spacing)
             .unwrap_or(0.0)
     };
@@ -102,7 +107,11 @@ pub fn compare(sc: &Valid, out: &Outcome) -> Option<StrataComparison> {
             }
         })
         .collect();
-    Some(StrataComparison { strata, interfaces })
+    Some(StrataComparison {
+        strata,
+        interfaces,
+        cores: run.cores.clone(),
+    })
 }
 
 /// The closure fitted on the bins of `field` wholly inside stratum `t`: (η, μ, relative RMS
@@ -132,6 +141,15 @@ fn fit_band(
         }
         if walls.is_some_and(|w| x0 <= -w + tol || x1 >= w - tol) {
             continue;
+        }
+        // a stratum with a core: bins wholly inside the core, or wholly in the mantle
+        if let Some([w0, slope]) = t.half_width {
+            let inside = x0.abs().max(x1.abs()) <= w0 + slope * z0 - tol;
+            let outside =
+                (x0 >= 0.0 || x1 <= 0.0) && x0.abs().min(x1.abs()) >= w0 + slope * z1 + tol;
+            if (t.region == "core" && !inside) || (t.region == "mantle" && !outside) {
+                continue;
+            }
         }
         let (zz, xz, xx) = (
             bin[StressField::SIGMA_ZZ],
@@ -185,8 +203,13 @@ pub fn summary(st: &StrataComparison) -> String {
     for k in &st.strata {
         let t = &k.theory;
         s += &format!(
-            "stratum {} (layers {}..{}, {} {}): eta = {} (predicted {}), mu = {} (predicted {}), {} bins\n",
+            "stratum {}{} (layers {}..{}, {} {}): eta = {} (predicted {}), mu = {} (predicted {}), {} bins\n",
             t.index,
+            match t.region {
+                "core" => " core",
+                "mantle" => " mantle",
+                _ => "",
+            },
             t.layers[0],
             t.layers[1],
             t.construction,
@@ -217,6 +240,19 @@ pub fn summary(st: &StrataComparison) -> String {
             } else {
                 String::new()
             }
+        );
+    }
+    for c in &st.cores {
+        s += &format!(
+            "core of stratum {} (layers {}..{}): {} bond forces crossed its edge on {} layers (fz {:.6e} in all), each layer's transfer conserving force to {:.1e} and moment to {:.1e}\n",
+            c.stratum,
+            c.layers[0],
+            c.layers[1],
+            c.crossings,
+            c.layers_crossed,
+            c.crossed_fz,
+            c.max_force_relative_error,
+            c.max_moment_relative_error,
         );
     }
     s

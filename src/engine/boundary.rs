@@ -20,6 +20,9 @@ pub(super) struct Sink<'a> {
     pub(super) walls: &'a mut [[ForceSum; 2]],
     /// Forces the centre-grain junction holds for lines not started yet.
     pub(super) held: &'a mut Held,
+    /// Deposits across a core's edge (a banded part, [`crate::lattice::Band`]): real x and real
+    /// force, handed to the other region's lattice after the layer (`engine/region.rs`).
+    pub(super) spill: &'a mut Vec<(f64, Force)>,
 }
 
 impl Sink<'_> {
@@ -34,6 +37,11 @@ impl Sink<'_> {
         }
         if t >= row.lo && t < row.hi {
             self.next[p].add((t - row.lo) as usize, v);
+            return Ok(());
+        }
+        if part.band.is_some() && part.across_band(self.layer, t) {
+            self.spill
+                .push((part.x_real(self.layer, t), part.to_real(v)));
             return Ok(());
         }
         if t >= row.hi {
@@ -135,7 +143,7 @@ impl Sink<'_> {
             // Near the apex of a coarse poured lattice the far grain (or, for a bond reaching
             // more than a spacing past the partner's outermost grain, both) may lie beyond the
             // free surface: then the partner's outermost grain takes the whole force.
-            if j + 1 >= qrow.hi && qpart.high == HighEnd::FreeSurface {
+            if j + 1 >= qrow.hi && qpart.high == HighEnd::FreeSurface && !qpart.cut_high(n) {
                 if qrow.is_empty() {
                     return Err(PropagationError::LeftPile {
                         layer: n - 1,
@@ -268,6 +276,7 @@ mod tests {
                     .unwrap();
                 let mut walls = vec![[ForceSum::default(); 2]; 2];
                 let mut held = Held::new(2);
+                let mut spill = Vec::new();
                 let v = [-0.8, 1.3];
                 let mut sink = Sink {
                     d: &d,
@@ -276,6 +285,7 @@ mod tests {
                     next: &mut next,
                     walls: &mut walls,
                     held: &mut held,
+                    spill: &mut spill,
                 };
                 sink.deposit(0, t, v)
                     .expect("a crossing force stays in the pile");

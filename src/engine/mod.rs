@@ -30,6 +30,7 @@
 //! | `outcome.rs` | what a run produces: [`Outcome`], [`Profile`], [`Diagnostics`], sums |
 //! | `observer.rs` | `LayerObserver`, the interface the stress-field accumulator implements |
 //! | `stage.rs` | strata: one run per stratum, seeded with the forces and sums the stratum above left |
+//! | `region.rs` | a stratum with a core (the plastic cone): two engines side by side per layer, the forces crossing the core's edge moved by the linear split |
 //!
 //! The SIMD level of the bulk loop is an [`Isa`] token ([`crate::arch`]).
 
@@ -48,6 +49,7 @@ mod error;
 mod loads;
 mod observer;
 mod outcome;
+mod region;
 mod row_run;
 mod rows;
 mod stage;

@@ -62,6 +62,7 @@ impl<K: Kernel, O: LayerObserver> Engine<'_, K, O> {
             next: &mut self.next,
             walls: &mut self.walls,
             held: &mut self.held,
+            spill: &mut self.spill,
         };
         let mut mismatch: f64 = 0.0;
         let mut scale: f64 = 0.0;

@@ -16,30 +16,30 @@ use super::step::{rows_of, Engine};
 use crate::arch::Isa;
 use crate::coarse_graining::FieldAccumulator;
 use crate::lattice::strata::{gather, grains, period, scatter, transfer, Interface, StrataRun};
-use crate::lattice::{Domain, Extent};
+use crate::lattice::{Band, Domain, Extent};
 use crate::rules::{Force, Kernel, KernelVisitor};
 use crate::scenario::{strata, Construction, LatticeSpec, ScenarioError, Valid};
 
 /// What one stratum hands to the next.
-struct Carry {
+pub(super) struct Carry {
     /// The layer whose incident forces `forces` are (the stratum's top layer).
-    layer: usize,
+    pub(super) layer: usize,
     /// Real x and real force (engine units) of each grain of that layer, upper lattice.
-    forces: Vec<(f64, Force)>,
+    pub(super) forces: Vec<(f64, Force)>,
     /// Every load applied so far.
-    total: ForceSum,
+    pub(super) total: ForceSum,
     /// The forces taken by the left and the right wall so far (real space).
-    walls: [ForceSum; 2],
+    pub(super) walls: [ForceSum; 2],
     /// What the checks found so far.
-    diag: Option<Diagnostics>,
+    pub(super) diag: Option<Diagnostics>,
     /// Grain updates so far.
-    updates: u64,
+    pub(super) updates: u64,
     /// The stress-field observer.
-    field: Option<FieldAccumulator>,
+    pub(super) field: Option<FieldAccumulator>,
     /// Whether only grains holding force are visited (the scenario's, for every stratum).
-    light_cone: bool,
+    pub(super) light_cone: bool,
     /// The engine's force unit (the scenario's, for every stratum).
-    unit: f64,
+    pub(super) unit: f64,
 }
 
 /// One stratum's run.
@@ -176,7 +176,7 @@ fn run_stage<K: Kernel>(
 }
 
 /// Whether a stage's kernels are built for a sieved wedge (as [`super::dispatch`] decides).
-fn sieved_wedge(sc: &Valid) -> bool {
+pub(super) fn sieved_wedge(sc: &Valid) -> bool {
     matches!(
         sc.lattice,
         LatticeSpec::Wedge {
@@ -216,9 +216,48 @@ pub(super) fn propagate_strata(sc: &Valid, isa: Isa) -> Result<Outcome, Propagat
     let mut grains_total = 0.0;
     let mut interfaces = Vec::new();
     let mut last = None;
+    let cores = strata::core_stages(sc)?;
+    let mut core_edges = Vec::new();
     for (k, (stage, &(t, b))) in stages.iter().zip(&ranges).enumerate() {
         let mut d = Domain::new(stage);
         d.layers = b;
+        if let (Some(core_sc), Some(spec)) = (&cores[k], &sc.strata[k].core) {
+            // the plastic cone: the core and the mantle side by side in every layer
+            let chi = match sc.lattice {
+                LatticeSpec::Wedge { surface_slope, .. } => surface_slope,
+                LatticeSpec::Slab { .. } => 0.0,
+            };
+            let band = |core| Band {
+                w0: spec.half_width,
+                slope: spec.fraction * chi,
+                core,
+            };
+            let mut dc = Domain::new(core_sc);
+            dc.layers = b;
+            for p in &mut d.parts {
+                p.band = Some(band(false));
+            }
+            for p in &mut dc.parts {
+                p.band = Some(band(true));
+            }
+            for n in t..b {
+                grains_total += d.layer_grains(n) + dc.layer_grains(n);
+            }
+            let (out, next, record, mut edge) =
+                super::region::run_cored((&d, stage), (&dc, core_sc), isa, carry)?;
+            if let Some(mut r) = record {
+                r.above = k.saturating_sub(1);
+                r.below = k;
+                interfaces.push(r);
+            }
+            edge.stratum = k;
+            edge.layers = [t, b];
+            core_edges.push(edge);
+            profiles.extend(out.profiles.iter().cloned());
+            carry = next;
+            last = Some(out);
+            continue;
+        }
         for n in t..b {
             grains_total += d.layer_grains(n);
         }
@@ -253,7 +292,10 @@ pub(super) fn propagate_strata(sc: &Valid, isa: Isa) -> Result<Outcome, Propagat
         layers: sc.lattice.layers(),
         grains: grains_total,
         profiles,
-        strata: Some(StrataRun { interfaces }),
+        strata: Some(StrataRun {
+            interfaces,
+            cores: core_edges,
+        }),
         ..out
     };
     with_field((outcome, carry.field))

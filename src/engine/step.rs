@@ -93,6 +93,8 @@ pub(super) struct Engine<'a, K: Kernel, O: LayerObserver> {
     pub(super) begin: usize,
     /// Forces the centre-grain junction holds for outward lines not started yet.
     pub(super) held: Held,
+    /// Deposits of this layer across a core's edge (banded parts only; `region.rs`).
+    pub(super) spill: Vec<(f64, crate::rules::Force)>,
 }
 
 impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
@@ -187,6 +189,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             observed: None,
             begin: 0,
             held: Held::new(np),
+            spill: Vec::new(),
         })
     }
 
@@ -353,7 +356,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
 
     /// Push the forces arriving on layer `n` (in `cur`) onto layer `n + 1` (in `next`), part by
     /// part; the row force each part's row pushes toward its low end (Trollope's rules).
-    fn step_layer(
+    pub(super) fn step_layer(
         &mut self,
         n: usize,
         rows: &[Row],
@@ -394,7 +397,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
     }
 
     /// The outcome after the last layer (`rows`: the base), checked for NaN and infinity.
-    fn finish(
+    pub(super) fn finish(
         &mut self,
         rows: &[Row],
         profiles: Vec<Profile>,
@@ -600,6 +603,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             next: &mut self.next[..],
             walls: &mut self.walls[..],
             held: &mut self.held,
+            spill: &mut self.spill,
         };
         for i in edge {
             let a = row.lo + i as i64;
@@ -642,6 +646,7 @@ impl<'a, K: Kernel, O: LayerObserver> Engine<'a, K, O> {
             next: &mut self.next[..],
             walls: &mut self.walls[..],
             held: &mut self.held,
+            spill: &mut self.spill,
         };
         for l in loads.iter().filter(|l| l.part == p) {
             if !(l.contacts || K::ROW_IN_SUM) {

@@ -73,6 +73,7 @@ impl Domain {
                             extent: Extent::Periodic { width: *width },
                             low: LowEnd::Wall,
                             high: HighEnd::Wall,
+                            band: None,
                         }],
                         partner: vec![0],
                         aliased: false,
@@ -95,6 +96,7 @@ impl Domain {
                             },
                             low: LowEnd::Centre,
                             high: HighEnd::Wall,
+                            band: None,
                         };
                         Domain {
                             parts: vec![
@@ -124,6 +126,7 @@ impl Domain {
                             },
                             low: if half { LowEnd::Centre } else { LowEnd::Wall },
                             high: HighEnd::Wall,
+                            band: None,
                         }],
                         partner: vec![0],
                         aliased: half,
@@ -149,6 +152,7 @@ impl Domain {
                     },
                     low: LowEnd::Centre,
                     high: HighEnd::FreeSurface,
+                    band: None,
                 };
                 if half {
                     return Domain {

@@ -38,7 +38,7 @@ pub mod wall;
 
 pub use domain::Domain;
 pub(crate) use domain::PlacedLoad;
-pub use part::{Extent, HighEnd, LowEnd, Part};
+pub use part::{Band, Extent, HighEnd, LowEnd, Part};
 pub use row::Row;
 
 /// Tolerance, in units of the spacing, for deciding that a position is on a site or a boundary.

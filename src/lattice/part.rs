@@ -49,6 +49,27 @@ pub enum Extent {
     },
 }
 
+/// One region of a wedge part's rows (a stratum's core or its mantle, `lattice.strata[k].core`):
+/// the sites at own x < w(n) (the core) or at own x ≥ w(n) (the mantle), w(n) = `w0` + `slope`·n.
+/// A bond of a region's grain that lands beyond the region's edge, inside the pile, is not the
+/// region's: the engine hands it to the other region's lattice (docs/strata.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Band {
+    /// Half-width at layer 0.
+    pub w0: f64,
+    /// Growth of the half-width per layer.
+    pub slope: f64,
+    /// The core (x < w) rather than the mantle (x ≥ w).
+    pub core: bool,
+}
+
+impl Band {
+    /// The half-width at layer `n`.
+    pub fn at(&self, n: usize) -> f64 {
+        self.w0 + self.slope * n as f64
+    }
+}
+
 /// One part of a domain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Part {
@@ -64,6 +85,8 @@ pub struct Part {
     pub low: LowEnd,
     /// Beyond the high end.
     pub high: HighEnd,
+    /// The region of the rows this part holds (a stratum with a core); None: all of them.
+    pub band: Option<Band>,
 }
 
 impl Part {
@@ -90,8 +113,72 @@ impl Part {
         }
     }
 
-    /// The sites of layer `n`.
+    /// The sites of layer `n`: those of the part's extent ([`Part::full_row`]), cut to its
+    /// [`Band`] if it has one. A centre grain (x = 0) belongs to the core unless the core's
+    /// half-width is 0.
     pub fn row(&self, n: usize) -> Row {
+        let r = self.full_row(n);
+        let Some(b) = self.band else {
+            return r;
+        };
+        let w = b.at(n);
+        // the first site at or beyond x = w
+        let cut = ((w - self.x_own(n, 0)) / self.shape.spacing - SITE_EPS).ceil() as i64;
+        if b.core {
+            let hi = r.hi.min(cut.max(r.lo));
+            Row {
+                lo: r.lo,
+                hi,
+                centre: r.centre && hi > r.lo,
+            }
+        } else if w > 0.0 && cut > r.lo {
+            let lo = cut;
+            Row {
+                lo,
+                hi: r.hi.max(lo),
+                centre: false,
+            }
+        } else {
+            r
+        }
+    }
+
+    /// Whether a deposit on site `t` of layer `n`, beyond the row's ends, lands on the other
+    /// region of a banded part (inside the pile, across the core's edge) rather than beyond the
+    /// part's own ends (centreline, free surface).
+    pub fn across_band(&self, n: usize, t: i64) -> bool {
+        let Some(b) = self.band else {
+            return false;
+        };
+        let r = self.row(n);
+        if b.core {
+            t >= r.hi && t < self.full_row(n).hi
+        } else {
+            t < r.lo && b.at(n) > 0.0
+        }
+    }
+
+    /// Whether the row of layer `n` ends short of the free surface, cut by a core's edge.
+    pub fn cut_high(&self, n: usize) -> bool {
+        self.band.is_some_and(|b| b.core) && self.row(n).hi < self.full_row(n).hi
+    }
+
+    /// The own-x interval of layer `n` a banded part's region covers (the coarse-grained
+    /// field's fill): the core `[0, min(w, e))`, the mantle `[min(w, e), e)`, e the pile's
+    /// edge half a spacing beyond the outermost grain of the full row. None without a band.
+    pub fn band_cover(&self, n: usize) -> Option<(f64, f64)> {
+        let b = self.band?;
+        let full = self.full_row(n);
+        if full.is_empty() {
+            return Some((0.0, 0.0));
+        }
+        let e = self.x_own(n, full.hi - 1) + 0.5 * self.shape.spacing;
+        let w = b.at(n).max(0.0).min(e);
+        Some(if b.core { (0.0, w) } else { (w, e) })
+    }
+
+    /// The sites of layer `n` of the part's extent (without its band).
+    pub fn full_row(&self, n: usize) -> Row {
         let s = self.shape.spacing;
         let base = self.x_off + n as f64 * self.shape.drift;
         let v = |x: f64| (x - base) / s;

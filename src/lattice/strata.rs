@@ -97,6 +97,60 @@ pub struct Interface {
 pub struct StrataRun {
     /// Each interface, top to bottom.
     pub interfaces: Vec<Interface>,
+    /// The edge of each stratum's core (`lattice.strata[k].core`), top to bottom.
+    pub cores: Vec<CoreEdge>,
+}
+
+/// The edge of a stratum's core: the forces that crossed it, layer by layer, moved onto the
+/// other region's lattice by [`transfer`], and what each layer's transfer conserved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct CoreEdge {
+    /// The stratum (index in `lattice.strata`).
+    pub stratum: usize,
+    /// Its layers `[top, bottom)`.
+    pub layers: [usize; 2],
+    /// Layers that received forces across the edge.
+    pub layers_crossed: usize,
+    /// Bond forces that crossed the edge (all layers).
+    pub crossings: usize,
+    /// Of them, the ones that ended on a grain of the union of the two regions (taken whole).
+    pub coincident: usize,
+    /// Sum over the layers of the vertical force that crossed (scenario units).
+    pub crossed_fz: f64,
+    /// Largest |force after − force before| / |force before| of a layer's transfer.
+    pub max_force_relative_error: f64,
+    /// Largest |moment after − moment before − edge moment| / (|force| · reach) of a layer.
+    pub max_moment_relative_error: f64,
+    /// Largest moment moved by forces beyond the union's end grains, over |force| · reach (0:
+    /// every crossing force landed between two grains).
+    pub max_edge_moment_relative: f64,
+}
+
+impl CoreEdge {
+    /// Book the transfer of the forces that crossed onto layer `n` (engine units).
+    pub fn book(&mut self, _n: usize, t: &Transfer) {
+        let f = t.force_before[0].hypot(t.force_before[1]);
+        let df = (t.force_after[0] - t.force_before[0]).hypot(t.force_after[1] - t.force_before[1]);
+        let dm = |c: usize| t.moment_after[c] - t.moment_before[c] - t.edge_moment[c];
+        let scale = f * t.reach.max(f64::MIN_POSITIVE);
+        let rel = |v: f64, s: f64| if s > 0.0 { v / s } else { v };
+        self.layers_crossed += 1;
+        self.crossings += t.grains;
+        self.coincident += t.coincident;
+        self.crossed_fz += t.force_before[1];
+        self.max_force_relative_error = self.max_force_relative_error.max(rel(df, f));
+        self.max_moment_relative_error = self
+            .max_moment_relative_error
+            .max(rel(dm(0).hypot(dm(1)), scale));
+        self.max_edge_moment_relative = self
+            .max_edge_moment_relative
+            .max(rel(t.edge_moment[0].hypot(t.edge_moment[1]), scale));
+    }
+
+    /// The forces in scenario units (`unit`: the engine's force unit).
+    pub fn scale(&mut self, unit: f64) {
+        self.crossed_fz *= unit;
+    }
 }
 
 /// Move the forces `from` (real x, real force, any order) onto the grains at positions `to`

@@ -28,6 +28,38 @@ pub struct StratumSpec {
     /// the right half, its mirror image in the left). Wedges and walled slabs; absent: sieved.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub construction: Option<Construction>,
+    /// A core of another rule inside the stratum (the "plastic cone": a sieved, locally
+    /// symmetric core under a poured mantle): the stratum's own rule applies outside it.
+    /// Wedges only. docs/strata.md, "A core inside a stratum".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub core: Option<CoreSpec>,
+}
+
+/// The core of a stratum: the grains with |x| < w(n) = `half_width` + `fraction` · χ n (χ the
+/// wedge's surface slope, so `fraction` is a share of the local pile half-width, and
+/// `fraction = 1` is the whole pile) run `rule` with `construction`; the rest of the stratum (the
+/// mantle) runs the stratum's own rule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoreSpec {
+    /// Half-width at the apex (layer 0), lattice units (the x of the grains); ≥ 0.
+    #[serde(default)]
+    pub half_width: f64,
+    /// Growth of the half-width per layer, as a share of the pile's (χ per layer); ≥ 0.
+    #[serde(default)]
+    pub fraction: f64,
+    /// The core's force-transfer rule.
+    pub rule: RuleSpec,
+    /// How the core was built (absent: sieved).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub construction: Option<Construction>,
+}
+
+impl CoreSpec {
+    /// The core's half-width at layer `n` of a wedge of surface slope `chi`.
+    pub fn half_width_at(&self, n: usize, chi: f64) -> f64 {
+        self.half_width + self.fraction * chi * n as f64
+    }
 }
 
 impl StratumSpec {
@@ -135,6 +167,32 @@ pub fn stage(sc: &Scenario, k: usize) -> Option<Scenario> {
     Some(st)
 }
 
+/// The stage scenario of the core of stratum `k` (None: no such stratum, or it has no core): the
+/// same lattice with the core's rule and construction (a wedge; [`check`] refuses cores
+/// elsewhere).
+pub fn stage_core(sc: &Scenario, k: usize) -> Option<Scenario> {
+    let core = sc.strata.get(k)?.core.as_ref()?;
+    let mut st = sc.clone();
+    st.strata = Vec::new();
+    st.rule = core.rule.clone();
+    if let LatticeSpec::Wedge { construction, .. } = &mut st.lattice {
+        *construction = core.construction.unwrap_or_default();
+    }
+    Some(st)
+}
+
+/// The validated core stage scenarios of a valid stratified scenario, one per stratum (None
+/// where a stratum has no core).
+pub fn core_stages(sc: &Valid) -> Result<Vec<Option<Valid>>, ScenarioError> {
+    (0..sc.strata.len())
+        .map(|k| {
+            stage_core(sc, k)
+                .map(|st| Valid::new(st).map_err(|e| renamed_core(e, k)))
+                .transpose()
+        })
+        .collect()
+}
+
 /// The validated stage scenarios of a valid stratified scenario (empty when it has no strata).
 pub fn stages(sc: &Valid) -> Result<Vec<Valid>, ScenarioError> {
     (0..sc.strata.len())
@@ -168,6 +226,105 @@ fn renamed(e: ScenarioError, k: usize) -> ScenarioError {
         }
         other => other,
     }
+}
+
+/// An error of stratum `k`'s core stage scenario under the core's keys.
+fn renamed_core(e: ScenarioError, k: usize) -> ScenarioError {
+    match e {
+        ScenarioError::Invalid {
+            key,
+            value,
+            allowed,
+        } => {
+            let key = if let Some(rest) = key.strip_prefix("rule") {
+                format!("lattice.strata[{k}].core.rule{rest}")
+            } else if key == "lattice.construction" {
+                format!("lattice.strata[{k}].core.construction")
+            } else {
+                key
+            };
+            ScenarioError::Invalid {
+                key,
+                value,
+                allowed: format!("{allowed} (in the core of stratum {k})"),
+            }
+        }
+        other => other,
+    }
+}
+
+/// Check the cores of the strata of `sc` (called by [`check`]): wedges only, a half-width that
+/// is a finite non-negative number, loads and junctions the two-region run supports, and a core
+/// stage scenario that is valid.
+fn check_cores(sc: &Scenario) -> Result<(), ScenarioError> {
+    for (k, s) in sc.strata.iter().enumerate() {
+        let Some(core) = &s.core else {
+            continue;
+        };
+        let key = format!("lattice.strata[{k}].core");
+        let LatticeSpec::Wedge { centreline, .. } = &sc.lattice else {
+            return Err(invalid(
+                &key,
+                "(given)",
+                "a core (the plastic cone) applies to wedges only; a core inside a silo is not implemented (issue 17)",
+            ));
+        };
+        if *centreline != super::Centreline::Linear {
+            return Err(invalid(
+                "lattice.centreline",
+                "\"centre_grain\"",
+                "a stratum with a core runs the linear centreline junction (the centre-grain junction inside a core is not implemented, issue 17)",
+            ));
+        }
+        for (name, v) in [("half_width", core.half_width), ("fraction", core.fraction)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(
+                    &format!("{key}.{name}"),
+                    v,
+                    "a finite number ≥ 0 (the core is |x| < half_width + fraction · χ n)",
+                ));
+            }
+        }
+        if !sc.load.point_loads.is_empty() || sc.load.overload != 0.0 {
+            return Err(invalid(
+                "load",
+                "(point loads or overload)",
+                "a stratum with a core runs under the grains' own weight only (point loads and overload across a core are not implemented, issue 17)",
+            ));
+        }
+        if sc.load.grain_weight <= 0.0 {
+            return Err(invalid(
+                "load.grain_weight",
+                sc.load.grain_weight,
+                "a stratum with a core needs grain_weight > 0 (weightless light-cone runs across a core are not implemented, issue 17)",
+            ));
+        }
+        if core.rule.is_noisy() {
+            return Err(invalid(
+                &format!("{key}.rule"),
+                core.rule.kind(),
+                "a core takes a deterministic rule (an ensemble of stratified piles is not implemented)",
+            ));
+        }
+        if core.rule.row_force_k().is_some() {
+            return Err(invalid(
+                &format!("{key}.rule"),
+                core.rule.kind(),
+                "Trollope's rules carry a horizontal row force from a free surface through each row: not supported in a core",
+            ));
+        }
+        if core.rule.is_scalar() != s.rule.is_scalar() {
+            return Err(invalid(
+                &format!("{key}.rule"),
+                core.rule.kind(),
+                "the core and its mantle both carry vector forces or both vertical ones (a q-model region beside a vector rule would drop the horizontal forces crossing the core's edge)",
+            ));
+        }
+        if let Some(st) = stage_core(sc, k) {
+            st.check().map_err(|e| renamed_core(e, k))?;
+        }
+    }
+    Ok(())
 }
 
 /// Cut the stack at `lattice.layers` (called by validation before [`check`]): strata below it
@@ -245,7 +402,9 @@ pub(super) fn check(sc: &Scenario) -> Result<(), ScenarioError> {
         }
     }
     for (k, pair) in sc.strata.windows(2).enumerate() {
-        if pair[1].rule.is_scalar() && !pair[0].rule.is_scalar() {
+        let vector_above =
+            !pair[0].rule.is_scalar() || pair[0].core.as_ref().is_some_and(|c| !c.rule.is_scalar());
+        if pair[1].rule.is_scalar() && vector_above {
             return Err(invalid(
                 &format!("lattice.strata[{}].rule", k + 1),
                 pair[1].rule.kind(),
@@ -283,6 +442,7 @@ pub(super) fn check(sc: &Scenario) -> Result<(), ScenarioError> {
             }
         }
     }
+    check_cores(sc)?;
     for k in 0..sc.strata.len() {
         if let Some(st) = stage(sc, k) {
             st.check().map_err(|e| renamed(e, k))?;

@@ -9,7 +9,7 @@
 //! refraction of the characteristics (new slopes λ±, new η) whose matching is not derived.
 
 use super::Theory;
-use crate::scenario::{strata, Construction, Valid};
+use crate::scenario::{strata, Construction, LatticeSpec, Valid};
 use serde::Serialize;
 
 /// One stratum's continuum closure, as theory predicts it.
@@ -31,39 +31,71 @@ pub struct StratumTheory {
     pub slopes: Option<[f64; 2]>,
     /// Grain spacing of the stratum's lattice.
     pub column_spacing: f64,
+    /// Which grains of the stratum follow this closure: `whole` (a stratum without a core),
+    /// `core` (|x| < w) or `mantle` (|x| ≥ w) of a stratum with a core.
+    pub region: &'static str,
+    /// A stratum with a core: the core's half-width w = `[w0, slope]`, w0 + slope · z (z in
+    /// layers); None without a core.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_width: Option<[f64; 2]>,
 }
 
-/// What theory says about each stratum of `sc` (empty for one rule).
+/// What theory says about each stratum of `sc` (empty for one rule): one closure per stratum,
+/// two for a stratum with a core (its mantle, then its core).
 pub fn strata(sc: &Valid) -> Vec<StratumTheory> {
-    let Ok(stages) = strata::stages(sc) else {
+    let (Ok(stages), Ok(cores)) = (strata::stages(sc), strata::core_stages(sc)) else {
         return Vec::new();
     };
+    let chi = match sc.lattice {
+        LatticeSpec::Wedge { surface_slope, .. } => surface_slope,
+        LatticeSpec::Slab { .. } => 0.0,
+    };
     let ranges = strata::ranges(&sc.strata);
-    stages
+    let one = |index: usize, st: &Valid, layers: [usize; 2], c: Construction| {
+        let osl = st.rule.osl_model().ok().flatten();
+        StratumTheory {
+            index,
+            layers,
+            rule: st.rule.kind(),
+            construction: match c {
+                Construction::Sieved => "sieved",
+                Construction::Poured => "poured",
+            },
+            eta: osl.map(|m| m.eta),
+            mu: osl.map(|m| m.mu),
+            slopes: osl.map(|m| {
+                let (a, b) = m.slopes();
+                [a, b]
+            }),
+            column_spacing: st.shape().spacing,
+            region: "whole",
+            half_width: None,
+        }
+    };
+    let mut out = Vec::new();
+    for (index, (((st, &(t, b)), spec), core)) in stages
         .iter()
         .zip(&ranges)
         .zip(&sc.strata)
+        .zip(&cores)
         .enumerate()
-        .map(|(index, ((st, &(t, b)), spec))| {
-            let osl = st.rule.osl_model().ok().flatten();
-            StratumTheory {
-                index,
-                layers: [t, b],
-                rule: st.rule.kind(),
-                construction: match spec.construction() {
-                    Construction::Sieved => "sieved",
-                    Construction::Poured => "poured",
-                },
-                eta: osl.map(|m| m.eta),
-                mu: osl.map(|m| m.mu),
-                slopes: osl.map(|m| {
-                    let (a, b) = m.slopes();
-                    [a, b]
-                }),
-                column_spacing: st.shape().spacing,
+    {
+        let mut s = one(index, st, [t, b], spec.construction());
+        match (core, &spec.core) {
+            (Some(cst), Some(c)) => {
+                let w = Some([c.half_width, c.fraction * chi]);
+                s.region = "mantle";
+                s.half_width = w;
+                out.push(s);
+                let mut k = one(index, cst, [t, b], c.construction.unwrap_or_default());
+                k.region = "core";
+                k.half_width = w;
+                out.push(k);
             }
-        })
-        .collect()
+            _ => out.push(s),
+        }
+    }
+    out
 }
 
 /// The theory document of a stratified scenario: each stratum's closure under `strata`, no
