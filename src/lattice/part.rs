@@ -114,8 +114,9 @@ impl Part {
     }
 
     /// The sites of layer `n`: those of the part's extent ([`Part::full_row`]), cut to its
-    /// [`Band`] if it has one. A centre grain (x = 0) belongs to the core unless the core's
-    /// half-width is 0.
+    /// [`Band`] if it has one: the core holds x < w, the mantle x ≥ w, but a core that reaches
+    /// the free surface of a wedge (w ≥ χ n) holds the whole layer. A centre grain (x = 0)
+    /// belongs to the core unless the core's half-width is 0.
     pub fn row(&self, n: usize) -> Row {
         let r = self.full_row(n);
         let Some(b) = self.band else {
@@ -123,7 +124,15 @@ impl Part {
         };
         let w = b.at(n);
         // the first site at or beyond x = w
-        let cut = ((w - self.x_own(n, 0)) / self.shape.spacing - SITE_EPS).ceil() as i64;
+        let eps = SITE_EPS * self.shape.spacing;
+        let mut cut = ((w - self.x_own(n, 0)) / self.shape.spacing - SITE_EPS).ceil() as i64;
+        let active = b.w0 > 0.0 || b.slope > 0.0; // a core of half-width 0 holds nothing
+        if let Extent::Wedge { chi } = self.extent {
+            if active && w >= chi * n as f64 - eps {
+                // a core that reaches the free surface holds the whole layer (the apex too)
+                cut = cut.max(r.hi);
+            }
+        }
         if b.core {
             let hi = r.hi.min(cut.max(r.lo));
             Row {
@@ -131,7 +140,7 @@ impl Part {
                 hi,
                 centre: r.centre && hi > r.lo,
             }
-        } else if w > 0.0 && cut > r.lo {
+        } else if active && cut > r.lo {
             let lo = cut;
             Row {
                 lo,
@@ -154,7 +163,7 @@ impl Part {
         if b.core {
             t >= r.hi && t < self.full_row(n).hi
         } else {
-            t < r.lo && b.at(n) > 0.0
+            t < r.lo && (b.w0 > 0.0 || b.slope > 0.0)
         }
     }
 
