@@ -45,6 +45,8 @@ pub use predicted::predicted_rays;
 pub use response::{mean_field, take_field, ResponseField};
 mod silo;
 pub use silo::{silo_fills_svg, silo_theory};
+mod strata;
+pub use strata::{core_bases_svg, CoreBase};
 
 /// Most depths recorded for the response heat map.
 pub const HEATMAP_LAYERS: usize = 200;

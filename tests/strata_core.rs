@@ -136,26 +136,39 @@ fn a_cored_pile_conserves_force_and_moment_at_every_depth() {
         json!({"half_width": 3, "fraction": 0.2, "rule": {"kind": "symmetric", "theta_deg": 25}}),
         json!({"fraction": 0.4, "rule": {"kind": "three_neighbour", "theta_deg": 30, "alpha": 0.5}}),
     ] {
-        let sc = cone(layers, Some(core.clone()), json!((1..=layers).collect::<Vec<_>>()));
+        let sc = cone(
+            layers,
+            Some(core.clone()),
+            json!((1..=layers).collect::<Vec<_>>()),
+        );
         let (out, d) = doc(&sc);
         let (ex, ez) = common::conservation_error(&out);
         assert!(ex < 1e-12 && ez < 1e-12, "{core}: {ex:e} {ez:e}");
         let mut above = 1.0; // the apex grain
-        let by_layer = |n: usize| -> &Profile {
-            out.profiles.iter().find(|p| p.layer == n).expect("profile")
-        };
+        let by_layer =
+            |n: usize| -> &Profile { out.profiles.iter().find(|p| p.layer == n).expect("profile") };
         for n in 1..=layers {
             let p = by_layer(n);
             let f = p.total();
             let m: f64 = p.x.iter().zip(&p.force_z).map(|(x, f)| x * f).sum();
             let reach = p.x.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            assert!((f[1] - above).abs() <= 1e-12 * above, "{core} layer {n}: {} vs {above}", f[1]);
+            assert!(
+                (f[1] - above).abs() <= 1e-12 * above,
+                "{core} layer {n}: {} vs {above}",
+                f[1]
+            );
             assert!(f[0].abs() <= 1e-12 * above, "{core} layer {n}: fx {}", f[0]);
-            assert!(m.abs() <= 1e-12 * above * reach, "{core} layer {n}: moment {m}");
+            assert!(
+                m.abs() <= 1e-12 * above * reach,
+                "{core} layer {n}: moment {m}"
+            );
             above += p.x.len() as f64;
         }
         let c = &d.strata.as_ref().expect("strata block").cores[0];
-        assert!(c.crossings > 0 && c.layers_crossed > layers / 2, "{core}: {c:?}");
+        assert!(
+            c.crossings > 0 && c.layers_crossed > layers / 2,
+            "{core}: {c:?}"
+        );
         assert!(c.max_force_relative_error < 1e-12, "{core}: {c:?}");
         assert!(c.max_moment_relative_error < 1e-12, "{core}: {c:?}");
     }
@@ -190,7 +203,9 @@ fn each_region_keeps_its_own_closure() {
     assert!((s.strata[0].theory.eta.unwrap() - 1.0).abs() < 1e-12);
     assert!((s.strata[0].theory.mu.unwrap() + 2.0 * 30f64.to_radians().tan()).abs() < 1e-12);
     assert!((s.strata[1].theory.eta.unwrap() - 0.6).abs() < 1e-9);
-    assert!(d.summary().contains("stratum 0 core (layers 0..360, sieved bcc)"));
+    assert!(d
+        .summary()
+        .contains("stratum 0 core (layers 0..360, sieved bcc)"));
     assert!(d.summary().contains("core of stratum 0"));
 }
 
@@ -206,22 +221,40 @@ fn centre_over_max(base: &Profile, z: f64) -> f64 {
     s / n as f64 / max
 }
 
-/// The poured pile's central dip, with a sieved plastic cone inside: the measured base centre
-/// over the base maximum (docs/strata.md), with the core's half-width.
+/// The poured pile's central dip, with a sieved plastic cone inside: the base centre (sites with
+/// |x| ≤ 0.05 χz) rises from 0.62 of the base maximum (poured FPA alone) to 0.88 with a bcc core
+/// of a quarter of the pile's half-width, and with a core of half the half-width the centre is
+/// higher still (docs/strata.md gives the numbers).
 #[test]
 fn a_sieved_core_fills_the_poured_piles_dip() {
     let layers = 360;
     let z = layers as f64;
-    let (plain, _) = doc(&cone(layers, None, json!([])));
-    let (half, _) = doc(&cone(
-        layers,
-        Some(json!({"fraction": 0.5, "rule": bcc()})),
-        json!([]),
-    ));
-    let (r0, r1) = (centre_over_max(&plain.base, z), centre_over_max(&half.base, z));
-    eprintln!("centre/max: poured {r0:.3}, with a sieved core of half the pile's half-width {r1:.3}");
-    assert!(r0 < 0.7, "the poured pile has its dip: {r0}");
-    assert!(r1 > r0 + 0.2, "the core fills it: {r1} against {r0}");
+    let run = |fraction: f64| {
+        let core = (fraction > 0.0).then(|| json!({"fraction": fraction, "rule": bcc()}));
+        propagate(&cone(layers, core, json!([]))).expect("propagates")
+    };
+    let centre = |b: &Profile| {
+        let (s, n) =
+            b.x.iter()
+                .zip(&b.sigma_zz)
+                .filter(|(x, _)| x.abs() <= 0.05 * CHI * z)
+                .fold((0.0, 0.0), |(s, n), (_, v)| (s + v, n + 1.0));
+        s / n
+    };
+    let (plain, quarter, half) = (run(0.0), run(0.25), run(0.5));
+    let (r0, r1) = (
+        centre_over_max(&plain.base, z),
+        centre_over_max(&quarter.base, z),
+    );
+    let (c0, c1, c2) = (
+        centre(&plain.base),
+        centre(&quarter.base),
+        centre(&half.base),
+    );
+    eprintln!("centre/max: poured {r0:.3}, quarter core {r1:.3}; centre {c0:.2}, {c1:.2}, {c2:.2}");
+    assert!(r0 < 0.65, "the poured pile has its dip: {r0}");
+    assert!(r1 > 0.85, "a quarter core fills it: {r1}");
+    assert!(c1 > 1.5 * c0 && c2 > c1, "centres {c0} {c1} {c2}");
 }
 
 /// What a core refuses, with messages that name what to do (and issue 17 where it is not
