@@ -131,6 +131,7 @@ fn an_empty_core_or_a_whole_core_is_the_plain_rule_bit_for_bit() {
 fn a_cored_pile_conserves_force_and_moment_at_every_depth() {
     let layers = 150;
     for core in [
+        json!({"fraction": 0.25, "rule": bcc()}),
         json!({"fraction": 0.5, "rule": bcc()}),
         json!({"half_width": 40, "rule": bcc()}),
         json!({"half_width": 3, "fraction": 0.2, "rule": {"kind": "symmetric", "theta_deg": 25}}),

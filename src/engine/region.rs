@@ -348,7 +348,7 @@ pub(super) fn run_cored(
         } else {
             let u = union(&[&*mantle, &*core], n + 1);
             let (per, t) = share(&[&*mantle, &*core], n + 1, &u, &spill);
-            edge.book(n + 1, &t);
+            edge.book(&t, sm_s.max(sc_s));
             per
         };
         mantle.land(n, &per[0]);

@@ -119,7 +119,8 @@ pub struct CoreEdge {
     pub crossed_fz: f64,
     /// Largest |force after − force before| / |force before| of a layer's transfer.
     pub max_force_relative_error: f64,
-    /// Largest |moment after − moment before − edge moment| / (|force| · reach) of a layer.
+    /// Largest |moment after − moment before − edge moment| / (|force| · max(reach, spacing)) of
+    /// a layer (reach: the largest |x| of a crossing force; spacing: the larger lattice spacing).
     pub max_moment_relative_error: f64,
     /// Largest moment moved by forces beyond the union's end grains, over |force| · reach (0:
     /// every crossing force landed between two grains).
@@ -127,12 +128,14 @@ pub struct CoreEdge {
 }
 
 impl CoreEdge {
-    /// Book the transfer of the forces that crossed onto layer `n` (engine units).
-    pub fn book(&mut self, _n: usize, t: &Transfer) {
+    /// Book the transfer of the forces that crossed onto a layer (engine units); `spacing`, the
+    /// larger of the two lattices' spacings, is the least length of the moment's scale (forces
+    /// crossing next to the axis have a reach of almost 0).
+    pub fn book(&mut self, t: &Transfer, spacing: f64) {
         let f = t.force_before[0].hypot(t.force_before[1]);
         let df = (t.force_after[0] - t.force_before[0]).hypot(t.force_after[1] - t.force_before[1]);
         let dm = |c: usize| t.moment_after[c] - t.moment_before[c] - t.edge_moment[c];
-        let scale = f * t.reach.max(f64::MIN_POSITIVE);
+        let scale = f * t.reach.max(spacing).max(f64::MIN_POSITIVE);
         let rel = |v: f64, s: f64| if s > 0.0 { v / s } else { v };
         self.layers_crossed += 1;
         self.crossings += t.grains;
