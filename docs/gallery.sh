@@ -109,4 +109,16 @@ if ! "$cone" "$out/cone_base_profiles.svg" >"$work/log-$n.txt" 2>&1; then
 fi
 echo "  -> cone_base_profiles.svg"
 
+# the base of a poured pile with a sieved plastic cone (docs/strata.md): a library example
+# beside silo_fills
+cored=$(abs "${FORCELATTICE_PLASTIC_CONE:-$(dirname "$silo")/plastic_cone}")
+n=$((n + 1))
+echo "cargo run --release --example plastic_cone $out/plastic_cone_base.svg"
+if ! "$cored" "$out/plastic_cone_base.svg" >"$work/log-$n.txt" 2>&1; then
+    cat "$work/log-$n.txt" >&2
+    echo "gallery.sh: the plastic_cone example failed (at $cored: \`cargo build --release --examples\` or set FORCELATTICE_PLASTIC_CONE)" >&2
+    exit 1
+fi
+echo "  -> plastic_cone_base.svg"
+
 echo "gallery: $n runs, pictures in $out"

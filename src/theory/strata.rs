@@ -111,6 +111,11 @@ pub(super) fn predict(sc: &Valid, base_x: &[f64]) -> Theory {
             "strata: a point load's rays are those of its stratum's rule down to the stratum's bottom (theory.point_response); below an interface they are not predicted".to_string(),
         );
     }
+    if list.iter().any(|s| s.region == "core") {
+        notes.push(
+            "strata: a core (the plastic cone) keeps its rule's closure inside |x| < w and the mantle its own outside (theory.strata[k].region); the matching of the two along the core's slanted edge is not derived".to_string(),
+        );
+    }
     if list.iter().any(|s| s.eta.is_none()) {
         notes.push(
             "strata: a stratum without an OSL limit (q-model) has no closure to compare"
